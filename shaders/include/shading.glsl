@@ -1,0 +1,30 @@
+// The local shading equation of SCENE_FORMAT.md, in linear RGB.
+// The reference ray tracer (src/reference) implements the same formula.
+
+vec3 diffuse_color(Material m, vec2 uv) {
+    vec3 kd = m.diffuse.rgb;
+    int tex = int(m.diffuse.a);
+    if (tex >= 0) {
+        // v = 0 is the bottom row of the image (the OBJ convention).
+        kd *= texture(textures[tex], vec2(uv.x, 1.0 - uv.y)).rgb;
+    }
+    return kd;
+}
+
+vec3 local_color(Material m, vec3 p, vec3 n, vec2 uv, vec3 eye) {
+    vec3 kd = diffuse_color(m, uv);
+    vec3 c = m.emissive.rgb + frame.ambient.rgb * kd;
+    vec3 N = normalize(n);
+    vec3 V = normalize(eye - p);
+    for (uint i = 0u; i < frame.counts.x; ++i) {
+        Light l = frame.lights[i];
+        vec3 L = l.position.w > 0.5 ? normalize(l.position.xyz - p) : normalize(-l.position.xyz);
+        float ndl = dot(N, L);
+        if (ndl > 0.0) {
+            vec3 H = normalize(L + V);
+            float spec = pow(max(dot(N, H), 0.0), m.specular.a);
+            c += l.radiance.rgb * (kd * ndl + m.specular.rgb * spec);
+        }
+    }
+    return c;
+}

@@ -1,0 +1,108 @@
+//! Image comparison: FLIP (nv-flip), largest per-channel difference and the
+//! share of pixels over fixed thresholds. Used by the image tests and by
+//! `mirage compare`.
+
+use image::RgbImage;
+
+use crate::error::{Error, Result};
+
+/// Per-channel thresholds (in 8-bit steps) reported by [`Metrics::over`].
+pub const THRESHOLDS: [u8; 3] = [2, 8, 32];
+
+/// How two images differ.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Metrics {
+    /// Mean FLIP error, 0 (identical) to 1.
+    pub flip_mean: f32,
+    /// Largest difference of any channel of any pixel, 0..=255.
+    pub max_delta: u8,
+    /// Fraction of pixels (0..=1) whose largest channel difference exceeds each of [`THRESHOLDS`].
+    pub over: [f64; 3],
+    /// Pixels compared.
+    pub pixels: u64,
+}
+
+impl Metrics {
+    /// Fraction of pixels whose largest channel difference exceeds `threshold`.
+    pub fn fraction_over(a: &RgbImage, b: &RgbImage, threshold: u8) -> f64 {
+        let over = a.pixels().zip(b.pixels()).filter(|(p, q)| channel_delta(p.0, q.0) > threshold).count();
+        over as f64 / (a.width() as f64 * a.height() as f64).max(1.0)
+    }
+}
+
+fn channel_delta(p: [u8; 3], q: [u8; 3]) -> u8 {
+    (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap_or(0)
+}
+
+fn same_size(reference: &RgbImage, test: &RgbImage) -> Result<()> {
+    if reference.dimensions() != test.dimensions() {
+        return Err(Error::Usage(format!(
+            "the images differ in size: {}x{} and {}x{}",
+            reference.width(),
+            reference.height(),
+            test.width(),
+            test.height()
+        )));
+    }
+    Ok(())
+}
+
+/// Compares `test` against `reference` (same size required).
+pub fn compare(reference: &RgbImage, test: &RgbImage) -> Result<Metrics> {
+    same_size(reference, test)?;
+    let max_delta = reference.pixels().zip(test.pixels()).map(|(p, q)| channel_delta(p.0, q.0)).max().unwrap_or(0);
+    let over = THRESHOLDS.map(|t| Metrics::fraction_over(reference, test, t));
+    let flip_mean = nv_flip::FlipPool::from_image(&flip_map(reference, test)).mean();
+    Ok(Metrics { flip_mean, max_delta, over, pixels: u64::from(reference.width()) * u64::from(reference.height()) })
+}
+
+fn flip_map(reference: &RgbImage, test: &RgbImage) -> nv_flip::FlipImageFloat {
+    let (w, h) = reference.dimensions();
+    let r = nv_flip::FlipImageRgb8::with_data(w, h, reference.as_raw());
+    let t = nv_flip::FlipImageRgb8::with_data(w, h, test.as_raw());
+    nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE)
+}
+
+/// The FLIP error map coloured with the magma look-up table.
+pub fn heatmap(reference: &RgbImage, test: &RgbImage) -> Result<RgbImage> {
+    same_size(reference, test)?;
+    let colored = flip_map(reference, test).apply_color_lut(&nv_flip::magma_lut());
+    RgbImage::from_raw(reference.width(), reference.height(), colored.to_vec())
+        .ok_or_else(|| Error::Usage("FLIP returned an image of the wrong size".into()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn flat(w: u32, h: u32, c: [u8; 3]) -> RgbImage {
+        RgbImage::from_pixel(w, h, image::Rgb(c))
+    }
+
+    #[test]
+    fn identical_images_have_zero_error() {
+        let a = flat(16, 8, [10, 20, 30]);
+        let m = compare(&a, &a).unwrap();
+        assert_eq!(m.flip_mean, 0.0);
+        assert_eq!(m.max_delta, 0);
+        assert_eq!(m.over, [0.0; 3]);
+    }
+
+    #[test]
+    fn a_known_change_gives_the_expected_figures() {
+        let a = flat(10, 10, [100, 100, 100]);
+        let mut b = a.clone();
+        for x in 0..10 {
+            b.put_pixel(x, 0, image::Rgb([100, 110, 100])); // 10 % of pixels, delta 10
+        }
+        let m = compare(&a, &b).unwrap();
+        assert_eq!(m.max_delta, 10);
+        assert_eq!(m.over, [0.1, 0.1, 0.0]);
+        assert!(m.flip_mean > 0.0);
+    }
+
+    #[test]
+    fn different_sizes_are_refused() {
+        assert!(compare(&flat(4, 4, [0; 3]), &flat(4, 5, [0; 3])).is_err());
+    }
+}

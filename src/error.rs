@@ -1,0 +1,98 @@
+//! The one error type of mirage. Every variant says what went wrong in terms the
+//! user can act on; `main` maps [`Error::exit_code`] to the process status.
+
+use std::path::PathBuf;
+
+use ash::vk;
+
+/// Everything that can go wrong in mirage.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A scene, mesh or texture file is wrong. `key` names the scene key (or the
+    /// OBJ element) at fault; `file` the file that holds it.
+    #[error("{}: {key}: {message}", file.display())]
+    Input {
+        /// File that holds the bad input.
+        file: PathBuf,
+        /// Scene key (e.g. `object[2].mesh`) or file element at fault.
+        key: String,
+        /// What is wrong and, where it helps, what would be right.
+        message: String,
+    },
+    /// A command-line flag or argument is wrong.
+    #[error("{0}")]
+    Usage(String),
+    /// No usable Vulkan: missing loader, no driver, no device, missing layer.
+    #[error("{0}")]
+    NoVulkan(String),
+    /// A Vulkan call failed.
+    #[error("Vulkan error {result:?} in {context}")]
+    Vulkan {
+        /// What mirage was doing.
+        context: &'static str,
+        /// The raw result code.
+        result: vk::Result,
+    },
+    /// GPU memory allocation failed.
+    #[error("GPU memory allocation failed: {0}")]
+    Alloc(#[from] gpu_allocator::AllocationError),
+    /// The GPU did not finish in the allowed time.
+    #[error("the GPU did not finish {what} within {seconds} s (stuck or lost device)")]
+    Timeout {
+        /// The work that was waited for.
+        what: &'static str,
+        /// The bound that was exceeded.
+        seconds: u64,
+    },
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// Encoding an image failed.
+    #[error("{}: cannot write image: {message}", path.display())]
+    Encode {
+        /// The file being written.
+        path: PathBuf,
+        /// What the encoder said.
+        message: String,
+    },
+}
+
+impl From<vk::Result> for Error {
+    fn from(result: vk::Result) -> Self {
+        Error::Vulkan { context: "a Vulkan call", result }
+    }
+}
+
+impl Error {
+    /// A bad-input error naming the file and key.
+    pub fn input(file: impl Into<PathBuf>, key: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Input { file: file.into(), key: key.into(), message: message.into() }
+    }
+
+    /// Process exit status: 2 for bad input or usage, 1 for runtime failures.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Input { .. } | Error::Usage(_) => 2,
+            _ => 1,
+        }
+    }
+}
+
+/// Attaches a description of what was being done to a raw Vulkan result.
+pub(crate) trait VkContext<T> {
+    fn ctx(self, context: &'static str) -> Result<T>;
+}
+
+impl<T> VkContext<T> for std::result::Result<T, vk::Result> {
+    fn ctx(self, context: &'static str) -> Result<T> {
+        self.map_err(|result| Error::Vulkan { context, result })
+    }
+}
+
+/// Result with mirage's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;

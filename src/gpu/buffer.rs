@@ -1,0 +1,100 @@
+//! Buffers with their memory: created, filled and freed as one RAII value.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+use super::Context;
+use crate::error::{Error, Result, VkContext};
+
+/// A buffer and its allocation. Host-visible buffers can be written and read.
+pub struct Buffer {
+    ctx: Arc<Context>,
+    buffer: vk::Buffer,
+    allocation: Option<Allocation>,
+    size: u64,
+}
+
+impl Buffer {
+    /// Creates a buffer of `size` bytes in `location`.
+    pub fn new(
+        ctx: &Arc<Context>,
+        name: &str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> Result<Buffer> {
+        let size = size.max(4);
+        let info = vk::BufferCreateInfo::default().size(size).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid create info; the handle is owned by the returned Buffer.
+        let buffer = unsafe { ctx.device().create_buffer(&info, None) }.ctx("creating a buffer")?;
+        // From here on `this` owns the handle, so an error below frees it.
+        let mut this = Buffer { ctx: ctx.clone(), buffer, allocation: None, size };
+        // SAFETY: buffer is a valid handle.
+        let requirements = unsafe { ctx.device().get_buffer_memory_requirements(buffer) };
+        let allocation = ctx.allocator().allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location,
+            linear: true,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })?;
+        // SAFETY: the allocation satisfies the buffer's requirements and is bound once.
+        unsafe { ctx.device().bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) }
+            .ctx("binding buffer memory")?;
+        this.allocation = Some(allocation);
+        Ok(this)
+    }
+
+    /// A host-visible buffer holding `data`.
+    pub fn with_data(ctx: &Arc<Context>, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Buffer> {
+        let mut buffer = Buffer::new(ctx, name, data.len() as u64, usage, MemoryLocation::CpuToGpu)?;
+        buffer.write(data)?;
+        Ok(buffer)
+    }
+
+    /// Copies `data` to the start of a host-visible buffer.
+    pub fn write(&mut self, data: &[u8]) -> Result<()> {
+        let slice = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .ok_or(Error::Vulkan { context: "writing a buffer that is not host-visible", result: vk::Result::ERROR_MEMORY_MAP_FAILED })?;
+        slice[..data.len()].copy_from_slice(data);
+        Ok(())
+    }
+
+    /// The contents of a host-visible buffer.
+    pub fn read(&self) -> Result<&[u8]> {
+        self.allocation
+            .as_ref()
+            .and_then(|a| a.mapped_slice())
+            .map(|s| &s[..self.size as usize])
+            .ok_or(Error::Vulkan { context: "reading a buffer that is not host-visible", result: vk::Result::ERROR_MEMORY_MAP_FAILED })
+    }
+
+    /// The raw handle, valid while `self` lives.
+    pub fn handle(&self) -> vk::Buffer {
+        self.buffer
+    }
+
+    /// Size in bytes.
+    pub fn size(&self) -> u64 {
+        self.size
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: the owner drops a buffer only after the GPU work using it has
+        // completed (submissions wait on their fence before returning).
+        unsafe { self.ctx.device().destroy_buffer(self.buffer, None) };
+        if let Some(allocation) = self.allocation.take() {
+            if let Err(e) = self.ctx.allocator().free(allocation) {
+                log::error!("freeing buffer memory: {e}");
+            }
+        }
+    }
+}

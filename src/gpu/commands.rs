@@ -1,0 +1,115 @@
+//! One-shot command submission with a bounded fence wait, and the barrier helper
+//! every pass uses (synchronization2).
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use ash::vk;
+
+use super::Context;
+use crate::error::{Error, Result, VkContext};
+
+/// How long a submission may take before it is reported as a stuck GPU.
+pub const SUBMIT_TIMEOUT: Duration = Duration::from_secs(120);
+
+/// Records commands with `record`, submits them and waits for completion.
+pub fn submit_once<T>(ctx: &Arc<Context>, what: &'static str, record: impl FnOnce(vk::CommandBuffer) -> Result<T>) -> Result<T> {
+    let device = ctx.device();
+    let pool_info = vk::CommandPoolCreateInfo::default()
+        .queue_family_index(ctx.queue_family())
+        .flags(vk::CommandPoolCreateFlags::TRANSIENT);
+    // SAFETY: valid create info; the pool is owned by the guard below.
+    let pool = unsafe { device.create_command_pool(&pool_info, None) }.ctx("creating a command pool")?;
+    let mut guard = Submission { ctx, pool, fence: vk::Fence::null(), in_flight: false };
+    let alloc = vk::CommandBufferAllocateInfo::default()
+        .command_pool(pool)
+        .level(vk::CommandBufferLevel::PRIMARY)
+        .command_buffer_count(1);
+    // SAFETY: the pool is valid; buffers are freed with the pool.
+    let cmd = unsafe { device.allocate_command_buffers(&alloc) }.ctx("allocating a command buffer")?[0];
+    // SAFETY: valid create info; owned by the guard.
+    guard.fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }.ctx("creating a fence")?;
+    let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+    // SAFETY: cmd is a fresh primary command buffer.
+    unsafe { device.begin_command_buffer(cmd, &begin) }.ctx("beginning a command buffer")?;
+    let value = record(cmd)?;
+    // SAFETY: recording began above.
+    unsafe { device.end_command_buffer(cmd) }.ctx("ending a command buffer")?;
+    let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+    let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
+    {
+        let queue = ctx.queue();
+        // SAFETY: the queue is externally synchronised by the mutex guard.
+        unsafe { device.queue_submit2(*queue, &submit, guard.fence) }.ctx("submitting commands")?;
+    }
+    guard.in_flight = true;
+    let nanos = SUBMIT_TIMEOUT.as_nanos() as u64;
+    // SAFETY: the fence was submitted above.
+    match unsafe { device.wait_for_fences(&[guard.fence], true, nanos) } {
+        Ok(()) => {
+            guard.in_flight = false;
+            Ok(value)
+        }
+        Err(vk::Result::TIMEOUT) => Err(Error::Timeout { what, seconds: SUBMIT_TIMEOUT.as_secs() }),
+        Err(result) => Err(Error::Vulkan { context: "waiting for the GPU", result }),
+    }
+}
+
+/// Owns the pool and fence of one submission.
+struct Submission<'a> {
+    ctx: &'a Arc<Context>,
+    pool: vk::CommandPool,
+    fence: vk::Fence,
+    in_flight: bool,
+}
+
+impl Drop for Submission<'_> {
+    fn drop(&mut self) {
+        if self.in_flight {
+            // The GPU may still be executing: freeing now would be a use after
+            // free on the device, so leak them and let the error reach the user.
+            log::error!("leaving a command pool alive: its work never finished");
+            return;
+        }
+        // SAFETY: the work finished (or was never submitted).
+        unsafe {
+            if self.fence != vk::Fence::null() {
+                self.ctx.device().destroy_fence(self.fence, None);
+            }
+            self.ctx.device().destroy_command_pool(self.pool, None);
+        }
+    }
+}
+
+/// One image layout transition with its synchronisation scopes.
+#[derive(Debug, Clone, Copy)]
+pub struct Transition {
+    /// Layout before.
+    pub old: vk::ImageLayout,
+    /// Layout after.
+    pub new: vk::ImageLayout,
+    /// Stages that must finish first.
+    pub src_stage: vk::PipelineStageFlags2,
+    /// Writes that must be made available.
+    pub src_access: vk::AccessFlags2,
+    /// Stages that wait.
+    pub dst_stage: vk::PipelineStageFlags2,
+    /// Accesses that must see the writes.
+    pub dst_access: vk::AccessFlags2,
+}
+
+/// Records `transition` for `range` of `image`.
+pub fn transition(device: &ash::Device, cmd: vk::CommandBuffer, image: vk::Image, range: vk::ImageSubresourceRange, t: Transition) {
+    let barrier = [vk::ImageMemoryBarrier2::default()
+        .image(image)
+        .subresource_range(range)
+        .old_layout(t.old)
+        .new_layout(t.new)
+        .src_stage_mask(t.src_stage)
+        .src_access_mask(t.src_access)
+        .dst_stage_mask(t.dst_stage)
+        .dst_access_mask(t.dst_access)];
+    let dep = vk::DependencyInfo::default().image_memory_barriers(&barrier);
+    // SAFETY: cmd is recording; the image and range are valid.
+    unsafe { device.cmd_pipeline_barrier2(cmd, &dep) };
+}

@@ -1,0 +1,18 @@
+//! The only module that owns raw Vulkan lifetimes. Everything here is RAII: a
+//! resource holds an `Arc<Context>` and frees itself (and its memory) on drop.
+
+pub mod buffer;
+pub mod commands;
+pub mod context;
+pub mod descriptors;
+pub mod image;
+pub mod pipeline;
+pub mod readback;
+pub mod shaders;
+pub mod upload;
+pub mod validation;
+
+pub use buffer::Buffer;
+pub use context::{Context, ContextOptions};
+pub use image::{Image, ImageDesc, Sampler};
+pub use validation::ValidationCounts;

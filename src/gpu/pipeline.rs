@@ -1,0 +1,163 @@
+//! Graphics pipelines for dynamic rendering. Everything the techniques toggle
+//! between steps (cull mode, front face, depth and stencil state) is dynamic, so
+//! each step's state is recorded visibly in the command buffer.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::descriptors::SetLayout;
+use super::shaders::ShaderModule;
+use super::Context;
+use crate::error::{Result, VkContext};
+
+/// The states every mirage pipeline leaves to the command buffer.
+pub const DYNAMIC_STATES: &[vk::DynamicState] = &[
+    vk::DynamicState::VIEWPORT,
+    vk::DynamicState::SCISSOR,
+    vk::DynamicState::CULL_MODE,
+    vk::DynamicState::FRONT_FACE,
+    vk::DynamicState::DEPTH_TEST_ENABLE,
+    vk::DynamicState::DEPTH_WRITE_ENABLE,
+    vk::DynamicState::DEPTH_COMPARE_OP,
+    vk::DynamicState::STENCIL_TEST_ENABLE,
+    vk::DynamicState::STENCIL_OP,
+    vk::DynamicState::STENCIL_COMPARE_MASK,
+    vk::DynamicState::STENCIL_WRITE_MASK,
+    vk::DynamicState::STENCIL_REFERENCE,
+];
+
+/// A pipeline layout.
+pub struct PipelineLayout {
+    ctx: Arc<Context>,
+    layout: vk::PipelineLayout,
+}
+
+impl PipelineLayout {
+    /// A layout with `sets` and one push-constant range of `push_size` bytes
+    /// visible to vertex and fragment shaders.
+    pub fn new(ctx: &Arc<Context>, sets: &[&SetLayout], push_size: u32) -> Result<PipelineLayout> {
+        let raw: Vec<vk::DescriptorSetLayout> = sets.iter().map(|s| s.handle()).collect();
+        let ranges = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+            offset: 0,
+            size: push_size,
+        }];
+        let info = vk::PipelineLayoutCreateInfo::default().set_layouts(&raw).push_constant_ranges(&ranges);
+        // SAFETY: valid create info.
+        let layout = unsafe { ctx.device().create_pipeline_layout(&info, None) }.ctx("creating a pipeline layout")?;
+        Ok(PipelineLayout { ctx: ctx.clone(), layout })
+    }
+
+    /// The raw handle.
+    pub fn handle(&self) -> vk::PipelineLayout {
+        self.layout
+    }
+}
+
+impl Drop for PipelineLayout {
+    fn drop(&mut self) {
+        // SAFETY: no pending GPU work uses it.
+        unsafe { self.ctx.device().destroy_pipeline_layout(self.layout, None) };
+    }
+}
+
+/// One vertex buffer binding: its stride and `(location, format, offset)` attributes.
+#[derive(Debug, Clone, Copy)]
+pub struct VertexLayout {
+    /// Bytes per vertex.
+    pub stride: u32,
+    /// `(location, format, offset)` per attribute.
+    pub attributes: &'static [(u32, vk::Format, u32)],
+}
+
+/// What a graphics pipeline is, before it exists.
+pub struct GraphicsDesc<'a> {
+    /// Vertex shader SPIR-V.
+    pub vertex: &'a [u8],
+    /// Fragment shader SPIR-V.
+    pub fragment: &'a [u8],
+    /// Vertex input (None: the shader makes its own vertices).
+    pub vertices: Option<VertexLayout>,
+    /// Colour attachment format.
+    pub color_format: vk::Format,
+    /// Depth-stencil attachment format.
+    pub depth_format: vk::Format,
+    /// Whether fragments write colour at all (false for stencil-marking passes).
+    pub color_write: bool,
+}
+
+/// A graphics pipeline.
+pub struct Pipeline {
+    ctx: Arc<Context>,
+    pipeline: vk::Pipeline,
+}
+
+impl Pipeline {
+    /// Creates the pipeline `desc` describes with `layout`.
+    pub fn graphics(ctx: &Arc<Context>, layout: &PipelineLayout, desc: &GraphicsDesc) -> Result<Pipeline> {
+        let vs = ShaderModule::new(ctx, desc.vertex)?;
+        let fs = ShaderModule::new(ctx, desc.fragment)?;
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs.handle()).name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs.handle()).name(c"main"),
+        ];
+        let bindings: Vec<vk::VertexInputBindingDescription> = desc
+            .vertices
+            .iter()
+            .map(|v| vk::VertexInputBindingDescription { binding: 0, stride: v.stride, input_rate: vk::VertexInputRate::VERTEX })
+            .collect();
+        let attributes: Vec<vk::VertexInputAttributeDescription> = desc
+            .vertices
+            .iter()
+            .flat_map(|v| v.attributes.iter())
+            .map(|&(location, format, offset)| vk::VertexInputAttributeDescription { location, binding: 0, format, offset })
+            .collect();
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(&bindings)
+            .vertex_attribute_descriptions(&attributes);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+        let raster = vk::PipelineRasterizationStateCreateInfo::default().polygon_mode(vk::PolygonMode::FILL).line_width(1.0);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let depth = vk::PipelineDepthStencilStateCreateInfo::default();
+        let write_mask = if desc.color_write { vk::ColorComponentFlags::RGBA } else { vk::ColorComponentFlags::empty() };
+        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default().color_write_mask(write_mask)];
+        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(DYNAMIC_STATES);
+        let color_formats = [desc.color_format];
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(&color_formats)
+            .depth_attachment_format(desc.depth_format)
+            .stencil_attachment_format(desc.depth_format);
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .depth_stencil_state(&depth)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(layout.handle())
+            .push_next(&mut rendering);
+        // SAFETY: every pointer in info lives until the call returns.
+        let pipeline = unsafe { ctx.device().create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
+            .map_err(|(_, result)| result)
+            .ctx("creating a graphics pipeline")?[0];
+        Ok(Pipeline { ctx: ctx.clone(), pipeline })
+    }
+
+    /// The raw handle.
+    pub fn handle(&self) -> vk::Pipeline {
+        self.pipeline
+    }
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        // SAFETY: no pending GPU work uses it.
+        unsafe { self.ctx.device().destroy_pipeline(self.pipeline, None) };
+    }
+}

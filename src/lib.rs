@@ -1,0 +1,13 @@
+//! mirage: classic real-time reflection and refraction techniques on raw
+//! Vulkan, measured against a ray-traced ground truth.
+
+pub mod compare;
+pub mod error;
+pub mod gpu;
+pub mod output;
+pub mod render;
+pub mod scene;
+
+pub use error::{Error, Result};
+pub use render::{render_to_image, RenderOptions, Renderer};
+pub use scene::Scene;

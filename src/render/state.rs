@@ -1,0 +1,69 @@
+//! Named presets for the dynamic depth, stencil and raster state, recorded
+//! explicitly where each step of a technique needs them.
+
+use ash::vk;
+
+/// Depth test and write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Depth {
+    /// Test against the depth buffer.
+    pub test: bool,
+    /// Write depth.
+    pub write: bool,
+    /// Comparison when testing.
+    pub compare: vk::CompareOp,
+}
+
+impl Depth {
+    /// Ordinary opaque geometry: nearer fragments win.
+    pub const OPAQUE: Depth = Depth { test: true, write: true, compare: vk::CompareOp::LESS };
+}
+
+/// Stencil test and update, for both faces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Stencil {
+    /// Whether the stencil test runs.
+    pub test: bool,
+    /// Comparison with `reference`.
+    pub compare: vk::CompareOp,
+    /// Value compared and written.
+    pub reference: u32,
+    /// Operation when both tests pass.
+    pub pass: vk::StencilOp,
+}
+
+impl Stencil {
+    /// No stencil test, stencil untouched.
+    pub const OFF: Stencil = Stencil { test: false, compare: vk::CompareOp::ALWAYS, reference: 0, pass: vk::StencilOp::KEEP };
+}
+
+/// Records viewport, scissor, culling, winding, depth and stencil state.
+pub fn record(device: &ash::Device, cmd: vk::CommandBuffer, extent: vk::Extent2D, front: vk::FrontFace, depth: Depth, stencil: Stencil) {
+    // A negative-height viewport puts NDC y = +1 at the top of the image, so
+    // projection matrices and winding keep their right-handed, y-up meaning.
+    let viewport = vk::Viewport {
+        x: 0.0,
+        y: extent.height as f32,
+        width: extent.width as f32,
+        height: -(extent.height as f32),
+        min_depth: 0.0,
+        max_depth: 1.0,
+    };
+    let scissor = vk::Rect2D { offset: vk::Offset2D::default(), extent };
+    let faces = vk::StencilFaceFlags::FRONT_AND_BACK;
+    // SAFETY: cmd is recording and the bound pipeline declares these states dynamic.
+    unsafe {
+        device.cmd_set_viewport(cmd, 0, &[viewport]);
+        device.cmd_set_scissor(cmd, 0, &[scissor]);
+        device.cmd_set_cull_mode(cmd, vk::CullModeFlags::BACK);
+        device.cmd_set_front_face(cmd, front);
+        device.cmd_set_depth_test_enable(cmd, depth.test);
+        device.cmd_set_depth_write_enable(cmd, depth.write);
+        device.cmd_set_depth_compare_op(cmd, depth.compare);
+        device.cmd_set_stencil_test_enable(cmd, stencil.test);
+        device.cmd_set_stencil_op(cmd, faces, vk::StencilOp::KEEP, stencil.pass, vk::StencilOp::KEEP, stencil.compare);
+        device.cmd_set_stencil_compare_mask(cmd, faces, 0xff);
+        device.cmd_set_stencil_write_mask(cmd, faces, 0xff);
+        device.cmd_set_stencil_reference(cmd, faces, stencil.reference);
+    }
+}

@@ -1,0 +1,24 @@
+//! One file per reflection / refraction technique (DESIGN.md). None is
+//! implemented yet: reflectors and refractors render with their local colour,
+//! and the renderer says so once per scene.
+
+use crate::scene::Scene;
+
+/// Logs, once, which objects show only their local colour because their
+/// technique does not exist yet.
+pub fn announce_fallbacks(scene: &Scene) {
+    let pending: Vec<String> = scene
+        .optical_objects()
+        .map(|o| match (&o.reflect, &o.refract) {
+            (Some(r), _) => format!("reflector `{}` ({})", o.name, r.technique),
+            (_, Some(r)) => format!("refractor `{}` ({})", o.name, r.technique),
+            _ => unreachable!("optical_objects yields reflectors and refractors only"),
+        })
+        .collect();
+    if !pending.is_empty() {
+        log::warn!(
+            "{} render with local colour only: reflection and refraction techniques are not implemented yet",
+            pending.join(", ")
+        );
+    }
+}

@@ -1,0 +1,46 @@
+//! The pinhole camera shared by the rasterizer and the reference tracer.
+
+use glam::{Mat4, Vec3};
+
+/// A perspective camera (vertical field of view, aspect = width / height).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Eye position.
+    pub eye: Vec3,
+    /// Point looked at.
+    pub target: Vec3,
+    /// Up hint (not necessarily orthogonal to the view direction).
+    pub up: Vec3,
+    /// Vertical field of view in degrees.
+    pub fov_y: f32,
+    /// Near plane distance.
+    pub near: f32,
+    /// Far plane distance.
+    pub far: f32,
+}
+
+impl Camera {
+    /// World to view (right-handed, looking down -Z).
+    pub fn view(&self) -> Mat4 {
+        Mat4::look_at_rh(self.eye, self.target, self.up)
+    }
+
+    /// View to clip with Vulkan's [0, 1] depth range; y up in NDC, which the
+    /// renderer's negative-height viewport maps to the top of the image.
+    pub fn projection(&self, aspect: f32) -> Mat4 {
+        Mat4::perspective_rh(self.fov_y.to_radians(), aspect, self.near, self.far)
+    }
+
+    /// The world-space direction of the ray through pixel (`x`, `y`) sampled at
+    /// (`px`, `py`) in pixels from the top-left corner, e.g. (x + 0.5, y + 0.5).
+    pub fn ray_direction(&self, px: f32, py: f32, width: u32, height: u32) -> Vec3 {
+        let forward = (self.target - self.eye).normalize();
+        let right = forward.cross(self.up).normalize();
+        let up = right.cross(forward);
+        let tan = (self.fov_y.to_radians() * 0.5).tan();
+        let aspect = width as f32 / height as f32;
+        let sx = (2.0 * px / width as f32 - 1.0) * tan * aspect;
+        let sy = (1.0 - 2.0 * py / height as f32) * tan;
+        (forward + right * sx + up * sy).normalize()
+    }
+}

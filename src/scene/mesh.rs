@@ -1,0 +1,91 @@
+//! Triangle meshes: the one geometry type both renderers consume.
+
+use glam::{Mat3, Mat4, Vec2, Vec3};
+
+/// An indexed triangle mesh. Front faces wind counter-clockwise seen from the
+/// side the normal points to.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Mesh {
+    /// Vertex positions.
+    pub positions: Vec<Vec3>,
+    /// Unit vertex normals, one per position.
+    pub normals: Vec<Vec3>,
+    /// Texture coordinates, one per position.
+    pub uvs: Vec<Vec2>,
+    /// Three indices per triangle.
+    pub indices: Vec<u32>,
+}
+
+impl Mesh {
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// The corner positions of triangle `t`.
+    pub fn triangle(&self, t: usize) -> [Vec3; 3] {
+        let i = &self.indices[3 * t..3 * t + 3];
+        [self.positions[i[0] as usize], self.positions[i[1] as usize], self.positions[i[2] as usize]]
+    }
+
+    /// Applies `model` to positions and its inverse transpose to normals. A
+    /// mirroring transform (negative determinant) would turn front faces into
+    /// back faces, so the winding is reversed to keep them facing their normals.
+    pub fn transformed(&self, model: Mat4) -> Mesh {
+        let normal_matrix = Mat3::from_mat4(model).inverse().transpose();
+        let mut out = Mesh {
+            positions: self.positions.iter().map(|&p| model.transform_point3(p)).collect(),
+            normals: self.normals.iter().map(|&n| (normal_matrix * n).normalize_or_zero()).collect(),
+            uvs: self.uvs.clone(),
+            indices: self.indices.clone(),
+        };
+        if Mat3::from_mat4(model).determinant() < 0.0 {
+            for tri in out.indices.chunks_exact_mut(3) {
+                tri.swap(1, 2);
+            }
+        }
+        out
+    }
+
+    /// Smooth, area-weighted vertex normals from the triangles (for OBJ files
+    /// that have none). Vertices that share a position but not an index are not
+    /// merged: the OBJ's own vertex sharing decides where the surface is smooth.
+    pub fn compute_normals(&mut self) {
+        let mut normals = vec![Vec3::ZERO; self.positions.len()];
+        for t in 0..self.triangle_count() {
+            let [a, b, c] = self.triangle(t);
+            // The cross product's length is twice the area: area weighting for free.
+            let n = (b - a).cross(c - a);
+            for &i in &self.indices[3 * t..3 * t + 3] {
+                normals[i as usize] += n;
+            }
+        }
+        self.normals = normals.into_iter().map(|n| n.normalize_or_zero()).collect();
+    }
+
+    /// Axis-aligned bounds `(min, max)`.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.positions.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), &p| (lo.min(p), hi.max(p)))
+    }
+
+    /// If every vertex lies on one plane (within a tolerance relative to the
+    /// mesh size), that plane as `(point, unit normal)`, the normal agreeing with
+    /// the vertex normals.
+    pub fn plane(&self) -> Option<(Vec3, Vec3)> {
+        let (lo, hi) = self.bounds();
+        let size = (hi - lo).length().max(1e-6);
+        let (t, normal) = (0..self.triangle_count())
+            .map(|t| {
+                let [a, b, c] = self.triangle(t);
+                (t, (b - a).cross(c - a))
+            })
+            .max_by(|x, y| x.1.length_squared().total_cmp(&y.1.length_squared()))?;
+        let normal = normal.normalize_or_zero();
+        if normal == Vec3::ZERO {
+            return None;
+        }
+        let point = self.triangle(t)[0];
+        let flat = self.positions.iter().all(|&p| (p - point).dot(normal).abs() <= 1e-4 * size);
+        flat.then_some((point, normal))
+    }
+}

@@ -1,0 +1,199 @@
+//! Scenes: the TOML format of `docs/scene-format.md` loaded into a validated
+//! [`Scene`] that both the rasterizer and the reference ray tracer read.
+
+pub mod camera;
+pub mod files;
+pub mod mesh;
+pub mod obj;
+pub mod primitives;
+mod schema;
+pub mod technique;
+pub mod texture;
+mod validate;
+
+use std::path::{Path, PathBuf};
+
+use glam::{Vec2, Vec3};
+
+pub use camera::Camera;
+pub use files::Files;
+pub use mesh::Mesh;
+pub use technique::{Reflect, ReflectTechnique, Refract, RefractTechnique};
+pub use texture::Texture;
+
+use crate::error::{Error, Result};
+
+/// Largest image side `[render]` or `--size` may ask for.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
+/// `[render]`: output size and global shading terms.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Linear colour of pixels that see nothing.
+    pub background: Vec3,
+    /// Ambient term, multiplied by each surface's diffuse colour.
+    pub ambient: Vec3,
+    /// Most mirror reflections along one eye path.
+    pub bounces: u32,
+}
+
+/// Where a light is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LightKind {
+    /// A point light at this position.
+    Point(Vec3),
+    /// A directional light travelling along this unit direction.
+    Directional(Vec3),
+}
+
+/// A light: position or direction, and its radiance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Light {
+    /// Point or directional.
+    pub kind: LightKind,
+    /// Linear colour.
+    pub color: Vec3,
+    /// Multiplies `color`.
+    pub intensity: f32,
+}
+
+/// A resolved material.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    /// Name for messages (`red`, or `gem.obj:Gold` for MTL materials).
+    pub name: String,
+    /// Diffuse colour.
+    pub diffuse: Vec3,
+    /// Specular colour.
+    pub specular: Vec3,
+    /// Blinn-Phong exponent.
+    pub shininess: f32,
+    /// Emitted colour.
+    pub emissive: Vec3,
+    /// Index into [`Scene::textures`] that multiplies `diffuse`.
+    pub texture: Option<usize>,
+    /// Mirror strength, used on reflectors.
+    pub reflectance: Vec3,
+    /// Transmission strength, used on refractors.
+    pub transmittance: Vec3,
+    /// Index of refraction, used on refractors.
+    pub ior: f32,
+    /// Weight reflection and transmission by exact dielectric Fresnel.
+    pub fresnel: bool,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            name: "default".into(),
+            diffuse: Vec3::splat(0.8),
+            specular: Vec3::ZERO,
+            shininess: 32.0,
+            emissive: Vec3::ZERO,
+            texture: None,
+            reflectance: Vec3::ZERO,
+            transmittance: Vec3::ZERO,
+            ior: 1.5,
+            fresnel: false,
+        }
+    }
+}
+
+/// One object: world-space geometry and how it is shaded.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Object {
+    /// Name for messages.
+    pub name: String,
+    /// Geometry, already in world space.
+    pub mesh: Mesh,
+    /// Index into [`Scene::materials`].
+    pub material: usize,
+    /// Present: the object is a reflector.
+    pub reflect: Option<Reflect>,
+    /// Present: the object is a refractor.
+    pub refract: Option<Refract>,
+}
+
+/// A validated scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// The file it came from (for messages).
+    pub source: PathBuf,
+    /// `[render]`.
+    pub render: RenderSettings,
+    /// `[camera]`.
+    pub camera: Camera,
+    /// `[[light]]`s.
+    pub lights: Vec<Light>,
+    /// All materials objects use.
+    pub materials: Vec<Material>,
+    /// All textures materials use.
+    pub textures: Vec<Texture>,
+    /// `[[object]]`s (an OBJ with several MTL materials becomes several objects).
+    pub objects: Vec<Object>,
+}
+
+impl Scene {
+    /// Loads a scene file; relative paths inside it are resolved next to it.
+    pub fn load(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::input(path, "file", format!("cannot read the scene: {e}")))?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Scene::from_toml(&text, path, Files::Disk(dir))
+    }
+
+    /// The built-in showcase scene (compiled into the binary).
+    pub fn showcase() -> Result<Scene> {
+        Scene::from_toml(files::SHOWCASE_TOML, Path::new(files::SHOWCASE_NAME), Files::Embedded)
+    }
+
+    /// Parses and validates scene text. `source` names it in messages; `files`
+    /// resolves the meshes and textures it refers to.
+    pub fn from_toml(text: &str, source: &Path, files: Files) -> Result<Scene> {
+        validate::build(text, source, &files)
+    }
+
+    /// Overrides the output size (as `--size WxH` does).
+    pub fn set_size(&mut self, width: u32, height: u32) -> Result<()> {
+        if !(1..=MAX_IMAGE_SIDE).contains(&width) || !(1..=MAX_IMAGE_SIDE).contains(&height) {
+            return Err(Error::Usage(format!(
+                "--size {width}x{height}: width and height must be between 1 and {MAX_IMAGE_SIDE}"
+            )));
+        }
+        self.render.width = width;
+        self.render.height = height;
+        Ok(())
+    }
+
+    /// Objects with a `[reflect]` or `[refract]` section.
+    pub fn optical_objects(&self) -> impl Iterator<Item = &Object> {
+        self.objects.iter().filter(|o| o.reflect.is_some() || o.refract.is_some())
+    }
+}
+
+/// Interleaved vertex as uploaded to the GPU.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vertex {
+    /// World-space position.
+    pub position: [f32; 3],
+    /// World-space unit normal.
+    pub normal: [f32; 3],
+    /// Texture coordinate.
+    pub uv: [f32; 2],
+}
+
+impl Mesh {
+    /// The interleaved vertices of this mesh.
+    pub fn vertices(&self) -> Vec<Vertex> {
+        self.positions
+            .iter()
+            .zip(&self.normals)
+            .zip(&self.uvs)
+            .map(|((p, n), uv): ((&Vec3, &Vec3), &Vec2)| Vertex { position: p.to_array(), normal: n.to_array(), uv: uv.to_array() })
+            .collect()
+    }
+}

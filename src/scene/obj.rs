@@ -1,0 +1,83 @@
+//! OBJ + MTL loading via tobj, with the checks that keep bad files away from the
+//! renderer: empty meshes, mismatched attribute counts, out-of-range indices.
+
+use std::io::{BufReader, Cursor};
+use std::path::Path;
+
+use glam::{Vec2, Vec3};
+
+use super::files::Files;
+use super::mesh::Mesh;
+
+/// One part of an OBJ file: a mesh and the MTL material it asks for.
+pub struct ObjPart {
+    /// The OBJ object/group name.
+    pub name: String,
+    /// Geometry in object space.
+    pub mesh: Mesh,
+    /// Index into [`ObjFile::materials`], if the part uses one.
+    pub material: Option<usize>,
+}
+
+/// A loaded OBJ file.
+pub struct ObjFile {
+    /// Its parts, in file order.
+    pub parts: Vec<ObjPart>,
+    /// Materials from its MTL files (empty when it names none). An MTL that
+    /// cannot be read is an error message here, raised only if it is needed.
+    pub materials: Result<Vec<tobj::Material>, String>,
+}
+
+/// Loads `rel` through `files`. Errors are messages; the caller adds file and key.
+pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
+    let bytes = files.read(rel).map_err(|e| format!("cannot read {}: {e}", files.display(rel).display()))?;
+    let dir = Path::new(rel).parent().map(Path::to_path_buf).unwrap_or_default();
+    let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+    let (models, materials) = tobj::load_obj_buf(&mut BufReader::new(Cursor::new(bytes)), &options, |mtl| {
+        let mtl_rel = dir.join(mtl);
+        let mtl_rel = mtl_rel.to_string_lossy();
+        let data = files.read(&mtl_rel).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+        tobj::load_mtl_buf(&mut BufReader::new(Cursor::new(data)))
+    })
+    .map_err(|e| format!("{}: not a valid OBJ file: {e}", files.display(rel).display()))?;
+    let materials = materials.map_err(|e| format!("its MTL file could not be loaded: {e}"));
+    let mut parts = Vec::new();
+    for model in models {
+        let m = &model.mesh;
+        let name = if model.name.is_empty() { "unnamed".to_string() } else { model.name.clone() };
+        let what = |msg: String| format!("{}: object `{name}`: {msg}", files.display(rel).display());
+        let count = m.positions.len() / 3;
+        if m.positions.len() % 3 != 0 {
+            return Err(what("position data is not a multiple of 3".into()));
+        }
+        if !m.normals.is_empty() && m.normals.len() != m.positions.len() {
+            return Err(what(format!("{} normals for {count} positions", m.normals.len() / 3)));
+        }
+        if !m.texcoords.is_empty() && m.texcoords.len() / 2 != count {
+            return Err(what(format!("{} texture coordinates for {count} positions", m.texcoords.len() / 2)));
+        }
+        if let Some(bad) = m.indices.iter().find(|&&i| i as usize >= count) {
+            return Err(what(format!("face index {bad} is out of range (the mesh has {count} vertices)")));
+        }
+        if m.indices.is_empty() {
+            continue; // points or lines only: nothing to render
+        }
+        let positions: Vec<Vec3> = m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+        let uvs = if m.texcoords.is_empty() {
+            vec![Vec2::ZERO; count]
+        } else {
+            m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], t[1])).collect()
+        };
+        let mut mesh = Mesh { positions, normals: Vec::new(), uvs, indices: m.indices.clone() };
+        if m.normals.is_empty() {
+            mesh.compute_normals();
+        } else {
+            mesh.normals = m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2]).normalize_or_zero()).collect();
+        }
+        parts.push(ObjPart { name, mesh, material: m.material_id });
+    }
+    if parts.is_empty() {
+        return Err(format!("{}: the file has no faces", files.display(rel).display()));
+    }
+    Ok(ObjFile { parts, materials })
+}

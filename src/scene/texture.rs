@@ -1,0 +1,46 @@
+//! Texture decoding with explicit limits, so a hostile or broken file is an
+//! error, not an out-of-memory abort.
+
+use std::io::Cursor;
+use std::path::PathBuf;
+
+use image::{ImageReader, Limits};
+
+/// Largest texture side accepted while decoding (the device limit is checked
+/// again when the renderer is built).
+pub const MAX_TEXTURE_SIDE: u32 = 16384;
+
+/// A decoded texture: 8-bit sRGB RGBA, row 0 at the top of the image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Texture {
+    /// The file it came from (for messages).
+    pub path: PathBuf,
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// `width * height * 4` bytes.
+    pub rgba: Vec<u8>,
+}
+
+/// Decodes PNG or JPEG bytes. The error is a message for the caller to place.
+pub fn decode(path: PathBuf, bytes: &[u8]) -> Result<Texture, String> {
+    let mut limits = Limits::default();
+    limits.max_image_width = Some(MAX_TEXTURE_SIDE);
+    limits.max_image_height = Some(MAX_TEXTURE_SIDE);
+    limits.max_alloc = Some(1 << 30);
+    let mut reader = ImageReader::new(Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| format!("cannot read: {e}"))?;
+    reader.limits(limits);
+    if reader.format().is_none() {
+        return Err("not a PNG or JPEG image".into());
+    }
+    let image = reader.decode().map_err(|e| format!("cannot decode: {e}"))?;
+    let rgba = image.to_rgba8();
+    let (width, height) = rgba.dimensions();
+    if width == 0 || height == 0 {
+        return Err("the image is empty".into());
+    }
+    Ok(Texture { path, width, height, rgba: rgba.into_raw() })
+}
