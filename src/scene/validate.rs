@@ -48,6 +48,10 @@ fn parse(text: &str, source: &Path) -> Result<SceneFile> {
         if message.contains("untagged enum Scale") {
             message = "expected a number or an array of 3 numbers".into();
         }
+        // serde names the Rust type it wanted; the user wrote TOML.
+        if let Some(at) = message.find("expected struct ") {
+            message = format!("{}expected a table", &message[..at]);
+        }
         let key = if path == "." || path.is_empty() { "scene".to_string() } else { path };
         let message = match line {
             Some(line) => format!("{message} (line {line})"),
