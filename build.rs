@@ -20,7 +20,8 @@ const STAGES: &[(&str, ShaderStage)] = &[
 ];
 
 fn main() {
-    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let root =
+        PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let shader_dir = root.join("shaders");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     println!("cargo:rerun-if-changed=shaders");
@@ -34,7 +35,9 @@ fn main() {
     let mut errors = Vec::new();
     for file in &files {
         println!("cargo:rerun-if-changed={}", file.display());
-        let Some(stage) = stage_of(file) else { continue };
+        let Some(stage) = stage_of(file) else {
+            continue;
+        };
         let rel = file.strip_prefix(&root).unwrap_or(file);
         match compile(compiler, file, rel, stage, &shader_dir) {
             Ok(words) => {
@@ -64,7 +67,9 @@ fn main() {
 }
 
 fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
     for entry in entries.flatten() {
         let path = entry.path();
         if path.is_dir() {
@@ -84,7 +89,13 @@ fn stage_of(path: &Path) -> Option<ShaderStage> {
 fn const_name(rel: &Path) -> String {
     rel.to_string_lossy()
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_uppercase() } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_uppercase()
+            } else {
+                '_'
+            }
+        })
         .collect()
 }
 
@@ -95,29 +106,57 @@ struct Includes {
 }
 
 impl IncludeHandler for Includes {
-    fn include(&mut self, _ty: IncludeType, header: &str, _includer: &str, _depth: usize) -> Option<IncludeResult> {
+    fn include(
+        &mut self,
+        _ty: IncludeType,
+        header: &str,
+        _includer: &str,
+        _depth: usize,
+    ) -> Option<IncludeResult> {
         let path = self.include_dir.join(header);
         println!("cargo:rerun-if-changed={}", path.display());
         let data = std::fs::read_to_string(&path).ok()?;
-        Some(IncludeResult { name: header.to_string(), data })
+        Some(IncludeResult {
+            name: header.to_string(),
+            data,
+        })
     }
 }
 
-fn compile(compiler: &Compiler, file: &Path, rel: &Path, stage: ShaderStage, shader_dir: &Path) -> Result<Vec<u32>, String> {
-    let text = std::fs::read_to_string(file).map_err(|e| format!("{}: cannot read: {e}", rel.display()))?;
+fn compile(
+    compiler: &Compiler,
+    file: &Path,
+    rel: &Path,
+    stage: ShaderStage,
+    shader_dir: &Path,
+) -> Result<Vec<u32>, String> {
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| format!("{}: cannot read: {e}", rel.display()))?;
     let source = ShaderSource::from(text);
     let options = CompilerOptions {
         source_language: SourceLanguage::GLSL,
-        target: Target::Vulkan { version: VulkanVersion::Vulkan1_3, spirv_version: SpirvVersion::SPIRV1_6 },
+        target: Target::Vulkan {
+            version: VulkanVersion::Vulkan1_3,
+            spirv_version: SpirvVersion::SPIRV1_6,
+        },
         version_profile: None,
         messages: ShaderMessage::DEFAULT,
     };
-    let mut includes = Includes { include_dir: shader_dir.join("include") };
+    let mut includes = Includes {
+        include_dir: shader_dir.join("include"),
+    };
     let located = |log: &str| locate_errors(log, rel, Path::new("shaders/include"));
-    let input = ShaderInput::new(&source, stage, &options, None::<&[(&str, Option<&str>)]>, Some(&mut includes))
-        .map_err(|e| format!("{}: {e}", rel.display()))?;
+    let input = ShaderInput::new(
+        &source,
+        stage,
+        &options,
+        None::<&[(&str, Option<&str>)]>,
+        Some(&mut includes),
+    )
+    .map_err(|e| format!("{}: {e}", rel.display()))?;
     let shader = compiler.create_shader(input).map_err(|e| match e {
-        glslang::error::GlslangError::ParseError(log) | glslang::error::GlslangError::PreprocessError(log) => located(&log.log),
+        glslang::error::GlslangError::ParseError(log)
+        | glslang::error::GlslangError::PreprocessError(log) => located(&log.log),
         other => format!("{}: {other}", rel.display()),
     })?;
     shader.compile().map_err(|e| match e {
@@ -131,7 +170,9 @@ fn compile(compiler: &Compiler, file: &Path, rel: &Path, stage: ShaderStage, sha
 fn locate_errors(log: &str, rel: &Path, include_rel: &Path) -> String {
     let mut out = Vec::new();
     for line in log.lines() {
-        let Some(rest) = line.strip_prefix("ERROR: ") else { continue };
+        let Some(rest) = line.strip_prefix("ERROR: ") else {
+            continue;
+        };
         let mut parts = rest.splitn(3, ':');
         let (Some(name), Some(num), Some(msg)) = (parts.next(), parts.next(), parts.next()) else {
             out.push(format!("{}: {}", rel.display(), rest.trim()));
@@ -141,7 +182,11 @@ fn locate_errors(log: &str, rel: &Path, include_rel: &Path) -> String {
             out.push(format!("{}: {}", rel.display(), rest.trim()));
             continue;
         }
-        let file = if name.trim() == "0" { rel.to_path_buf() } else { include_rel.join(name.trim()) };
+        let file = if name.trim() == "0" {
+            rel.to_path_buf()
+        } else {
+            include_rel.join(name.trim())
+        };
         out.push(format!("{}:{}: {}", file.display(), num.trim(), msg.trim()));
     }
     if out.is_empty() {

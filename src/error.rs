@@ -64,14 +64,25 @@ pub enum Error {
 
 impl From<vk::Result> for Error {
     fn from(result: vk::Result) -> Self {
-        Error::Vulkan { context: "a Vulkan call", result }
+        Error::Vulkan {
+            context: "a Vulkan call",
+            result,
+        }
     }
 }
 
 impl Error {
     /// A bad-input error naming the file and key.
-    pub fn input(file: impl Into<PathBuf>, key: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Input { file: file.into(), key: key.into(), message: message.into() }
+    pub fn input(
+        file: impl Into<PathBuf>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        Error::Input {
+            file: file.into(),
+            key: key.into(),
+            message: message.into(),
+        }
     }
 
     /// Process exit status: 2 for bad input or usage, 1 for runtime failures.

@@ -41,8 +41,14 @@ enum Command {
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("`{s}` is not WxH, e.g. 320x180"))?;
-    let parse = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("`{s}` is not WxH, e.g. 320x180"));
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{s}` is not WxH, e.g. 320x180"))?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("`{s}` is not WxH, e.g. 320x180"))
+    };
     Ok((parse(w)?, parse(h)?))
 }
 
@@ -53,10 +59,17 @@ fn main() -> ExitCode {
         1 => "info",
         _ => "debug",
     };
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level)).format_timestamp(None).init();
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level))
+        .format_timestamp(None)
+        .init();
     let result = match cli.command {
         None => render(None, Some(PathBuf::from("showcase.png")), None, false),
-        Some(Command::Render { scene, output, size, validate }) => render(Some(&scene), output, size, validate),
+        Some(Command::Render {
+            scene,
+            output,
+            size,
+            validate,
+        }) => render(Some(&scene), output, size, validate),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -67,7 +80,12 @@ fn main() -> ExitCode {
     }
 }
 
-fn render(scene_path: Option<&Path>, output: Option<PathBuf>, size: Option<(u32, u32)>, validate: bool) -> Result<(), Error> {
+fn render(
+    scene_path: Option<&Path>,
+    output: Option<PathBuf>,
+    size: Option<(u32, u32)>,
+    validate: bool,
+) -> Result<(), Error> {
     let start = Instant::now();
     let mut scene = match scene_path {
         Some(path) => Scene::load(path)?,
@@ -77,11 +95,20 @@ fn render(scene_path: Option<&Path>, output: Option<PathBuf>, size: Option<(u32,
         scene.set_size(w, h)?;
     }
     let output = output.unwrap_or_else(|| {
-        let stem = scene_path.and_then(Path::file_stem).map(|s| s.to_os_string()).unwrap_or_else(|| "showcase".into());
+        let stem = scene_path
+            .and_then(Path::file_stem)
+            .map(|s| s.to_os_string())
+            .unwrap_or_else(|| "showcase".into());
         PathBuf::from(stem).with_extension("png")
     });
     check_png_path(&output)?;
-    let mut renderer = Renderer::new(&scene, &RenderOptions { validation: validate, device: None })?;
+    let mut renderer = Renderer::new(
+        &scene,
+        &RenderOptions {
+            validation: validate,
+            device: None,
+        },
+    )?;
     let image = renderer.render()?;
     let counts = renderer.validation();
     drop(renderer);
@@ -95,8 +122,14 @@ fn render(scene_path: Option<&Path>, output: Option<PathBuf>, size: Option<(u32,
         start.elapsed().as_secs_f64()
     );
     if counts.total() > 0 {
-        eprintln!("validation: {} error(s), {} warning(s)", counts.errors(), counts.warnings());
-        return Err(Error::NoVulkan("the Vulkan validation layer reported problems (see above)".into()));
+        eprintln!(
+            "validation: {} error(s), {} warning(s)",
+            counts.errors(),
+            counts.warnings()
+        );
+        return Err(Error::NoVulkan(
+            "the Vulkan validation layer reported problems (see above)".into(),
+        ));
     }
     Ok(())
 }

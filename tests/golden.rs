@@ -78,12 +78,24 @@ fn showcase() {
 fn a_one_object_change_is_caught() {
     let scene = test_scene("light_point");
     let mut moved = scene.clone();
-    let sphere = moved.objects.iter_mut().find(|o| o.mesh.positions.len() > 100).expect("the scene has a sphere");
+    let sphere = moved
+        .objects
+        .iter_mut()
+        .find(|o| o.mesh.positions.len() > 100)
+        .expect("the scene has a sphere");
     for p in &mut sphere.mesh.positions {
         p.x += 0.05;
     }
-    let (Some(before), Some(after)) = (render_validated(&scene), render_validated(&moved)) else { return };
-    assert!(judge(&before, &before, GOLDEN).is_ok(), "an image must match itself");
+    let (Some(before), Some(after)) = (render_validated(&scene), render_validated(&moved)) else {
+        return;
+    };
+    assert!(
+        judge(&before, &before, GOLDEN).is_ok(),
+        "an image must match itself"
+    );
     let verdict = judge(&before, &after, GOLDEN);
-    assert!(verdict.is_err(), "moving one object by 5 cm went unnoticed: {verdict:?}");
+    assert!(
+        verdict.is_err(),
+        "moving one object by 5 cm went unnoticed: {verdict:?}"
+    );
 }

@@ -16,10 +16,16 @@ fn rendering_twice_gives_identical_bytes() {
     let first = renderer.render().unwrap();
     let second = renderer.render().unwrap();
     drop(renderer);
-    assert!(first.as_raw() == second.as_raw(), "two renders of one renderer differ");
+    assert!(
+        first.as_raw() == second.as_raw(),
+        "two renders of one renderer differ"
+    );
     // A second renderer (new device, new uploads) must agree too.
     let third = render_validated(&scene).unwrap();
-    assert!(first.as_raw() == third.as_raw(), "renders from two renderers differ");
+    assert!(
+        first.as_raw() == third.as_raw(),
+        "renders from two renderers differ"
+    );
     assert_eq!(counts.total(), 0);
 }
 
@@ -35,7 +41,11 @@ fn resizing_between_frames_reallocates_cleanly() {
     assert_eq!(small.dimensions(), (320, 180));
     assert_eq!(other.dimensions(), (200, 100));
     drop(renderer);
-    assert_eq!(counts.total(), 0, "validation messages (leaks are reported at device destruction)");
+    assert_eq!(
+        counts.total(),
+        0,
+        "validation messages (leaks are reported at device destruction)"
+    );
 }
 
 /// The leak check itself must work: a sampler deliberately not destroyed has to
@@ -49,5 +59,8 @@ fn a_leaked_vulkan_object_is_reported_at_shutdown() {
     let _leaked = unsafe { ctx.device().create_sampler(&info, None) }.unwrap();
     assert_eq!(counts.total(), 0);
     drop(ctx);
-    assert!(counts.errors() > 0, "the validation layer did not report the leaked sampler");
+    assert!(
+        counts.errors() > 0,
+        "the validation layer did not report the leaked sampler"
+    );
 }

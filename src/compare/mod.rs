@@ -25,7 +25,11 @@ pub struct Metrics {
 impl Metrics {
     /// Fraction of pixels whose largest channel difference exceeds `threshold`.
     pub fn fraction_over(a: &RgbImage, b: &RgbImage, threshold: u8) -> f64 {
-        let over = a.pixels().zip(b.pixels()).filter(|(p, q)| channel_delta(p.0, q.0) > threshold).count();
+        let over = a
+            .pixels()
+            .zip(b.pixels())
+            .filter(|(p, q)| channel_delta(p.0, q.0) > threshold)
+            .count();
         over as f64 / (a.width() as f64 * a.height() as f64).max(1.0)
     }
 }
@@ -50,10 +54,20 @@ fn same_size(reference: &RgbImage, test: &RgbImage) -> Result<()> {
 /// Compares `test` against `reference` (same size required).
 pub fn compare(reference: &RgbImage, test: &RgbImage) -> Result<Metrics> {
     same_size(reference, test)?;
-    let max_delta = reference.pixels().zip(test.pixels()).map(|(p, q)| channel_delta(p.0, q.0)).max().unwrap_or(0);
+    let max_delta = reference
+        .pixels()
+        .zip(test.pixels())
+        .map(|(p, q)| channel_delta(p.0, q.0))
+        .max()
+        .unwrap_or(0);
     let over = THRESHOLDS.map(|t| Metrics::fraction_over(reference, test, t));
     let flip_mean = nv_flip::FlipPool::from_image(&flip_map(reference, test)).mean();
-    Ok(Metrics { flip_mean, max_delta, over, pixels: u64::from(reference.width()) * u64::from(reference.height()) })
+    Ok(Metrics {
+        flip_mean,
+        max_delta,
+        over,
+        pixels: u64::from(reference.width()) * u64::from(reference.height()),
+    })
 }
 
 fn flip_map(reference: &RgbImage, test: &RgbImage) -> nv_flip::FlipImageFloat {

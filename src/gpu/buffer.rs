@@ -27,11 +27,19 @@ impl Buffer {
         location: MemoryLocation,
     ) -> Result<Buffer> {
         let size = size.max(4);
-        let info = vk::BufferCreateInfo::default().size(size).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid create info; the handle is owned by the returned Buffer.
         let buffer = unsafe { ctx.device().create_buffer(&info, None) }.ctx("creating a buffer")?;
         // From here on `this` owns the handle, so an error below frees it.
-        let mut this = Buffer { ctx: ctx.clone(), buffer, allocation: None, size };
+        let mut this = Buffer {
+            ctx: ctx.clone(),
+            buffer,
+            allocation: None,
+            size,
+        };
         // SAFETY: buffer is a valid handle.
         let requirements = unsafe { ctx.device().get_buffer_memory_requirements(buffer) };
         let allocation = ctx.allocator().allocate(&AllocationCreateDesc {
@@ -42,15 +50,29 @@ impl Buffer {
             allocation_scheme: AllocationScheme::GpuAllocatorManaged,
         })?;
         // SAFETY: the allocation satisfies the buffer's requirements and is bound once.
-        unsafe { ctx.device().bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) }
-            .ctx("binding buffer memory")?;
+        unsafe {
+            ctx.device()
+                .bind_buffer_memory(buffer, allocation.memory(), allocation.offset())
+        }
+        .ctx("binding buffer memory")?;
         this.allocation = Some(allocation);
         Ok(this)
     }
 
     /// A host-visible buffer holding `data`.
-    pub fn with_data(ctx: &Arc<Context>, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Buffer> {
-        let mut buffer = Buffer::new(ctx, name, data.len() as u64, usage, MemoryLocation::CpuToGpu)?;
+    pub fn with_data(
+        ctx: &Arc<Context>,
+        name: &str,
+        data: &[u8],
+        usage: vk::BufferUsageFlags,
+    ) -> Result<Buffer> {
+        let mut buffer = Buffer::new(
+            ctx,
+            name,
+            data.len() as u64,
+            usage,
+            MemoryLocation::CpuToGpu,
+        )?;
         buffer.write(data)?;
         Ok(buffer)
     }
@@ -61,7 +83,10 @@ impl Buffer {
             .allocation
             .as_mut()
             .and_then(|a| a.mapped_slice_mut())
-            .ok_or(Error::Vulkan { context: "writing a buffer that is not host-visible", result: vk::Result::ERROR_MEMORY_MAP_FAILED })?;
+            .ok_or(Error::Vulkan {
+                context: "writing a buffer that is not host-visible",
+                result: vk::Result::ERROR_MEMORY_MAP_FAILED,
+            })?;
         slice[..data.len()].copy_from_slice(data);
         Ok(())
     }
@@ -72,7 +97,10 @@ impl Buffer {
             .as_ref()
             .and_then(|a| a.mapped_slice())
             .map(|s| &s[..self.size as usize])
-            .ok_or(Error::Vulkan { context: "reading a buffer that is not host-visible", result: vk::Result::ERROR_MEMORY_MAP_FAILED })
+            .ok_or(Error::Vulkan {
+                context: "reading a buffer that is not host-visible",
+                result: vk::Result::ERROR_MEMORY_MAP_FAILED,
+            })
     }
 
     /// The raw handle, valid while `self` lives.

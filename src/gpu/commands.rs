@@ -13,23 +13,36 @@ use crate::error::{Error, Result, VkContext};
 pub const SUBMIT_TIMEOUT: Duration = Duration::from_secs(120);
 
 /// Records commands with `record`, submits them and waits for completion.
-pub fn submit_once<T>(ctx: &Arc<Context>, what: &'static str, record: impl FnOnce(vk::CommandBuffer) -> Result<T>) -> Result<T> {
+pub fn submit_once<T>(
+    ctx: &Arc<Context>,
+    what: &'static str,
+    record: impl FnOnce(vk::CommandBuffer) -> Result<T>,
+) -> Result<T> {
     let device = ctx.device();
     let pool_info = vk::CommandPoolCreateInfo::default()
         .queue_family_index(ctx.queue_family())
         .flags(vk::CommandPoolCreateFlags::TRANSIENT);
     // SAFETY: valid create info; the pool is owned by the guard below.
-    let pool = unsafe { device.create_command_pool(&pool_info, None) }.ctx("creating a command pool")?;
-    let mut guard = Submission { ctx, pool, fence: vk::Fence::null(), in_flight: false };
+    let pool =
+        unsafe { device.create_command_pool(&pool_info, None) }.ctx("creating a command pool")?;
+    let mut guard = Submission {
+        ctx,
+        pool,
+        fence: vk::Fence::null(),
+        in_flight: false,
+    };
     let alloc = vk::CommandBufferAllocateInfo::default()
         .command_pool(pool)
         .level(vk::CommandBufferLevel::PRIMARY)
         .command_buffer_count(1);
     // SAFETY: the pool is valid; buffers are freed with the pool.
-    let cmd = unsafe { device.allocate_command_buffers(&alloc) }.ctx("allocating a command buffer")?[0];
+    let cmd =
+        unsafe { device.allocate_command_buffers(&alloc) }.ctx("allocating a command buffer")?[0];
     // SAFETY: valid create info; owned by the guard.
-    guard.fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }.ctx("creating a fence")?;
-    let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+    guard.fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }
+        .ctx("creating a fence")?;
+    let begin =
+        vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
     // SAFETY: cmd is a fresh primary command buffer.
     unsafe { device.begin_command_buffer(cmd, &begin) }.ctx("beginning a command buffer")?;
     let value = record(cmd)?;
@@ -50,8 +63,14 @@ pub fn submit_once<T>(ctx: &Arc<Context>, what: &'static str, record: impl FnOnc
             guard.in_flight = false;
             Ok(value)
         }
-        Err(vk::Result::TIMEOUT) => Err(Error::Timeout { what, seconds: SUBMIT_TIMEOUT.as_secs() }),
-        Err(result) => Err(Error::Vulkan { context: "waiting for the GPU", result }),
+        Err(vk::Result::TIMEOUT) => Err(Error::Timeout {
+            what,
+            seconds: SUBMIT_TIMEOUT.as_secs(),
+        }),
+        Err(result) => Err(Error::Vulkan {
+            context: "waiting for the GPU",
+            result,
+        }),
     }
 }
 
@@ -99,7 +118,13 @@ pub struct Transition {
 }
 
 /// Records `transition` for `range` of `image`.
-pub fn transition(device: &ash::Device, cmd: vk::CommandBuffer, image: vk::Image, range: vk::ImageSubresourceRange, t: Transition) {
+pub fn transition(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    range: vk::ImageSubresourceRange,
+    t: Transition,
+) {
     let barrier = [vk::ImageMemoryBarrier2::default()
         .image(image)
         .subresource_range(range)

@@ -50,19 +50,29 @@ impl Context {
     pub fn new(options: &ContextOptions) -> Result<Arc<Context>> {
         // SAFETY: loading the system Vulkan loader; its symbols are used through ash.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| {
-            Error::NoVulkan(format!("cannot load the Vulkan loader ({e}); {DRIVER_HINT}"))
+            Error::NoVulkan(format!(
+                "cannot load the Vulkan loader ({e}); {DRIVER_HINT}"
+            ))
         })?;
         let validation = Arc::new(ValidationCounts::default());
         let instance = create_instance(&entry, options.validation, &validation)?;
-        let mut partial = Partial { instance: Some(instance.clone()), debug: None };
+        let mut partial = Partial {
+            instance: instance.clone(),
+            debug: None,
+            armed: true,
+        };
         if options.validation {
             let loader = ext::debug_utils::Instance::new(&entry, &instance);
             // SAFETY: the counts Arc outlives the messenger (destroyed in Drop before it).
-            let messenger = unsafe { loader.create_debug_utils_messenger(&messenger_info(&validation), None) }
-                .ctx("creating the debug messenger")?;
+            let messenger =
+                unsafe { loader.create_debug_utils_messenger(&messenger_info(&validation), None) }
+                    .ctx("creating the debug messenger")?;
             partial.debug = Some((loader, messenger));
         }
-        let selector = options.device.clone().or_else(|| std::env::var("MIRAGE_DEVICE").ok());
+        let selector = options
+            .device
+            .clone()
+            .or_else(|| std::env::var("MIRAGE_DEVICE").ok());
         let (physical, queue_family) = pick_device(&instance, selector.as_deref())?;
         let device = create_device(&instance, physical, queue_family)?;
         // SAFETY: the family was checked to exist; queue 0 was requested.
@@ -184,7 +194,11 @@ impl Drop for Context {
         }
         let leaks = self.allocator().generate_report().allocations;
         for leak in &leaks {
-            log::error!("GPU allocation leaked at shutdown: {} ({} bytes)", leak.name, leak.size);
+            log::error!(
+                "GPU allocation leaked at shutdown: {} ({} bytes)",
+                leak.name,
+                leak.size
+            );
             self.validation.record_error();
         }
         // SAFETY: dropped exactly once, here, before the device it allocates from.
@@ -200,22 +214,29 @@ impl Drop for Context {
 /// Instance plus messenger created so far, destroyed if `Context::new` fails
 /// before the `Context` exists to own them.
 struct Partial {
-    instance: Option<ash::Instance>,
+    instance: ash::Instance,
     debug: Option<(ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    armed: bool,
 }
 
 impl Partial {
-    fn take(&mut self) -> (ash::Instance, Option<(ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>) {
-        let instance = self.instance.take().expect("Partial::take is called once");
-        (instance, self.debug.take())
+    /// Hands the handles over to the caller, who destroys them from now on.
+    fn take(
+        &mut self,
+    ) -> (
+        ash::Instance,
+        Option<(ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    ) {
+        self.armed = false;
+        (self.instance.clone(), self.debug.take())
     }
 }
 
 impl Drop for Partial {
     fn drop(&mut self) {
-        if let Some(instance) = self.instance.take() {
-            // SAFETY: nothing else owns these handles while Partial holds them.
-            unsafe { destroy_instance(&instance, self.debug.take()) };
+        if self.armed {
+            // SAFETY: nothing else owns these handles while Partial is armed.
+            unsafe { destroy_instance(&self.instance, self.debug.take()) };
         }
     }
 }
@@ -232,9 +253,14 @@ unsafe fn destroy_instance(
     unsafe { instance.destroy_instance(None) };
 }
 
-fn create_instance(entry: &ash::Entry, validation: bool, counts: &Arc<ValidationCounts>) -> Result<ash::Instance> {
+fn create_instance(
+    entry: &ash::Entry,
+    validation: bool,
+    counts: &Arc<ValidationCounts>,
+) -> Result<ash::Instance> {
     // SAFETY: plain query.
-    let version = unsafe { entry.try_enumerate_instance_version() }.ctx("querying the Vulkan version")?;
+    let version =
+        unsafe { entry.try_enumerate_instance_version() }.ctx("querying the Vulkan version")?;
     let version = version.unwrap_or(vk::API_VERSION_1_0);
     if version < vk::API_VERSION_1_3 {
         return Err(Error::NoVulkan(format!(
@@ -251,10 +277,13 @@ fn create_instance(entry: &ash::Entry, validation: bool, counts: &Arc<Validation
     let mut extensions: Vec<*const c_char> = Vec::new();
     if validation {
         // SAFETY: plain query.
-        let available = unsafe { entry.enumerate_instance_layer_properties() }.ctx("listing instance layers")?;
-        let present = available
-            .iter()
-            .any(|l| l.layer_name_as_c_str().map(|n| n == VALIDATION_LAYER).unwrap_or(false));
+        let available = unsafe { entry.enumerate_instance_layer_properties() }
+            .ctx("listing instance layers")?;
+        let present = available.iter().any(|l| {
+            l.layer_name_as_c_str()
+                .map(|n| n == VALIDATION_LAYER)
+                .unwrap_or(false)
+        });
         if !present {
             return Err(Error::NoVulkan(
                 "validation was requested but VK_LAYER_KHRONOS_validation is not installed; \
@@ -282,19 +311,28 @@ fn create_instance(entry: &ash::Entry, validation: bool, counts: &Arc<Validation
         vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
             Error::NoVulkan(format!("no Vulkan 1.3 driver is installed; {DRIVER_HINT}"))
         }
-        result => Error::Vulkan { context: "creating the Vulkan instance", result },
+        result => Error::Vulkan {
+            context: "creating the Vulkan instance",
+            result,
+        },
     })
 }
 
 fn device_name(instance: &ash::Instance, physical: vk::PhysicalDevice) -> String {
     // SAFETY: plain query on a valid handle.
     let props = unsafe { instance.get_physical_device_properties(physical) };
-    props.device_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+    props
+        .device_name_as_c_str()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// Picks a device: the `selector` (index or name substring) when given, else a
 /// discrete GPU, else the first Vulkan 1.3 device with a graphics queue.
-fn pick_device(instance: &ash::Instance, selector: Option<&str>) -> Result<(vk::PhysicalDevice, u32)> {
+fn pick_device(
+    instance: &ash::Instance,
+    selector: Option<&str>,
+) -> Result<(vk::PhysicalDevice, u32)> {
     // SAFETY: plain query.
     let devices = unsafe { instance.enumerate_physical_devices() }.ctx("listing Vulkan devices")?;
     let usable: Vec<(vk::PhysicalDevice, u32)> = devices
@@ -306,7 +344,9 @@ fn pick_device(instance: &ash::Instance, selector: Option<&str>) -> Result<(vk::
                 return None;
             }
             let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
-            let family = families.iter().position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))?;
+            let family = families
+                .iter()
+                .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))?;
             Some((pd, family as u32))
         })
         .collect();
@@ -316,18 +356,31 @@ fn pick_device(instance: &ash::Instance, selector: Option<&str>) -> Result<(vk::
             devices.len()
         )));
     }
-    let names: Vec<String> = usable.iter().map(|(pd, _)| device_name(instance, *pd)).collect();
+    let names: Vec<String> = usable
+        .iter()
+        .map(|(pd, _)| device_name(instance, *pd))
+        .collect();
     if let Some(sel) = selector.filter(|s| !s.is_empty()) {
         let found = match sel.parse::<usize>() {
             Ok(i) => usable.get(i).copied(),
             Err(_) => {
                 let lower = sel.to_lowercase();
-                names.iter().position(|n| n.to_lowercase().contains(&lower)).map(|i| usable[i])
+                names
+                    .iter()
+                    .position(|n| n.to_lowercase().contains(&lower))
+                    .map(|i| usable[i])
             }
         };
         return found.ok_or_else(|| {
-            let list: Vec<String> = names.iter().enumerate().map(|(i, n)| format!("{i}: {n}")).collect();
-            Error::Usage(format!("MIRAGE_DEVICE={sel} matches no device; available: {}", list.join(", ")))
+            let list: Vec<String> = names
+                .iter()
+                .enumerate()
+                .map(|(i, n)| format!("{i}: {n}"))
+                .collect();
+            Error::Usage(format!(
+                "MIRAGE_DEVICE={sel} matches no device; available: {}",
+                list.join(", ")
+            ))
         });
     }
     let discrete = usable.iter().position(|(pd, _)| {
@@ -338,7 +391,11 @@ fn pick_device(instance: &ash::Instance, selector: Option<&str>) -> Result<(vk::
     Ok(usable[discrete.unwrap_or(0)])
 }
 
-fn create_device(instance: &ash::Instance, physical: vk::PhysicalDevice, family: u32) -> Result<ash::Device> {
+fn create_device(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+    family: u32,
+) -> Result<ash::Device> {
     // SAFETY: plain query.
     let supported = unsafe { instance.get_physical_device_features(physical) };
     if supported.shader_clip_distance == vk::FALSE {
@@ -348,11 +405,17 @@ fn create_device(instance: &ash::Instance, physical: vk::PhysicalDevice, family:
         )));
     }
     let priorities = [1.0f32];
-    let queues = [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
+    let queues = [vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(family)
+        .queue_priorities(&priorities)];
     let features = vk::PhysicalDeviceFeatures::default()
         .shader_clip_distance(true)
-        .shader_sampled_image_array_dynamic_indexing(supported.shader_sampled_image_array_dynamic_indexing == vk::TRUE);
-    let mut features13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
+        .shader_sampled_image_array_dynamic_indexing(
+            supported.shader_sampled_image_array_dynamic_indexing == vk::TRUE,
+        );
+    let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
+        .dynamic_rendering(true)
+        .synchronization2(true);
     let info = vk::DeviceCreateInfo::default()
         .queue_create_infos(&queues)
         .enabled_features(&features)
@@ -362,9 +425,16 @@ fn create_device(instance: &ash::Instance, physical: vk::PhysicalDevice, family:
 }
 
 fn pick_depth_format(instance: &ash::Instance, physical: vk::PhysicalDevice) -> Option<vk::Format> {
-    [vk::Format::D32_SFLOAT_S8_UINT, vk::Format::D24_UNORM_S8_UINT].into_iter().find(|&f| {
+    [
+        vk::Format::D32_SFLOAT_S8_UINT,
+        vk::Format::D24_UNORM_S8_UINT,
+    ]
+    .into_iter()
+    .find(|&f| {
         // SAFETY: plain query.
         let props = unsafe { instance.get_physical_device_format_properties(physical, f) };
-        props.optimal_tiling_features.contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
+        props
+            .optimal_tiling_features
+            .contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
     })
 }

@@ -33,7 +33,11 @@ impl SetLayout {
         // SAFETY: valid create info.
         let layout = unsafe { ctx.device().create_descriptor_set_layout(&info, None) }
             .ctx("creating a descriptor set layout")?;
-        Ok(SetLayout { ctx: ctx.clone(), layout, bindings: bindings.to_vec() })
+        Ok(SetLayout {
+            ctx: ctx.clone(),
+            layout,
+            bindings: bindings.to_vec(),
+        })
     }
 
     /// The raw handle.
@@ -45,7 +49,11 @@ impl SetLayout {
 impl Drop for SetLayout {
     fn drop(&mut self) {
         // SAFETY: pipelines made with it are already destroyed or keep no reference.
-        unsafe { self.ctx.device().destroy_descriptor_set_layout(self.layout, None) };
+        unsafe {
+            self.ctx
+                .device()
+                .destroy_descriptor_set_layout(self.layout, None)
+        };
     }
 }
 
@@ -62,22 +70,39 @@ impl DescriptorSet {
         let sizes: Vec<vk::DescriptorPoolSize> = layout
             .bindings
             .iter()
-            .map(|&(ty, count)| vk::DescriptorPoolSize { ty, descriptor_count: count })
+            .map(|&(ty, count)| vk::DescriptorPoolSize {
+                ty,
+                descriptor_count: count,
+            })
             .collect();
-        let info = vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes);
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(1)
+            .pool_sizes(&sizes);
         // SAFETY: valid create info.
-        let pool = unsafe { ctx.device().create_descriptor_pool(&info, None) }.ctx("creating a descriptor pool")?;
-        let mut this = DescriptorSet { ctx: ctx.clone(), pool, set: vk::DescriptorSet::null() };
+        let pool = unsafe { ctx.device().create_descriptor_pool(&info, None) }
+            .ctx("creating a descriptor pool")?;
+        let mut this = DescriptorSet {
+            ctx: ctx.clone(),
+            pool,
+            set: vk::DescriptorSet::null(),
+        };
         let layouts = [layout.handle()];
-        let alloc = vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&layouts);
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(pool)
+            .set_layouts(&layouts);
         // SAFETY: the pool was sized for exactly this layout.
-        this.set = unsafe { ctx.device().allocate_descriptor_sets(&alloc) }.ctx("allocating a descriptor set")?[0];
+        this.set = unsafe { ctx.device().allocate_descriptor_sets(&alloc) }
+            .ctx("allocating a descriptor set")?[0];
         Ok(this)
     }
 
     /// Points storage-buffer `binding` at all of `buffer`.
     pub fn write_storage_buffer(&self, binding: u32, buffer: vk::Buffer) {
-        let info = [vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }];
+        let info = [vk::DescriptorBufferInfo {
+            buffer,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
         let write = vk::WriteDescriptorSet::default()
             .dst_set(self.set)
             .dst_binding(binding)

@@ -72,7 +72,11 @@ impl Image {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(desc.format)
-            .extent(vk::Extent3D { width: desc.extent.width, height: desc.extent.height, depth: 1 })
+            .extent(vk::Extent3D {
+                width: desc.extent.width,
+                height: desc.extent.height,
+                depth: 1,
+            })
             .mip_levels(1)
             .array_layers(1)
             .samples(vk::SampleCountFlags::TYPE_1)
@@ -82,7 +86,13 @@ impl Image {
             .initial_layout(vk::ImageLayout::UNDEFINED);
         // SAFETY: valid create info; the handle is owned by the returned Image.
         let image = unsafe { ctx.device().create_image(&info, None) }.ctx("creating an image")?;
-        let mut this = Image { ctx: ctx.clone(), image, view: vk::ImageView::null(), allocation: None, desc };
+        let mut this = Image {
+            ctx: ctx.clone(),
+            image,
+            view: vk::ImageView::null(),
+            allocation: None,
+            desc,
+        };
         // SAFETY: image is a valid handle.
         let requirements = unsafe { ctx.device().get_image_memory_requirements(image) };
         let allocation = ctx.allocator().allocate(&AllocationCreateDesc {
@@ -93,8 +103,11 @@ impl Image {
             allocation_scheme: AllocationScheme::GpuAllocatorManaged,
         })?;
         // SAFETY: the allocation satisfies the image's requirements and is bound once.
-        unsafe { ctx.device().bind_image_memory(image, allocation.memory(), allocation.offset()) }
-            .ctx("binding image memory")?;
+        unsafe {
+            ctx.device()
+                .bind_image_memory(image, allocation.memory(), allocation.offset())
+        }
+        .ctx("binding image memory")?;
         this.allocation = Some(allocation);
         let view_info = vk::ImageViewCreateInfo::default()
             .image(image)
@@ -102,7 +115,8 @@ impl Image {
             .format(desc.format)
             .subresource_range(desc.full_range());
         // SAFETY: the image is bound to memory; the view is owned by `this`.
-        this.view = unsafe { ctx.device().create_image_view(&view_info, None) }.ctx("creating an image view")?;
+        this.view = unsafe { ctx.device().create_image_view(&view_info, None) }
+            .ctx("creating an image view")?;
         Ok(this)
     }
 
@@ -125,7 +139,10 @@ impl Image {
 impl ImageDesc {
     /// The subresource range of the whole image.
     pub fn full_range(&self) -> vk::ImageSubresourceRange {
-        vk::ImageSubresourceRange::default().aspect_mask(self.aspect).level_count(1).layer_count(1)
+        vk::ImageSubresourceRange::default()
+            .aspect_mask(self.aspect)
+            .level_count(1)
+            .layer_count(1)
     }
 }
 
@@ -164,8 +181,12 @@ impl Sampler {
             .address_mode_w(vk::SamplerAddressMode::REPEAT)
             .max_lod(0.0);
         // SAFETY: valid create info.
-        let sampler = unsafe { ctx.device().create_sampler(&info, None) }.ctx("creating a sampler")?;
-        Ok(Sampler { ctx: ctx.clone(), sampler })
+        let sampler =
+            unsafe { ctx.device().create_sampler(&info, None) }.ctx("creating a sampler")?;
+        Ok(Sampler {
+            ctx: ctx.clone(),
+            sampler,
+        })
     }
 
     /// The raw handle.

@@ -43,10 +43,16 @@ impl PipelineLayout {
             offset: 0,
             size: push_size,
         }];
-        let info = vk::PipelineLayoutCreateInfo::default().set_layouts(&raw).push_constant_ranges(&ranges);
+        let info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&raw)
+            .push_constant_ranges(&ranges);
         // SAFETY: valid create info.
-        let layout = unsafe { ctx.device().create_pipeline_layout(&info, None) }.ctx("creating a pipeline layout")?;
-        Ok(PipelineLayout { ctx: ctx.clone(), layout })
+        let layout = unsafe { ctx.device().create_pipeline_layout(&info, None) }
+            .ctx("creating a pipeline layout")?;
+        Ok(PipelineLayout {
+            ctx: ctx.clone(),
+            layout,
+        })
     }
 
     /// The raw handle.
@@ -95,35 +101,68 @@ pub struct Pipeline {
 
 impl Pipeline {
     /// Creates the pipeline `desc` describes with `layout`.
-    pub fn graphics(ctx: &Arc<Context>, layout: &PipelineLayout, desc: &GraphicsDesc) -> Result<Pipeline> {
+    pub fn graphics(
+        ctx: &Arc<Context>,
+        layout: &PipelineLayout,
+        desc: &GraphicsDesc,
+    ) -> Result<Pipeline> {
         let vs = ShaderModule::new(ctx, desc.vertex)?;
         let fs = ShaderModule::new(ctx, desc.fragment)?;
         let stages = [
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs.handle()).name(c"main"),
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs.handle()).name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(vs.handle())
+                .name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(fs.handle())
+                .name(c"main"),
         ];
         let bindings: Vec<vk::VertexInputBindingDescription> = desc
             .vertices
             .iter()
-            .map(|v| vk::VertexInputBindingDescription { binding: 0, stride: v.stride, input_rate: vk::VertexInputRate::VERTEX })
+            .map(|v| vk::VertexInputBindingDescription {
+                binding: 0,
+                stride: v.stride,
+                input_rate: vk::VertexInputRate::VERTEX,
+            })
             .collect();
         let attributes: Vec<vk::VertexInputAttributeDescription> = desc
             .vertices
             .iter()
             .flat_map(|v| v.attributes.iter())
-            .map(|&(location, format, offset)| vk::VertexInputAttributeDescription { location, binding: 0, format, offset })
+            .map(
+                |&(location, format, offset)| vk::VertexInputAttributeDescription {
+                    location,
+                    binding: 0,
+                    format,
+                    offset,
+                },
+            )
             .collect();
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&bindings)
             .vertex_attribute_descriptions(&attributes);
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
-        let raster = vk::PipelineRasterizationStateCreateInfo::default().polygon_mode(vk::PolygonMode::FILL).line_width(1.0);
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .line_width(1.0);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default();
-        let write_mask = if desc.color_write { vk::ColorComponentFlags::RGBA } else { vk::ColorComponentFlags::empty() };
-        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default().color_write_mask(write_mask)];
-        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+        let write_mask = if desc.color_write {
+            vk::ColorComponentFlags::RGBA
+        } else {
+            vk::ColorComponentFlags::empty()
+        };
+        let blend_attachments =
+            [vk::PipelineColorBlendAttachmentState::default().color_write_mask(write_mask)];
+        let blend =
+            vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(DYNAMIC_STATES);
         let color_formats = [desc.color_format];
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
@@ -143,10 +182,16 @@ impl Pipeline {
             .layout(layout.handle())
             .push_next(&mut rendering);
         // SAFETY: every pointer in info lives until the call returns.
-        let pipeline = unsafe { ctx.device().create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
-            .map_err(|(_, result)| result)
-            .ctx("creating a graphics pipeline")?[0];
-        Ok(Pipeline { ctx: ctx.clone(), pipeline })
+        let pipeline = unsafe {
+            ctx.device()
+                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+        }
+        .map_err(|(_, result)| result)
+        .ctx("creating a graphics pipeline")?[0];
+        Ok(Pipeline {
+            ctx: ctx.clone(),
+            pipeline,
+        })
     }
 
     /// The raw handle.

@@ -25,11 +25,25 @@ pub fn readback_buffer(ctx: &Arc<Context>, image: &Image) -> Result<Buffer> {
 pub fn record_copy(device: &ash::Device, cmd: vk::CommandBuffer, image: &Image, buffer: &Buffer) {
     let e = image.desc().extent;
     let region = [vk::BufferImageCopy::default()
-        .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).layer_count(1))
-        .image_extent(vk::Extent3D { width: e.width, height: e.height, depth: 1 })];
+        .image_subresource(
+            vk::ImageSubresourceLayers::default()
+                .aspect_mask(vk::ImageAspectFlags::COLOR)
+                .layer_count(1),
+        )
+        .image_extent(vk::Extent3D {
+            width: e.width,
+            height: e.height,
+            depth: 1,
+        })];
     // SAFETY: cmd is recording; image is in TRANSFER_SRC_OPTIMAL; buffer is large enough.
     unsafe {
-        device.cmd_copy_image_to_buffer(cmd, image.handle(), vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.handle(), &region)
+        device.cmd_copy_image_to_buffer(
+            cmd,
+            image.handle(),
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            buffer.handle(),
+            &region,
+        )
     };
     let barrier = [vk::MemoryBarrier2::default()
         .src_stage_mask(vk::PipelineStageFlags2::COPY)

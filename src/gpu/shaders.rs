@@ -21,12 +21,19 @@ pub struct ShaderModule {
 impl ShaderModule {
     /// Creates a module from SPIR-V bytes.
     pub fn new(ctx: &Arc<Context>, spirv: &[u8]) -> Result<ShaderModule> {
-        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
-            .map_err(|_| Error::Vulkan { context: "reading built-in SPIR-V", result: vk::Result::ERROR_INVALID_SHADER_NV })?;
+        let words =
+            ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|_| Error::Vulkan {
+                context: "reading built-in SPIR-V",
+                result: vk::Result::ERROR_INVALID_SHADER_NV,
+            })?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
         // SAFETY: the words are SPIR-V produced by glslang at build time.
-        let module = unsafe { ctx.device().create_shader_module(&info, None) }.ctx("creating a shader module")?;
-        Ok(ShaderModule { ctx: ctx.clone(), module })
+        let module = unsafe { ctx.device().create_shader_module(&info, None) }
+            .ctx("creating a shader module")?;
+        Ok(ShaderModule {
+            ctx: ctx.clone(),
+            module,
+        })
     }
 
     /// The raw handle.

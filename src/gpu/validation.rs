@@ -50,10 +50,13 @@ pub fn validation_requested_by_env() -> bool {
 /// Messenger create info that routes into `counts`. The pointer stays valid
 /// because the owning `Context` keeps the `Arc` alive until after the messenger
 /// and instance are destroyed.
-pub(crate) fn messenger_info(counts: &Arc<ValidationCounts>) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
+pub(crate) fn messenger_info(
+    counts: &Arc<ValidationCounts>,
+) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
     vk::DebugUtilsMessengerCreateInfoEXT::default()
         .message_severity(
-            vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+            vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
         )
         .message_type(
             vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
@@ -82,7 +85,11 @@ unsafe extern "system" fn callback(
     let counts = unsafe { (user as *const ValidationCounts).as_ref() };
     let is_error = severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR);
     if let Some(counts) = counts {
-        let counter = if is_error { &counts.errors } else { &counts.warnings };
+        let counter = if is_error {
+            &counts.errors
+        } else {
+            &counts.warnings
+        };
         counter.fetch_add(1, Ordering::SeqCst);
     }
     if is_error {

@@ -36,13 +36,15 @@ impl Std430 {
 /// The `Frame` buffer: ambient, light count, lights.
 pub fn frame_bytes(scene: &Scene) -> Vec<u8> {
     let mut w = Std430::default();
-    w.vec4(scene.render.ambient.extend(0.0)).u32s(&[scene.lights.len() as u32, 0, 0, 0]);
+    w.vec4(scene.render.ambient.extend(0.0))
+        .u32s(&[scene.lights.len() as u32, 0, 0, 0]);
     for light in &scene.lights {
         let position = match light.kind {
             LightKind::Point(p) => p.extend(1.0),
             LightKind::Directional(d) => d.extend(0.0),
         };
-        w.vec4(position).vec4((light.color * light.intensity).extend(0.0));
+        w.vec4(position)
+            .vec4((light.color * light.intensity).extend(0.0));
     }
     w.0
 }
@@ -52,7 +54,9 @@ pub fn material_bytes(scene: &Scene) -> Vec<u8> {
     let mut w = Std430::default();
     for m in &scene.materials {
         let tex = m.texture.map_or(-1.0, |t| t as f32);
-        w.vec4(m.diffuse.extend(tex)).vec4(m.specular.extend(m.shininess)).vec4(m.emissive.extend(0.0));
+        w.vec4(m.diffuse.extend(tex))
+            .vec4(m.specular.extend(m.shininess))
+            .vec4(m.emissive.extend(0.0));
     }
     w.0
 }

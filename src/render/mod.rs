@@ -91,64 +91,96 @@ impl Renderer {
     pub fn render(&mut self) -> Result<RgbImage> {
         let (width, height) = self.size;
         let max = self.ctx.limits().max_image_dimension2_d;
-        if width > max || height > max {
-            return Err(Error::Usage(format!("{width}x{height} is larger than this device's maximum image size {max}")));
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(Error::Usage(format!(
+                "{width}x{height}: width and height must be between 1 and this device's maximum image size {max}"
+            )));
         }
-        if self.targets.as_ref().map(|t| t.extent()) != Some(vk::Extent2D { width, height }) {
+        if self
+            .targets
+            .as_ref()
+            .is_some_and(|t| t.extent() != vk::Extent2D { width, height })
+        {
             self.targets = None; // free the old size before allocating the new one
-            self.targets = Some(FrameTargets::new(&self.ctx, width, height)?);
         }
-        let targets = self.targets.as_ref().expect("created above");
-        submit_once(&self.ctx, "rendering a frame", |cmd| {
-            self.record_frame(cmd, targets);
+        let targets = match self.targets.take() {
+            Some(t) => t,
+            None => FrameTargets::new(&self.ctx, width, height)?,
+        };
+        let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
+            self.record_frame(cmd, &targets);
             Ok(())
-        })?;
-        let rgba = targets.readback.read()?;
-        let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-        RgbImage::from_raw(width, height, rgb).ok_or(Error::Vulkan {
-            context: "reading back a frame of the wrong size",
-            result: vk::Result::ERROR_UNKNOWN,
         })
+        .and_then(|()| read_rgb(&targets, width, height));
+        self.targets = Some(targets);
+        result
     }
 
     fn record_frame(&self, cmd: vk::CommandBuffer, targets: &FrameTargets) {
         let device = self.ctx.device();
         let extent = targets.extent();
         // 1. Attachments from "don't care" to writable.
-        transition(device, cmd, targets.color.handle(), targets.color.desc().full_range(), Transition {
-            old: vk::ImageLayout::UNDEFINED,
-            new: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::COPY,
-            src_access: vk::AccessFlags2::NONE,
-            dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-        });
-        transition(device, cmd, targets.depth.handle(), targets.depth.desc().full_range(), Transition {
-            old: vk::ImageLayout::UNDEFINED,
-            new: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            src_access: vk::AccessFlags2::NONE,
-            dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
-        });
+        transition(
+            device,
+            cmd,
+            targets.color.handle(),
+            targets.color.desc().full_range(),
+            Transition {
+                old: vk::ImageLayout::UNDEFINED,
+                new: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                src_stage: vk::PipelineStageFlags2::COPY,
+                src_access: vk::AccessFlags2::NONE,
+                dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            },
+        );
+        transition(
+            device,
+            cmd,
+            targets.depth.handle(),
+            targets.depth.desc().full_range(),
+            Transition {
+                old: vk::ImageLayout::UNDEFINED,
+                new: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+                src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+                src_access: vk::AccessFlags2::NONE,
+                dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+                dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
+                    | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
+            },
+        );
         // 2. Clear to the background, far depth, stencil 0.
         self.begin_rendering(cmd, targets);
         // 3. The real scene, opaque, through the main camera.
-        state::record(device, cmd, extent, vk::FrontFace::COUNTER_CLOCKWISE, Depth::OPAQUE, Stencil::OFF);
+        state::record(
+            device,
+            cmd,
+            extent,
+            vk::FrontFace::COUNTER_CLOCKWISE,
+            Depth::OPAQUE,
+            Stencil::OFF,
+        );
         let aspect = extent.width as f32 / extent.height as f32;
         let clip_from_world = self.camera.projection(aspect) * self.camera.view();
         self.draw_scene(cmd, clip_from_world, self.camera.eye);
         // SAFETY: rendering began in begin_rendering.
         unsafe { device.cmd_end_rendering(cmd) };
         // 4. Copy the colour image back to the host.
-        transition(device, cmd, targets.color.handle(), targets.color.desc().full_range(), Transition {
-            old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            new: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-            dst_stage: vk::PipelineStageFlags2::COPY,
-            dst_access: vk::AccessFlags2::TRANSFER_READ,
-        });
+        transition(
+            device,
+            cmd,
+            targets.color.handle(),
+            targets.color.desc().full_range(),
+            Transition {
+                old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                new: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+                dst_stage: vk::PipelineStageFlags2::COPY,
+                dst_access: vk::AccessFlags2::TRANSFER_READ,
+            },
+        );
         readback::record_copy(device, cmd, &targets.color, &targets.readback);
     }
 
@@ -160,15 +192,27 @@ impl Renderer {
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
             // Clear values are linear; the sRGB attachment encodes them like shaded pixels.
-            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } })];
+            .clear_value(vk::ClearValue {
+                color: vk::ClearColorValue {
+                    float32: [bg.x, bg.y, bg.z, 1.0],
+                },
+            })];
         let depth = vk::RenderingAttachmentInfo::default()
             .image_view(targets.depth.view())
             .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
+            .clear_value(vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            });
         let info = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent: targets.extent() })
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent: targets.extent(),
+            })
             .layer_count(1)
             .color_attachments(&color)
             .depth_attachment(&depth)
@@ -184,12 +228,24 @@ impl Renderer {
         // SAFETY: cmd is recording inside a rendering scope whose formats match the pipeline.
         unsafe {
             device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, r.shaded.handle());
-            device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, r.layout.handle(), 0, &[r.set.handle()], &[]);
+            device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                r.layout.handle(),
+                0,
+                &[r.set.handle()],
+                &[],
+            );
             device.cmd_bind_vertex_buffers(cmd, 0, &[r.vertices.handle()], &[0]);
             device.cmd_bind_index_buffer(cmd, r.indices.handle(), 0, vk::IndexType::UINT32);
         }
         for draw in &r.draws {
-            let push = Push { clip_from_world, clip_plane: NO_CLIP, eye, material: draw.material };
+            let push = Push {
+                clip_from_world,
+                clip_plane: NO_CLIP,
+                eye,
+                material: draw.material,
+            };
             // SAFETY: as above; the push block is PUSH_SIZE bytes as the layout declares.
             unsafe {
                 device.cmd_push_constants(
@@ -199,10 +255,30 @@ impl Renderer {
                     0,
                     &push.bytes(),
                 );
-                device.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, draw.vertex_offset, 0);
+                device.cmd_draw_indexed(
+                    cmd,
+                    draw.index_count,
+                    1,
+                    draw.first_index,
+                    draw.vertex_offset,
+                    0,
+                );
             }
         }
     }
+}
+
+/// The frame just rendered into `targets`, without its alpha channel.
+fn read_rgb(targets: &FrameTargets, width: u32, height: u32) -> Result<RgbImage> {
+    let rgba = targets.readback.read()?;
+    let rgb: Vec<u8> = rgba
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    RgbImage::from_raw(width, height, rgb).ok_or(Error::Vulkan {
+        context: "reading back a frame of the wrong size",
+        result: vk::Result::ERROR_UNKNOWN,
+    })
 }
 
 /// Renders `scene` once with a fresh renderer.

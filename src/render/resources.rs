@@ -20,7 +20,11 @@ pub const MAX_TEXTURES: usize = 16;
 /// Position, normal, uv: 32 bytes per vertex.
 pub const SCENE_VERTEX: VertexLayout = VertexLayout {
     stride: 32,
-    attributes: &[(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32G32B32_SFLOAT, 12), (2, vk::Format::R32G32_SFLOAT, 24)],
+    attributes: &[
+        (0, vk::Format::R32G32B32_SFLOAT, 0),
+        (1, vk::Format::R32G32B32_SFLOAT, 12),
+        (2, vk::Format::R32G32_SFLOAT, 24),
+    ],
 };
 
 /// One object's slice of the shared index buffer.
@@ -60,39 +64,70 @@ pub struct SceneResources {
 
 impl SceneResources {
     /// Uploads `scene` and builds its pipeline for the given attachment formats.
-    pub fn new(ctx: &Arc<Context>, scene: &Scene, color_format: vk::Format) -> Result<SceneResources> {
+    pub fn new(
+        ctx: &Arc<Context>,
+        scene: &Scene,
+        color_format: vk::Format,
+    ) -> Result<SceneResources> {
         check_textures(ctx, scene)?;
         let (vertices, indices, draws) = geometry(ctx, scene)?;
-        let frame = Buffer::with_data(ctx, "frame", &frame_bytes(scene), vk::BufferUsageFlags::STORAGE_BUFFER)?;
-        let materials = Buffer::with_data(ctx, "materials", &material_bytes(scene), vk::BufferUsageFlags::STORAGE_BUFFER)?;
+        let frame = Buffer::with_data(
+            ctx,
+            "frame",
+            &frame_bytes(scene),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+        )?;
+        let materials = Buffer::with_data(
+            ctx,
+            "materials",
+            &material_bytes(scene),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+        )?;
         let mut textures = Vec::with_capacity(scene.textures.len() + 1);
         // Slots no material uses still need a valid image: a 1×1 white one.
         textures.push(upload::texture_rgba8(ctx, "white", 1, 1, &[255; 4])?);
         for t in &scene.textures {
-            textures.push(upload::texture_rgba8(ctx, &t.path.to_string_lossy(), t.width, t.height, &t.rgba)?);
+            textures.push(upload::texture_rgba8(
+                ctx,
+                &t.path.to_string_lossy(),
+                t.width,
+                t.height,
+                &t.rgba,
+            )?);
         }
         let sampler = Sampler::bilinear_repeat(ctx)?;
-        let set_layout = SetLayout::new(ctx, &[
-            (vk::DescriptorType::STORAGE_BUFFER, 1),
-            (vk::DescriptorType::STORAGE_BUFFER, 1),
-            (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, MAX_TEXTURES as u32),
-        ])?;
+        let set_layout = SetLayout::new(
+            ctx,
+            &[
+                (vk::DescriptorType::STORAGE_BUFFER, 1),
+                (vk::DescriptorType::STORAGE_BUFFER, 1),
+                (
+                    vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    MAX_TEXTURES as u32,
+                ),
+            ],
+        )?;
         let set = DescriptorSet::new(ctx, &set_layout)?;
         set.write_storage_buffer(0, frame.handle());
         set.write_storage_buffer(1, materials.handle());
         // Scene texture i sits in slot i; the white image fills the rest.
-        let views: Vec<vk::ImageView> =
-            (0..MAX_TEXTURES).map(|i| textures.get(i + 1).unwrap_or(&textures[0]).view()).collect();
+        let views: Vec<vk::ImageView> = (0..MAX_TEXTURES)
+            .map(|i| textures.get(i + 1).unwrap_or(&textures[0]).view())
+            .collect();
         set.write_textures(2, sampler.handle(), &views);
         let layout = PipelineLayout::new(ctx, &[&set_layout], PUSH_SIZE)?;
-        let shaded = Pipeline::graphics(ctx, &layout, &GraphicsDesc {
-            vertex: spirv::BASE_SCENE_VERT,
-            fragment: spirv::BASE_SCENE_FRAG,
-            vertices: Some(SCENE_VERTEX),
-            color_format,
-            depth_format: ctx.depth_format(),
-            color_write: true,
-        })?;
+        let shaded = Pipeline::graphics(
+            ctx,
+            &layout,
+            &GraphicsDesc {
+                vertex: spirv::BASE_SCENE_VERT,
+                fragment: spirv::BASE_SCENE_FRAG,
+                vertices: Some(SCENE_VERTEX),
+                color_format,
+                depth_format: ctx.depth_format(),
+                color_write: true,
+            },
+        )?;
         Ok(SceneResources {
             vertices,
             indices,
@@ -112,18 +147,26 @@ impl SceneResources {
 /// Limits only known once there is a device.
 fn check_textures(ctx: &Context, scene: &Scene) -> Result<()> {
     if scene.textures.len() > MAX_TEXTURES {
-        return Err(Error::input(&scene.source, "materials", format!(
-            "the scene uses {} textures; at most {MAX_TEXTURES} are supported",
-            scene.textures.len()
-        )));
+        return Err(Error::input(
+            &scene.source,
+            "materials",
+            format!(
+                "the scene uses {} textures; at most {MAX_TEXTURES} are supported",
+                scene.textures.len()
+            ),
+        ));
     }
     let max = ctx.limits().max_image_dimension2_d;
     for t in &scene.textures {
         if t.width > max || t.height > max {
-            return Err(Error::input(&t.path, "size", format!(
-                "{}x{} is larger than this device's maximum texture size {max}",
-                t.width, t.height
-            )));
+            return Err(Error::input(
+                &t.path,
+                "size",
+                format!(
+                    "{}x{} is larger than this device's maximum texture size {max}",
+                    t.width, t.height
+                ),
+            ));
         }
     }
     Ok(())
@@ -139,11 +182,26 @@ fn geometry(ctx: &Arc<Context>, scene: &Scene) -> Result<(Buffer, Buffer, Vec<Dr
         }
         index_bytes.u32s(&object.mesh.indices);
         let index_count = object.mesh.indices.len() as u32;
-        draws.push(Draw { first_index, index_count, vertex_offset: base_vertex as i32, material: object.material as u32 });
+        draws.push(Draw {
+            first_index,
+            index_count,
+            vertex_offset: base_vertex as i32,
+            material: object.material as u32,
+        });
         base_vertex += object.mesh.positions.len() as u32;
         first_index += index_count;
     }
-    let vertices = Buffer::with_data(ctx, "vertices", &vertex_bytes.0, vk::BufferUsageFlags::VERTEX_BUFFER)?;
-    let indices = Buffer::with_data(ctx, "indices", &index_bytes.0, vk::BufferUsageFlags::INDEX_BUFFER)?;
+    let vertices = Buffer::with_data(
+        ctx,
+        "vertices",
+        &vertex_bytes.0,
+        vk::BufferUsageFlags::VERTEX_BUFFER,
+    )?;
+    let indices = Buffer::with_data(
+        ctx,
+        "indices",
+        &index_bytes.0,
+        vk::BufferUsageFlags::INDEX_BUFFER,
+    )?;
     Ok((vertices, indices, draws))
 }

@@ -16,7 +16,11 @@ pub struct Depth {
 
 impl Depth {
     /// Ordinary opaque geometry: nearer fragments win.
-    pub const OPAQUE: Depth = Depth { test: true, write: true, compare: vk::CompareOp::LESS };
+    pub const OPAQUE: Depth = Depth {
+        test: true,
+        write: true,
+        compare: vk::CompareOp::LESS,
+    };
 }
 
 /// Stencil test and update, for both faces.
@@ -34,11 +38,23 @@ pub struct Stencil {
 
 impl Stencil {
     /// No stencil test, stencil untouched.
-    pub const OFF: Stencil = Stencil { test: false, compare: vk::CompareOp::ALWAYS, reference: 0, pass: vk::StencilOp::KEEP };
+    pub const OFF: Stencil = Stencil {
+        test: false,
+        compare: vk::CompareOp::ALWAYS,
+        reference: 0,
+        pass: vk::StencilOp::KEEP,
+    };
 }
 
 /// Records viewport, scissor, culling, winding, depth and stencil state.
-pub fn record(device: &ash::Device, cmd: vk::CommandBuffer, extent: vk::Extent2D, front: vk::FrontFace, depth: Depth, stencil: Stencil) {
+pub fn record(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    extent: vk::Extent2D,
+    front: vk::FrontFace,
+    depth: Depth,
+    stencil: Stencil,
+) {
     // A negative-height viewport puts NDC y = +1 at the top of the image, so
     // projection matrices and winding keep their right-handed, y-up meaning.
     let viewport = vk::Viewport {
@@ -49,7 +65,10 @@ pub fn record(device: &ash::Device, cmd: vk::CommandBuffer, extent: vk::Extent2D
         min_depth: 0.0,
         max_depth: 1.0,
     };
-    let scissor = vk::Rect2D { offset: vk::Offset2D::default(), extent };
+    let scissor = vk::Rect2D {
+        offset: vk::Offset2D::default(),
+        extent,
+    };
     let faces = vk::StencilFaceFlags::FRONT_AND_BACK;
     // SAFETY: cmd is recording and the bound pipeline declares these states dynamic.
     unsafe {
@@ -61,7 +80,14 @@ pub fn record(device: &ash::Device, cmd: vk::CommandBuffer, extent: vk::Extent2D
         device.cmd_set_depth_write_enable(cmd, depth.write);
         device.cmd_set_depth_compare_op(cmd, depth.compare);
         device.cmd_set_stencil_test_enable(cmd, stencil.test);
-        device.cmd_set_stencil_op(cmd, faces, vk::StencilOp::KEEP, stencil.pass, vk::StencilOp::KEEP, stencil.compare);
+        device.cmd_set_stencil_op(
+            cmd,
+            faces,
+            vk::StencilOp::KEEP,
+            stencil.pass,
+            vk::StencilOp::KEEP,
+            stencil.compare,
+        );
         device.cmd_set_stencil_compare_mask(cmd, faces, 0xff);
         device.cmd_set_stencil_write_mask(cmd, faces, 0xff);
         device.cmd_set_stencil_reference(cmd, faces, stencil.reference);

@@ -21,9 +21,17 @@ impl FrameTargets {
     /// Targets of `width` × `height`.
     pub fn new(ctx: &Arc<Context>, width: u32, height: u32) -> Result<FrameTargets> {
         let color = Image::new(ctx, "frame color", ImageDesc::color_target(width, height))?;
-        let depth = Image::new(ctx, "frame depth", ImageDesc::depth_stencil(width, height, ctx.depth_format()))?;
+        let depth = Image::new(
+            ctx,
+            "frame depth",
+            ImageDesc::depth_stencil(width, height, ctx.depth_format()),
+        )?;
         let readback = readback::readback_buffer(ctx, &color)?;
-        Ok(FrameTargets { color, depth, readback })
+        Ok(FrameTargets {
+            color,
+            depth,
+            readback,
+        })
     }
 
     /// Their size.

@@ -44,3 +44,34 @@ impl Camera {
         (forward + right * sx + up * sy).normalize()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The ray through a pixel centre must project back onto that pixel centre
+    /// with the matrices the rasterizer uses (NDC y up = image top).
+    #[test]
+    fn rays_and_projection_agree() {
+        let cam = Camera {
+            eye: Vec3::new(1.0, 2.0, 5.0),
+            target: Vec3::new(0.0, 0.5, 0.0),
+            up: Vec3::Y,
+            fov_y: 50.0,
+            near: 0.1,
+            far: 100.0,
+        };
+        let (w, h) = (64u32, 36u32);
+        let clip = cam.projection(w as f32 / h as f32) * cam.view();
+        for (px, py) in [(0.5, 0.5), (63.5, 0.5), (10.5, 20.5), (32.0, 18.0)] {
+            let p = cam.eye + cam.ray_direction(px, py, w, h) * 3.0;
+            let ndc = clip.project_point3(p);
+            let sx = (ndc.x + 1.0) * 0.5 * w as f32;
+            let sy = (1.0 - ndc.y) * 0.5 * h as f32;
+            assert!(
+                (sx - px).abs() < 1e-3 && (sy - py).abs() < 1e-3,
+                "({px}, {py}) -> ({sx}, {sy})"
+            );
+        }
+    }
+}

@@ -12,10 +12,22 @@ pub const SHOWCASE_NAME: &str = "scenes/showcase.toml (built in)";
 
 /// Files the showcase refers to, by the path the scene uses.
 const EMBEDDED: &[(&str, &[u8])] = &[
-    ("meshes/knot.obj", include_bytes!("../../scenes/meshes/knot.obj")),
-    ("meshes/gem.obj", include_bytes!("../../scenes/meshes/gem.obj")),
-    ("meshes/gem.mtl", include_bytes!("../../scenes/meshes/gem.mtl")),
-    ("textures/checker.png", include_bytes!("../../scenes/textures/checker.png")),
+    (
+        "meshes/knot.obj",
+        include_bytes!("../../scenes/meshes/knot.obj"),
+    ),
+    (
+        "meshes/gem.obj",
+        include_bytes!("../../scenes/meshes/gem.obj"),
+    ),
+    (
+        "meshes/gem.mtl",
+        include_bytes!("../../scenes/meshes/gem.mtl"),
+    ),
+    (
+        "textures/checker.png",
+        include_bytes!("../../scenes/textures/checker.png"),
+    ),
 ];
 
 /// A source of the files a scene refers to.
@@ -46,7 +58,12 @@ impl Files {
                     .iter()
                     .find(|(name, _)| *name == wanted)
                     .map(|(_, bytes)| bytes.to_vec())
-                    .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, "not among the built-in files"))
+                    .ok_or_else(|| {
+                        std::io::Error::new(
+                            std::io::ErrorKind::NotFound,
+                            "not among the built-in files",
+                        )
+                    })
             }
         }
     }

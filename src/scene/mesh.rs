@@ -25,7 +25,11 @@ impl Mesh {
     /// The corner positions of triangle `t`.
     pub fn triangle(&self, t: usize) -> [Vec3; 3] {
         let i = &self.indices[3 * t..3 * t + 3];
-        [self.positions[i[0] as usize], self.positions[i[1] as usize], self.positions[i[2] as usize]]
+        [
+            self.positions[i[0] as usize],
+            self.positions[i[1] as usize],
+            self.positions[i[2] as usize],
+        ]
     }
 
     /// Applies `model` to positions and its inverse transpose to normals. A
@@ -34,8 +38,16 @@ impl Mesh {
     pub fn transformed(&self, model: Mat4) -> Mesh {
         let normal_matrix = Mat3::from_mat4(model).inverse().transpose();
         let mut out = Mesh {
-            positions: self.positions.iter().map(|&p| model.transform_point3(p)).collect(),
-            normals: self.normals.iter().map(|&n| (normal_matrix * n).normalize_or_zero()).collect(),
+            positions: self
+                .positions
+                .iter()
+                .map(|&p| model.transform_point3(p))
+                .collect(),
+            normals: self
+                .normals
+                .iter()
+                .map(|&n| (normal_matrix * n).normalize_or_zero())
+                .collect(),
             uvs: self.uvs.clone(),
             indices: self.indices.clone(),
         };
@@ -65,7 +77,10 @@ impl Mesh {
 
     /// Axis-aligned bounds `(min, max)`.
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.positions.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), &p| (lo.min(p), hi.max(p)))
+        self.positions.iter().fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        )
     }
 
     /// If every vertex lies on one plane (within a tolerance relative to the
@@ -85,7 +100,64 @@ impl Mesh {
             return None;
         }
         let point = self.triangle(t)[0];
-        let flat = self.positions.iter().all(|&p| (p - point).dot(normal).abs() <= 1e-4 * size);
+        let flat = self
+            .positions
+            .iter()
+            .all(|&p| (p - point).dot(normal).abs() <= 1e-4 * size);
         flat.then_some((point, normal))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quad() -> Mesh {
+        // Two triangles folded along the x axis: one in y = 0, one tilted up.
+        Mesh {
+            positions: vec![
+                Vec3::ZERO,
+                Vec3::X,
+                Vec3::new(0.0, 0.0, -1.0),
+                Vec3::new(0.0, 1.0, 1.0),
+            ],
+            normals: vec![],
+            uvs: vec![Vec2::ZERO; 4],
+            indices: vec![0, 1, 2, 0, 3, 1],
+        }
+    }
+
+    #[test]
+    fn computed_normals_are_area_weighted_averages() {
+        let mut m = quad();
+        m.compute_normals();
+        // Vertex 2 only touches the flat triangle: +Y.
+        assert!((m.normals[2] - Vec3::Y).length() < 1e-6);
+        // Vertex 0 touches both: the sum of the area-weighted face normals.
+        let big = (Vec3::new(0.0, 1.0, 1.0)).cross(Vec3::X); // twice the tilted triangle's area
+        let expected = (Vec3::Y + big).normalize();
+        assert!(
+            (m.normals[0] - expected).length() < 1e-6,
+            "{:?} vs {expected:?}",
+            m.normals[0]
+        );
+    }
+
+    #[test]
+    fn a_mirroring_transform_keeps_front_faces_in_front() {
+        let mut m = quad();
+        m.compute_normals();
+        let flipped = m.transformed(Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)));
+        let [a, b, c] = flipped.triangle(0);
+        let face = (b - a).cross(c - a);
+        assert!(face.dot(flipped.normals[2]) > 0.0);
+    }
+
+    #[test]
+    fn plane_detection() {
+        let flat = super::super::primitives::plane().transformed(Mat4::from_rotation_x(0.7));
+        let (_, n) = flat.plane().expect("a plane is planar");
+        assert!((n - Mat4::from_rotation_x(0.7).transform_vector3(Vec3::Y)).length() < 1e-5);
+        assert!(super::super::primitives::cube().plane().is_none());
     }
 }

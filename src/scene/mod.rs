@@ -5,6 +5,7 @@ pub mod camera;
 pub mod files;
 pub mod mesh;
 pub mod obj;
+mod objects;
 pub mod primitives;
 mod schema;
 pub mod technique;
@@ -140,14 +141,19 @@ pub struct Scene {
 impl Scene {
     /// Loads a scene file; relative paths inside it are resolved next to it.
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::input(path, "file", format!("cannot read the scene: {e}")))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::input(path, "file", format!("cannot read the scene: {e}")))?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Scene::from_toml(&text, path, Files::Disk(dir))
     }
 
     /// The built-in showcase scene (compiled into the binary).
     pub fn showcase() -> Result<Scene> {
-        Scene::from_toml(files::SHOWCASE_TOML, Path::new(files::SHOWCASE_NAME), Files::Embedded)
+        Scene::from_toml(
+            files::SHOWCASE_TOML,
+            Path::new(files::SHOWCASE_NAME),
+            Files::Embedded,
+        )
     }
 
     /// Parses and validates scene text. `source` names it in messages; `files`
@@ -170,7 +176,9 @@ impl Scene {
 
     /// Objects with a `[reflect]` or `[refract]` section.
     pub fn optical_objects(&self) -> impl Iterator<Item = &Object> {
-        self.objects.iter().filter(|o| o.reflect.is_some() || o.refract.is_some())
+        self.objects
+            .iter()
+            .filter(|o| o.reflect.is_some() || o.refract.is_some())
     }
 }
 
@@ -193,7 +201,11 @@ impl Mesh {
             .iter()
             .zip(&self.normals)
             .zip(&self.uvs)
-            .map(|((p, n), uv): ((&Vec3, &Vec3), &Vec2)| Vertex { position: p.to_array(), normal: n.to_array(), uv: uv.to_array() })
+            .map(|((p, n), uv): ((&Vec3, &Vec3), &Vec2)| Vertex {
+                position: p.to_array(),
+                normal: n.to_array(),
+                uv: uv.to_array(),
+            })
             .collect()
     }
 }

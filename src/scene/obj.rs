@@ -1,6 +1,7 @@
 //! OBJ + MTL loading via tobj, with the checks that keep bad files away from the
 //! renderer: empty meshes, mismatched attribute counts, out-of-range indices.
 
+use std::cell::RefCell;
 use std::io::{BufReader, Cursor};
 use std::path::Path;
 
@@ -30,54 +31,115 @@ pub struct ObjFile {
 
 /// Loads `rel` through `files`. Errors are messages; the caller adds file and key.
 pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
-    let bytes = files.read(rel).map_err(|e| format!("cannot read {}: {e}", files.display(rel).display()))?;
-    let dir = Path::new(rel).parent().map(Path::to_path_buf).unwrap_or_default();
-    let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-    let (models, materials) = tobj::load_obj_buf(&mut BufReader::new(Cursor::new(bytes)), &options, |mtl| {
-        let mtl_rel = dir.join(mtl);
-        let mtl_rel = mtl_rel.to_string_lossy();
-        let data = files.read(&mtl_rel).map_err(|_| tobj::LoadError::OpenFileFailed)?;
-        tobj::load_mtl_buf(&mut BufReader::new(Cursor::new(data)))
-    })
-    .map_err(|e| format!("{}: not a valid OBJ file: {e}", files.display(rel).display()))?;
-    let materials = materials.map_err(|e| format!("its MTL file could not be loaded: {e}"));
+    let bytes = files
+        .read(rel)
+        .map_err(|e| format!("cannot read {}: {e}", files.display(rel).display()))?;
+    let dir = Path::new(rel)
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    // tobj's error loses the MTL's name; remember it for the message.
+    let failed_mtl = RefCell::new(None);
+    let (models, materials) =
+        tobj::load_obj_buf(&mut BufReader::new(Cursor::new(bytes)), &options, |mtl| {
+            let mtl_rel = dir.join(mtl);
+            let mtl_rel = mtl_rel.to_string_lossy();
+            *failed_mtl.borrow_mut() = Some(files.display(&mtl_rel));
+            let data = files
+                .read(&mtl_rel)
+                .map_err(|_| tobj::LoadError::OpenFileFailed)?;
+            let parsed = tobj::load_mtl_buf(&mut BufReader::new(Cursor::new(data)))?;
+            *failed_mtl.borrow_mut() = None;
+            Ok(parsed)
+        })
+        .map_err(|e| {
+            format!(
+                "{}: not a valid OBJ file: {e}",
+                files.display(rel).display()
+            )
+        })?;
+    let materials = materials.map_err(|e| match failed_mtl.into_inner() {
+        Some(mtl) => format!("its MTL file {} could not be loaded: {e}", mtl.display()),
+        None => format!("its MTL file could not be loaded: {e}"),
+    });
     let mut parts = Vec::new();
     for model in models {
         let m = &model.mesh;
-        let name = if model.name.is_empty() { "unnamed".to_string() } else { model.name.clone() };
-        let what = |msg: String| format!("{}: object `{name}`: {msg}", files.display(rel).display());
+        let name = if model.name.is_empty() {
+            "unnamed".to_string()
+        } else {
+            model.name.clone()
+        };
+        let what =
+            |msg: String| format!("{}: object `{name}`: {msg}", files.display(rel).display());
         let count = m.positions.len() / 3;
         if m.positions.len() % 3 != 0 {
             return Err(what("position data is not a multiple of 3".into()));
         }
         if !m.normals.is_empty() && m.normals.len() != m.positions.len() {
-            return Err(what(format!("{} normals for {count} positions", m.normals.len() / 3)));
+            return Err(what(format!(
+                "{} normals for {count} positions",
+                m.normals.len() / 3
+            )));
         }
         if !m.texcoords.is_empty() && m.texcoords.len() / 2 != count {
-            return Err(what(format!("{} texture coordinates for {count} positions", m.texcoords.len() / 2)));
+            return Err(what(format!(
+                "{} texture coordinates for {count} positions",
+                m.texcoords.len() / 2
+            )));
         }
         if let Some(bad) = m.indices.iter().find(|&&i| i as usize >= count) {
-            return Err(what(format!("face index {bad} is out of range (the mesh has {count} vertices)")));
+            return Err(what(format!(
+                "face index {bad} is out of range (the mesh has {count} vertices)"
+            )));
         }
         if m.indices.is_empty() {
             continue; // points or lines only: nothing to render
         }
-        let positions: Vec<Vec3> = m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+        let positions: Vec<Vec3> = m
+            .positions
+            .chunks_exact(3)
+            .map(|p| Vec3::new(p[0], p[1], p[2]))
+            .collect();
         let uvs = if m.texcoords.is_empty() {
             vec![Vec2::ZERO; count]
         } else {
-            m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], t[1])).collect()
+            m.texcoords
+                .chunks_exact(2)
+                .map(|t| Vec2::new(t[0], t[1]))
+                .collect()
         };
-        let mut mesh = Mesh { positions, normals: Vec::new(), uvs, indices: m.indices.clone() };
+        let mut mesh = Mesh {
+            positions,
+            normals: Vec::new(),
+            uvs,
+            indices: m.indices.clone(),
+        };
         if m.normals.is_empty() {
             mesh.compute_normals();
         } else {
-            mesh.normals = m.normals.chunks_exact(3).map(|n| Vec3::new(n[0], n[1], n[2]).normalize_or_zero()).collect();
+            mesh.normals = m
+                .normals
+                .chunks_exact(3)
+                .map(|n| Vec3::new(n[0], n[1], n[2]).normalize_or_zero())
+                .collect();
         }
-        parts.push(ObjPart { name, mesh, material: m.material_id });
+        parts.push(ObjPart {
+            name,
+            mesh,
+            material: m.material_id,
+        });
     }
     if parts.is_empty() {
-        return Err(format!("{}: the file has no faces", files.display(rel).display()));
+        return Err(format!(
+            "{}: the file has no faces",
+            files.display(rel).display()
+        ));
     }
     Ok(ObjFile { parts, materials })
 }

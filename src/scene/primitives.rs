@@ -15,7 +15,10 @@ pub fn plane() -> Mesh {
     Mesh {
         positions: corners.iter().map(|&(x, z)| Vec3::new(x, 0.0, z)).collect(),
         normals: vec![Vec3::Y; 4],
-        uvs: corners.iter().map(|&(x, z)| Vec2::new(x + 0.5, z + 0.5)).collect(),
+        uvs: corners
+            .iter()
+            .map(|&(x, z)| Vec2::new(x + 0.5, z + 0.5))
+            .collect(),
         // Counter-clockwise seen from +Y: (-,-) -> (-,+) -> (+,+).
         indices: vec![0, 3, 2, 0, 2, 1],
     }
@@ -29,7 +32,11 @@ pub fn cube() -> Mesh {
             let mut n = Vec3::ZERO;
             n[axis] = sign;
             // Two tangents with u × v = n, so (u, v) corners run counter-clockwise about n.
-            let u = if axis == 1 { Vec3::X * sign } else { Vec3::Y.cross(n) };
+            let u = if axis == 1 {
+                Vec3::X * sign
+            } else {
+                Vec3::Y.cross(n)
+            };
             let v = n.cross(u);
             let base = mesh.positions.len() as u32;
             for (a, b) in [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)] {
@@ -37,7 +44,8 @@ pub fn cube() -> Mesh {
                 mesh.normals.push(n);
                 mesh.uvs.push(Vec2::new(a + 0.5, b + 0.5));
             }
-            mesh.indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+            mesh.indices
+                .extend([base, base + 1, base + 2, base, base + 2, base + 3]);
         }
     }
     mesh
@@ -53,7 +61,11 @@ pub fn sphere(segments: u32) -> Mesh {
         for c in 0..=cols {
             let u = c as f32 / cols as f32;
             let phi = TAU * u;
-            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
+            let n = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                -theta.sin() * phi.sin(),
+            );
             mesh.positions.push(n * 0.5);
             mesh.normals.push(n);
             mesh.uvs.push(Vec2::new(u, v));
@@ -154,4 +166,69 @@ fn remove_degenerate(mesh: &mut Mesh) {
         .copied()
         .collect();
     mesh.indices = keep;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every triangle must wind counter-clockwise about its vertex normals
+    /// (its geometric normal points the same way), or culling would hide it.
+    fn assert_front_faces_out(name: &str, mesh: &Mesh) {
+        assert!(mesh.triangle_count() > 0);
+        for t in 0..mesh.triangle_count() {
+            let [a, b, c] = mesh.triangle(t);
+            let face = (b - a).cross(c - a);
+            let i = &mesh.indices[3 * t..3 * t + 3];
+            let n = mesh.normals[i[0] as usize]
+                + mesh.normals[i[1] as usize]
+                + mesh.normals[i[2] as usize];
+            assert!(face.dot(n) > 0.0, "{name}: triangle {t} faces inward");
+        }
+    }
+
+    #[test]
+    fn every_primitive_faces_outward() {
+        assert_front_faces_out("plane", &plane());
+        assert_front_faces_out("cube", &cube());
+        assert_front_faces_out("sphere", &sphere(16));
+        assert_front_faces_out("cylinder", &cylinder(16));
+        assert_front_faces_out("torus", &torus(16));
+    }
+
+    #[test]
+    fn primitives_have_the_documented_extents() {
+        let (lo, hi) = cube().bounds();
+        assert_eq!((lo, hi), (Vec3::splat(-0.5), Vec3::splat(0.5)));
+        for p in sphere(24).positions {
+            assert!((p.length() - 0.5).abs() < 1e-5);
+        }
+        let (lo, hi) = cylinder(24).bounds();
+        assert!(
+            (lo.y + 0.5).abs() < 1e-6 && (hi.y - 0.5).abs() < 1e-6 && (hi.x - 0.5).abs() < 1e-6
+        );
+        let (lo, hi) = torus(24).bounds();
+        assert!(
+            (hi.x - 0.5).abs() < 1e-5 && (hi.y - 0.15).abs() < 1e-3 && (lo.y + 0.15).abs() < 1e-3
+        );
+    }
+
+    #[test]
+    fn plane_uvs_follow_x_and_z() {
+        let p = plane();
+        for (pos, uv) in p.positions.iter().zip(&p.uvs) {
+            assert_eq!(*uv, Vec2::new(pos.x + 0.5, pos.z + 0.5));
+        }
+        assert_eq!(p.normals, vec![Vec3::Y; 4]);
+    }
+
+    #[test]
+    fn cube_normals_are_flat_per_face() {
+        let c = cube();
+        for t in 0..c.triangle_count() {
+            let i = &c.indices[3 * t..3 * t + 3];
+            let [a, b, d] = [0, 1, 2].map(|k| c.normals[i[k] as usize]);
+            assert!(a == b && b == d);
+        }
+    }
 }

@@ -34,7 +34,13 @@ pub struct RenderSection {
 
 impl Default for RenderSection {
     fn default() -> Self {
-        RenderSection { width: 960, height: 540, background: [0.02, 0.02, 0.03], ambient: [0.05; 3], bounces: 1 }
+        RenderSection {
+            width: 960,
+            height: 540,
+            background: [0.02, 0.02, 0.03],
+            ambient: [0.05; 3],
+            bounces: 1,
+        }
     }
 }
 

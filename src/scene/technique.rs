@@ -52,15 +52,26 @@ const REFRACT_NAMES: &[(&str, RefractTechnique, bool)] = &[
 ];
 
 fn lookup<T: Copy>(table: &[(&str, T, bool)], name: &str) -> Result<(T, bool), String> {
-    table.iter().find(|(n, _, _)| *n == name).map(|&(_, t, planar)| (t, planar)).ok_or_else(|| {
-        let names: Vec<&str> = table.iter().map(|(n, _, _)| *n).collect();
-        format!("unknown technique `{name}`; expected one of: {}", names.join(", "))
-    })
+    table
+        .iter()
+        .find(|(n, _, _)| *n == name)
+        .map(|&(_, t, planar)| (t, planar))
+        .ok_or_else(|| {
+            let names: Vec<&str> = table.iter().map(|(n, _, _)| *n).collect();
+            format!(
+                "unknown technique `{name}`; expected one of: {}",
+                names.join(", ")
+            )
+        })
 }
 
 fn fit_error(kind: &str, name: &str, planar: bool, table: &[(&str, impl Copy, bool)]) -> String {
     let shape = if planar { "planar" } else { "curved" };
-    let fitting: Vec<&str> = table.iter().filter(|e| e.2 == planar).map(|e| e.0).collect();
+    let fitting: Vec<&str> = table
+        .iter()
+        .filter(|e| e.2 == planar)
+        .map(|e| e.0)
+        .collect();
     format!("{kind} technique `{name}` does not fit this {shape} object; for a {shape} object use one of: {}", fitting.join(", "))
 }
 
@@ -68,7 +79,11 @@ impl ReflectTechnique {
     /// Parses `name` for an object that is `planar` (or not), or says why not.
     pub fn for_object(name: Option<&str>, planar: bool) -> Result<ReflectTechnique, String> {
         let Some(name) = name else {
-            return Ok(if planar { ReflectTechnique::Stencil } else { ReflectTechnique::Explosion });
+            return Ok(if planar {
+                ReflectTechnique::Stencil
+            } else {
+                ReflectTechnique::Explosion
+            });
         };
         let (technique, wants_planar) = lookup(REFLECT_NAMES, name)?;
         if wants_planar != planar {
@@ -92,7 +107,11 @@ impl RefractTechnique {
     /// Parses `name` for an object that is `planar` (or not), or says why not.
     pub fn for_object(name: Option<&str>, planar: bool) -> Result<RefractTechnique, String> {
         let Some(name) = name else {
-            return Ok(if planar { RefractTechnique::VirtualEye } else { RefractTechnique::EnvmapPixel });
+            return Ok(if planar {
+                RefractTechnique::VirtualEye
+            } else {
+                RefractTechnique::EnvmapPixel
+            });
         };
         let (technique, wants_planar) = lookup(REFRACT_NAMES, name)?;
         if wants_planar != planar {
@@ -104,14 +123,20 @@ impl RefractTechnique {
 
 impl fmt::Display for ReflectTechnique {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let name = REFLECT_NAMES.iter().find(|e| e.1 == *self).map_or("?", |e| e.0);
+        let name = REFLECT_NAMES
+            .iter()
+            .find(|e| e.1 == *self)
+            .map_or("?", |e| e.0);
         f.write_str(name)
     }
 }
 
 impl fmt::Display for RefractTechnique {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let name = REFRACT_NAMES.iter().find(|e| e.1 == *self).map_or("?", |e| e.0);
+        let name = REFRACT_NAMES
+            .iter()
+            .find(|e| e.1 == *self)
+            .map_or("?", |e| e.0);
         f.write_str(name)
     }
 }

@@ -42,5 +42,10 @@ pub fn decode(path: PathBuf, bytes: &[u8]) -> Result<Texture, String> {
     if width == 0 || height == 0 {
         return Err("the image is empty".into());
     }
-    Ok(Texture { path, width, height, rgba: rgba.into_raw() })
+    Ok(Texture {
+        path,
+        width,
+        height,
+        rgba: rgba.into_raw(),
+    })
 }

@@ -17,19 +17,27 @@ pub fn golden_dir() -> PathBuf {
 
 /// Loads `tests/scenes/<name>.toml`.
 pub fn test_scene(name: &str) -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes").join(format!("{name}.toml"));
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/scenes")
+        .join(format!("{name}.toml"));
     Scene::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn init_logging() {
-    let _ = env_logger::builder().is_test(true).filter_level(log::LevelFilter::Warn).try_init();
+    let _ = env_logger::builder()
+        .is_test(true)
+        .filter_level(log::LevelFilter::Warn)
+        .try_init();
 }
 
 /// A context with the validation layer on. Without a Vulkan device or the
 /// layer, the test is skipped locally (returns None) and fails under `CI`.
 pub fn gpu() -> Option<Arc<Context>> {
     init_logging();
-    match Context::new(&ContextOptions { validation: true, device: None }) {
+    match Context::new(&ContextOptions {
+        validation: true,
+        device: None,
+    }) {
         Ok(ctx) => Some(ctx),
         Err(Error::NoVulkan(why)) if std::env::var_os("CI").is_none() => {
             eprintln!("SKIPPED (no Vulkan device or validation layer; under CI this fails): {why}");
@@ -70,10 +78,18 @@ pub struct Tolerance {
 
 /// Goldens are made on lavapipe; the same driver reproduces them exactly, so
 /// this only absorbs rounding differences between driver versions.
-pub const GOLDEN: Tolerance = Tolerance { max_delta: 32, threshold: 4, max_fraction: 0.001 };
+pub const GOLDEN: Tolerance = Tolerance {
+    max_delta: 32,
+    threshold: 4,
+    max_fraction: 0.001,
+};
 
 /// The verdict of comparing an image with a golden.
-pub fn judge(golden: &RgbImage, actual: &RgbImage, tol: Tolerance) -> Result<compare::Metrics, String> {
+pub fn judge(
+    golden: &RgbImage,
+    actual: &RgbImage,
+    tol: Tolerance,
+) -> Result<compare::Metrics, String> {
     let m = compare::compare(golden, actual).map_err(|e| e.to_string())?;
     let fraction = compare::Metrics::fraction_over(golden, actual, tol.threshold);
     let summary = format!(
@@ -107,7 +123,11 @@ pub fn check_golden(name: &str, actual: &RgbImage) {
     let Ok(golden) = image::open(&golden_path) else {
         let new = dir.join(format!("{name}.new.png"));
         actual.save(&new).expect("write .new.png");
-        panic!("no golden {}; wrote {} — inspect it, then bless with MIRAGE_BLESS=1", golden_path.display(), new.display());
+        panic!(
+            "no golden {}; wrote {} — inspect it, then bless with MIRAGE_BLESS=1",
+            golden_path.display(),
+            new.display()
+        );
     };
     let golden = golden.to_rgb8();
     if let Err(summary) = judge(&golden, actual, GOLDEN) {
@@ -117,6 +137,10 @@ pub fn check_golden(name: &str, actual: &RgbImage) {
         if let Ok(heat) = compare::heatmap(&golden, actual) {
             heat.save(&diff_path).expect("write -diff.png");
         }
-        panic!("{name} differs from its golden: {summary}; see {} and {}", actual_path.display(), diff_path.display());
+        panic!(
+            "{name} differs from its golden: {summary}; see {} and {}",
+            actual_path.display(),
+            diff_path.display()
+        );
     }
 }

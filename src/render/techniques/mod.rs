@@ -9,10 +9,10 @@ use crate::scene::Scene;
 pub fn announce_fallbacks(scene: &Scene) {
     let pending: Vec<String> = scene
         .optical_objects()
-        .map(|o| match (&o.reflect, &o.refract) {
-            (Some(r), _) => format!("reflector `{}` ({})", o.name, r.technique),
-            (_, Some(r)) => format!("refractor `{}` ({})", o.name, r.technique),
-            _ => unreachable!("optical_objects yields reflectors and refractors only"),
+        .filter_map(|o| match (&o.reflect, &o.refract) {
+            (Some(r), _) => Some(format!("reflector `{}` ({})", o.name, r.technique)),
+            (_, Some(r)) => Some(format!("refractor `{}` ({})", o.name, r.technique)),
+            _ => None,
         })
         .collect();
     if !pending.is_empty() {

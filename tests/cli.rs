@@ -1,0 +1,63 @@
+//! The quick-start command: `mirage` with no arguments renders the built-in
+//! showcase to showcase.png from any directory and says where it went.
+
+use std::process::Command;
+
+#[test]
+fn no_arguments_renders_the_showcase_from_any_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .current_dir(dir.path())
+        .env("MIRAGE_VALIDATION", "1")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(1) && std::env::var_os("CI").is_none() && stderr.contains("Vulkan")
+    {
+        eprintln!("SKIPPED (no Vulkan here; under CI this fails): {stderr}");
+        return;
+    }
+    assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");
+    let png = dir.path().join("showcase.png");
+    let image = image::open(&png)
+        .expect("showcase.png is a readable PNG")
+        .to_rgb8();
+    assert_eq!(image.dimensions(), (960, 540));
+    assert!(
+        stdout.contains("showcase.png") && stdout.contains(" s"),
+        "stdout names the file and the time: {stdout}"
+    );
+    assert!(
+        !stderr.contains("validation"),
+        "validation messages: {stderr}"
+    );
+}
+
+#[test]
+fn render_writes_the_named_output_at_the_requested_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/prim_sphere.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .current_dir(dir.path())
+        .args([
+            "render",
+            scene,
+            "-o",
+            "ball.png",
+            "--size",
+            "64x48",
+            "--validate",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(1) && std::env::var_os("CI").is_none() && stderr.contains("Vulkan")
+    {
+        eprintln!("SKIPPED (no Vulkan here; under CI this fails): {stderr}");
+        return;
+    }
+    assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");
+    let image = image::open(dir.path().join("ball.png")).unwrap();
+    assert_eq!((image.width(), image.height()), (64, 48));
+}
