@@ -44,6 +44,9 @@ pub enum Error {
         /// The bound that was exceeded.
         seconds: u64,
     },
+    /// A measured difference is over the bound the user set.
+    #[error("{0}")]
+    Threshold(String),
     /// Reading or writing a file failed.
     #[error("{}: {source}", path.display())]
     Io {

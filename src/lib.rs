@@ -4,7 +4,9 @@
 pub mod compare;
 pub mod error;
 pub mod gpu;
+pub mod optics;
 pub mod output;
+pub mod reference;
 pub mod render;
 pub mod scene;
 

@@ -37,6 +37,35 @@ enum Command {
         /// Turn on the Vulkan validation layer (as MIRAGE_VALIDATION=1 does).
         #[arg(long)]
         validate: bool,
+        /// Also ray trace the reference, write it as OUT-reference.png with a FLIP
+        /// heatmap OUT-flip.png, and print how the two differ.
+        #[arg(long)]
+        compare: bool,
+    },
+    /// Ray trace the physical ground truth of a scene to a PNG.
+    Reference {
+        /// The scene file.
+        scene: PathBuf,
+        /// Output PNG [default: the scene's name with -reference.png].
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Image size WxH, overriding [render] width and height.
+        #[arg(long, value_parser = parse_size)]
+        size: Option<(u32, u32)>,
+    },
+    /// Compare two images: FLIP mean, largest channel difference, share of
+    /// pixels over 2, 8 and 32 steps of 255. Exits 1 when over --max-flip.
+    Compare {
+        /// The reference image.
+        reference: PathBuf,
+        /// The image under test.
+        test: PathBuf,
+        /// Write the FLIP error map, colour-coded, to this PNG.
+        #[arg(long)]
+        heatmap: Option<PathBuf>,
+        /// Fail (exit 1) when the FLIP mean is above this.
+        #[arg(long)]
+        max_flip: Option<f32>,
     },
 }
 
@@ -63,13 +92,31 @@ fn main() -> ExitCode {
         .format_timestamp(None)
         .init();
     let result = match cli.command {
-        None => render(None, Some(PathBuf::from("showcase.png")), None, false),
+        None => render(
+            None,
+            Some(PathBuf::from("showcase.png")),
+            None,
+            false,
+            false,
+        ),
         Some(Command::Render {
             scene,
             output,
             size,
             validate,
-        }) => render(Some(&scene), output, size, validate),
+            compare,
+        }) => render(Some(&scene), output, size, validate, compare),
+        Some(Command::Reference {
+            scene,
+            output,
+            size,
+        }) => reference(&scene, output, size),
+        Some(Command::Compare {
+            reference,
+            test,
+            heatmap,
+            max_flip,
+        }) => compare(&reference, &test, heatmap.as_deref(), max_flip),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -85,6 +132,7 @@ fn render(
     output: Option<PathBuf>,
     size: Option<(u32, u32)>,
     validate: bool,
+    compare_with_reference: bool,
 ) -> Result<(), Error> {
     let start = Instant::now();
     let mut scene = match scene_path {
@@ -110,10 +158,13 @@ fn render(
         },
     )?;
     let image = renderer.render()?;
+    let reference_image = compare_with_reference.then(|| {
+        mirage::reference::render(&scene, std::io::IsTerminal::is_terminal(&std::io::stderr()))
+    });
     let counts = renderer.validation();
     drop(renderer);
     write_png(&image, &output)?;
-    let shown = std::fs::canonicalize(&output).unwrap_or(output);
+    let shown = std::fs::canonicalize(&output).unwrap_or_else(|_| output.clone());
     println!(
         "wrote {} ({}x{}) in {:.2} s",
         shown.display(),
@@ -121,6 +172,22 @@ fn render(
         image.height(),
         start.elapsed().as_secs_f64()
     );
+    if let Some(reference_image) = reference_image {
+        let stem = output.with_extension("");
+        let ref_path = PathBuf::from(format!("{}-reference.png", stem.display()));
+        let flip_path = PathBuf::from(format!("{}-flip.png", stem.display()));
+        write_png(&reference_image, &ref_path)?;
+        write_png(
+            &mirage::compare::heatmap(&reference_image, &image)?,
+            &flip_path,
+        )?;
+        println!(
+            "reference {} , FLIP heatmap {}",
+            ref_path.display(),
+            flip_path.display()
+        );
+        println!("{}", mirage::compare::compare(&reference_image, &image)?);
+    }
     if counts.total() > 0 {
         eprintln!(
             "validation: {} error(s), {} warning(s)",
@@ -132,4 +199,69 @@ fn render(
         ));
     }
     Ok(())
+}
+
+fn reference(
+    scene_path: &Path,
+    output: Option<PathBuf>,
+    size: Option<(u32, u32)>,
+) -> Result<(), Error> {
+    let start = Instant::now();
+    let mut scene = Scene::load(scene_path)?;
+    if let Some((w, h)) = size {
+        scene.set_size(w, h)?;
+    }
+    let output = output.unwrap_or_else(|| {
+        let stem = scene_path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        PathBuf::from(format!("{stem}-reference.png"))
+    });
+    check_png_path(&output)?;
+    let image =
+        mirage::reference::render(&scene, std::io::IsTerminal::is_terminal(&std::io::stderr()));
+    write_png(&image, &output)?;
+    let shown = std::fs::canonicalize(&output).unwrap_or(output);
+    println!(
+        "wrote {} ({}x{}) in {:.2} s",
+        shown.display(),
+        image.width(),
+        image.height(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn compare(
+    reference: &Path,
+    test: &Path,
+    heatmap: Option<&Path>,
+    max_flip: Option<f32>,
+) -> Result<(), Error> {
+    if let Some(path) = heatmap {
+        check_png_path(path)?;
+    }
+    if let Some(max) = max_flip.filter(|m| !(0.0..=1.0).contains(m)) {
+        return Err(Error::Usage(format!(
+            "--max-flip {max}: FLIP lies between 0 and 1"
+        )));
+    }
+    let (a, b) = (
+        mirage::compare::load(reference)?,
+        mirage::compare::load(test)?,
+    );
+    let metrics = mirage::compare::compare(&a, &b)?;
+    println!("{metrics}");
+    if let Some(path) = heatmap {
+        write_png(&mirage::compare::heatmap(&a, &b)?, path)?;
+        println!("heatmap {}", path.display());
+    }
+    match max_flip {
+        Some(max) if metrics.flip_mean > max => Err(Error::Threshold(format!(
+            "FLIP mean {:.5} is above --max-flip {max}",
+            metrics.flip_mean
+        ))),
+        _ => Ok(()),
+    }
 }

@@ -22,7 +22,8 @@ vec3 local_color(Material m, vec3 p, vec3 n, vec2 uv, vec3 eye) {
         float ndl = dot(N, L);
         if (ndl > 0.0) {
             vec3 H = normalize(L + V);
-            float spec = pow(max(dot(N, H), 0.0), m.specular.a);
+            // pow(0, 0) is undefined in GLSL; the scene format means x^0 = 1.
+            float spec = m.specular.a > 0.0 ? pow(max(dot(N, H), 0.0), m.specular.a) : 1.0;
             c += l.radiance.rgb * (kd * ndl + m.specular.rgb * spec);
         }
     }

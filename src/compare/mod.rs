@@ -85,6 +85,27 @@ pub fn heatmap(reference: &RgbImage, test: &RgbImage) -> Result<RgbImage> {
         .ok_or_else(|| Error::Usage("FLIP returned an image of the wrong size".into()))
 }
 
+impl std::fmt::Display for Metrics {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "FLIP mean {:.5}  max delta {}/255",
+            self.flip_mean, self.max_delta
+        )?;
+        for (t, frac) in THRESHOLDS.iter().zip(self.over) {
+            write!(f, "  >{t}/255: {:.3}%", frac * 100.0)?;
+        }
+        Ok(())
+    }
+}
+
+/// Reads a PNG (or any format `image` knows) as 8-bit RGB; errors are bad input.
+pub fn load(path: &std::path::Path) -> Result<RgbImage> {
+    image::open(path)
+        .map(|i| i.to_rgb8())
+        .map_err(|e| Error::input(path, "image", format!("cannot read the image: {e}")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,6 +1,6 @@
 //! The pinhole camera shared by the rasterizer and the reference tracer.
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec3, Vec4};
 
 /// A perspective camera (vertical field of view, aspect = width / height).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -20,23 +20,42 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// World to view (right-handed, looking down -Z).
-    pub fn view(&self) -> Mat4 {
-        Mat4::look_at_rh(self.eye, self.target, self.up)
+    /// The camera's orthonormal basis: (right, up, forward).
+    pub fn basis(&self) -> (Vec3, Vec3, Vec3) {
+        let forward = (self.target - self.eye).normalize();
+        let right = forward.cross(self.up).normalize();
+        (right, right.cross(forward), forward)
     }
 
-    /// View to clip with Vulkan's [0, 1] depth range; y up in NDC, which the
-    /// renderer's negative-height viewport maps to the top of the image.
+    /// World to view: right-handed, the camera looks down -Z with +Y up.
+    pub fn view(&self) -> Mat4 {
+        let (s, u, f) = self.basis();
+        Mat4::from_cols(
+            Vec4::new(s.x, u.x, -f.x, 0.0),
+            Vec4::new(s.y, u.y, -f.y, 0.0),
+            Vec4::new(s.z, u.z, -f.z, 0.0),
+            Vec4::new(-s.dot(self.eye), -u.dot(self.eye), f.dot(self.eye), 1.0),
+        )
+    }
+
+    /// View to clip with Vulkan's [0, 1] depth range (near -> 0, far -> 1) and y
+    /// up in NDC, which the renderer's negative-height viewport maps to the top
+    /// of the image.
     pub fn projection(&self, aspect: f32) -> Mat4 {
-        Mat4::perspective_rh(self.fov_y.to_radians(), aspect, self.near, self.far)
+        let t = (self.fov_y.to_radians() * 0.5).tan();
+        let (n, f) = (self.near, self.far);
+        Mat4::from_cols(
+            Vec4::new(1.0 / (aspect * t), 0.0, 0.0, 0.0),
+            Vec4::new(0.0, 1.0 / t, 0.0, 0.0),
+            Vec4::new(0.0, 0.0, f / (n - f), -1.0),
+            Vec4::new(0.0, 0.0, n * f / (n - f), 0.0),
+        )
     }
 
     /// The world-space direction of the ray through pixel (`x`, `y`) sampled at
     /// (`px`, `py`) in pixels from the top-left corner, e.g. (x + 0.5, y + 0.5).
     pub fn ray_direction(&self, px: f32, py: f32, width: u32, height: u32) -> Vec3 {
-        let forward = (self.target - self.eye).normalize();
-        let right = forward.cross(self.up).normalize();
-        let up = right.cross(forward);
+        let (right, up, forward) = self.basis();
         let tan = (self.fov_y.to_radians() * 0.5).tan();
         let aspect = width as f32 / height as f32;
         let sx = (2.0 * px / width as f32 - 1.0) * tan * aspect;

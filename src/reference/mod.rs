@@ -1,0 +1,232 @@
+//! The reference ray tracer: the physical answer every technique is measured
+//! against. It reads the same [`Scene`] as the rasterizer and implements
+//! SCENE_FORMAT.md exactly — one ray through each pixel centre, one-sided
+//! triangles, interpolated normals and uvs, the same local shading — plus
+//! perfect mirror reflection and Snell refraction with total internal
+//! reflection and optional Fresnel weights. A path has at most
+//! [`MAX_SEGMENTS`] segments.
+
+mod accel;
+pub mod color;
+mod shade;
+
+use glam::{Vec2, Vec3};
+use image::RgbImage;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+use crate::optics::{fresnel, reflect, refract};
+use crate::scene::{Object, Scene};
+pub use accel::{Accel, Faces, Hit};
+use color::linear_to_srgb;
+use shade::{local, LinearTexture};
+
+/// Most ray segments one eye path may have (eye ray plus reflections and
+/// refractions); past it the path sees the surface's local colour only.
+pub const MAX_SEGMENTS: u32 = 16;
+
+/// How far secondary rays start off their surface, relative to the scene size,
+/// so that they do not hit the surface they leave.
+const EPSILON_SCALE: f32 = 1e-5;
+
+/// The state of one path: how many segments and mirror reflections it has
+/// used, and the refractor it is travelling inside, if any.
+#[derive(Debug, Clone, Copy)]
+struct Path {
+    segments: u32,
+    reflections: u32,
+    inside: Option<usize>,
+}
+
+/// A scene prepared for ray tracing.
+pub struct Reference<'a> {
+    scene: &'a Scene,
+    accel: Accel,
+    textures: Vec<LinearTexture>,
+    epsilon: f32,
+}
+
+impl<'a> Reference<'a> {
+    /// Builds the acceleration structure and decodes the textures of `scene`.
+    pub fn new(scene: &'a Scene) -> Reference<'a> {
+        let (lo, hi) = scene.objects.iter().map(|o| o.mesh.bounds()).fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(a, b), (c, d)| (a.min(c), b.max(d)),
+        );
+        let size = if lo.x <= hi.x {
+            (hi - lo).length().max(1.0)
+        } else {
+            1.0
+        };
+        Reference {
+            scene,
+            accel: Accel::new(scene),
+            textures: scene.textures.iter().map(LinearTexture::new).collect(),
+            epsilon: size * EPSILON_SCALE,
+        }
+    }
+
+    /// The linear colour of pixel (`x`, `y`), row 0 at the top.
+    pub fn pixel(&self, x: u32, y: u32) -> Vec3 {
+        let (w, h) = (self.scene.render.width, self.scene.render.height);
+        let cam = &self.scene.camera;
+        let dir = cam.ray_direction(x as f32 + 0.5, y as f32 + 0.5, w, h);
+        // The rasterizer only draws what lies between the near and far planes,
+        // measured along the view axis; the eye ray does the same.
+        let axis_cos = dir.dot((cam.target - cam.eye).normalize());
+        let (t_min, t_max) = (cam.near / axis_cos, cam.far / axis_cos);
+        self.trace(
+            cam.eye,
+            dir,
+            t_min,
+            t_max,
+            Path {
+                segments: 1,
+                reflections: 0,
+                inside: None,
+            },
+        )
+    }
+
+    /// The whole image as 8-bit sRGB, in parallel rows; `progress` shows a bar.
+    pub fn render(&self, progress: bool) -> RgbImage {
+        let (w, h) = (self.scene.render.width, self.scene.render.height);
+        let bar = if progress {
+            ProgressBar::new(u64::from(h))
+        } else {
+            ProgressBar::hidden()
+        };
+        bar.set_style(
+            ProgressStyle::with_template("reference {bar:40} {pos}/{len} rows {elapsed}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        let rows: Vec<Vec<u8>> = (0..h)
+            .into_par_iter()
+            .map(|y| {
+                let row = (0..w)
+                    .flat_map(|x| self.pixel(x, y).to_array().map(linear_to_srgb))
+                    .collect();
+                bar.inc(1);
+                row
+            })
+            .collect();
+        bar.finish_and_clear();
+        RgbImage::from_raw(w, h, rows.concat()).unwrap_or_else(|| RgbImage::new(w, h))
+    }
+
+    fn trace(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, path: Path) -> Vec3 {
+        let Some(hit) = self.accel.intersect(
+            origin,
+            dir,
+            t_min,
+            t_max,
+            Faces {
+                inside: path.inside,
+            },
+        ) else {
+            return self.scene.render.background;
+        };
+        let object = &self.scene.objects[hit.object];
+        let material = &self.scene.materials[object.material];
+        let (p, shading_normal, uv) = surface(object, &hit, origin + dir * hit.t);
+        // At a back face (leaving a refractor) the surface faces away from the ray.
+        let n = if hit.front {
+            shading_normal
+        } else {
+            -shading_normal
+        };
+        let view = -dir;
+        let own = if hit.front {
+            local(self.scene, &self.textures, material, p, n, uv, view)
+        } else {
+            Vec3::ZERO
+        };
+        let can_continue = path.segments < MAX_SEGMENTS;
+        if object.reflect.is_some() {
+            if !can_continue || path.reflections >= self.scene.render.bounces {
+                return own;
+            }
+            let next = Path {
+                segments: path.segments + 1,
+                reflections: path.reflections + 1,
+                ..path
+            };
+            return own + material.reflectance * self.secondary(p, reflect(dir, n), next);
+        }
+        if object.refract.is_some() && can_continue {
+            return own + self.refraction(hit.object, p, dir, n, path);
+        }
+        own
+    }
+
+    /// The transmitted (and reflected) light at a refractor's surface.
+    fn refraction(&self, object: usize, p: Vec3, dir: Vec3, n: Vec3, path: Path) -> Vec3 {
+        let material = &self.scene.materials[self.scene.objects[object].material];
+        let entering = path.inside != Some(object);
+        let (n1, n2) = if entering {
+            (1.0, material.ior)
+        } else {
+            (material.ior, 1.0)
+        };
+        let inside_after = if entering { Some(object) } else { None };
+        let mirrored = reflect(dir, n);
+        let cos_i = -dir.dot(n);
+        let weight = if material.fresnel {
+            fresnel(cos_i, n1, n2)
+        } else {
+            0.0
+        };
+        let (reflected_w, refracted_w) = if material.fresnel {
+            (weight, 1.0 - weight)
+        } else {
+            (1.0, 1.0)
+        };
+        let step = Path {
+            segments: path.segments + 1,
+            ..path
+        };
+        // Under total internal reflection the transmitted light is what the
+        // internally reflected ray sees.
+        let refracted = match refract(dir, n, n1, n2) {
+            Some(t) => self.secondary(
+                p,
+                t,
+                Path {
+                    inside: inside_after,
+                    ..step
+                },
+            ),
+            None => self.secondary(p, mirrored, step),
+        };
+        let mut c = material.transmittance * refracted_w * refracted;
+        let reflects = material.reflectance != Vec3::ZERO && reflected_w > 0.0;
+        if reflects && path.reflections < self.scene.render.bounces {
+            let next = Path {
+                reflections: path.reflections + 1,
+                ..step
+            };
+            c += material.reflectance * reflected_w * self.secondary(p, mirrored, next);
+        }
+        c
+    }
+
+    fn secondary(&self, p: Vec3, dir: Vec3, path: Path) -> Vec3 {
+        self.trace(p, dir, self.epsilon, f32::INFINITY, path)
+    }
+}
+
+/// Hit point, interpolated unit normal and uv.
+fn surface(object: &Object, hit: &Hit, p: Vec3) -> (Vec3, Vec3, Vec2) {
+    let m = &object.mesh;
+    let i = &m.indices[3 * hit.triangle..3 * hit.triangle + 3];
+    let w = 1.0 - hit.u - hit.v;
+    let [a, b, c] = [i[0] as usize, i[1] as usize, i[2] as usize];
+    let n = (m.normals[a] * w + m.normals[b] * hit.u + m.normals[c] * hit.v).normalize_or_zero();
+    let uv = m.uvs[a] * w + m.uvs[b] * hit.u + m.uvs[c] * hit.v;
+    (p, n, uv)
+}
+
+/// Ray traces `scene` to an 8-bit sRGB image.
+pub fn render(scene: &Scene, progress: bool) -> RgbImage {
+    Reference::new(scene).render(progress)
+}
