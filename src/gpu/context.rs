@@ -41,6 +41,7 @@ pub struct Context {
     validation: Arc<ValidationCounts>,
     properties: vk::PhysicalDeviceProperties,
     depth_format: vk::Format,
+    hdr_format: vk::Format,
     device_name: String,
 }
 
@@ -96,6 +97,7 @@ impl Context {
         // SAFETY: physical is a valid handle from enumerate_physical_devices.
         let properties = unsafe { instance.get_physical_device_properties(physical) };
         let depth_format = pick_depth_format(&instance, physical);
+        let hdr_format = pick_hdr_format(&instance, physical);
         let device_name = properties
             .device_name_as_c_str()
             .map(|s| s.to_string_lossy().into_owned())
@@ -125,6 +127,7 @@ impl Context {
             validation,
             properties,
             depth_format,
+            hdr_format,
             device_name,
         }))
     }
@@ -177,6 +180,13 @@ impl Context {
     /// The depth-stencil format chosen for this device.
     pub fn depth_format(&self) -> vk::Format {
         self.depth_format
+    }
+
+    /// The linear colour format passes render and blend in: 32-bit float where
+    /// the device can blend it, else 16-bit (whose rounding moves about one in
+    /// two thousand values by one 8-bit step).
+    pub fn hdr_format(&self) -> vk::Format {
+        self.hdr_format
     }
 
     /// Human-readable device name.
@@ -437,4 +447,20 @@ fn pick_depth_format(instance: &ash::Instance, physical: vk::PhysicalDevice) -> 
             .optimal_tiling_features
             .contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
     })
+}
+
+fn pick_hdr_format(instance: &ash::Instance, physical: vk::PhysicalDevice) -> vk::Format {
+    let needed = vk::FormatFeatureFlags::COLOR_ATTACHMENT
+        | vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND
+        | vk::FormatFeatureFlags::SAMPLED_IMAGE;
+    // SAFETY: plain query.
+    let props = unsafe {
+        instance.get_physical_device_format_properties(physical, vk::Format::R32G32B32A32_SFLOAT)
+    };
+    if props.optimal_tiling_features.contains(needed) {
+        vk::Format::R32G32B32A32_SFLOAT
+    } else {
+        // Every Vulkan device supports this one for colour attachments with blending.
+        vk::Format::R16G16B16A16_SFLOAT
+    }
 }

@@ -24,14 +24,23 @@ pub struct ImageDesc {
 }
 
 impl ImageDesc {
-    /// An 8-bit sRGB colour target that can be read back.
-    pub fn color_target(width: u32, height: u32) -> ImageDesc {
+    /// The linear, high-dynamic-range colour target every pass draws into and
+    /// blends in; the encode pass samples it.
+    pub fn hdr_target(width: u32, height: u32, format: vk::Format) -> ImageDesc {
         ImageDesc {
             extent: vk::Extent2D { width, height },
-            format: vk::Format::R8G8B8A8_SRGB,
-            usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
-                | vk::ImageUsageFlags::TRANSFER_SRC
-                | vk::ImageUsageFlags::SAMPLED,
+            format,
+            usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            aspect: vk::ImageAspectFlags::COLOR,
+        }
+    }
+
+    /// The 8-bit output image (sRGB-encoded by the encode pass) that is read back.
+    pub fn output_target(width: u32, height: u32) -> ImageDesc {
+        ImageDesc {
+            extent: vk::Extent2D { width, height },
+            format: vk::Format::R8G8B8A8_UNORM,
+            usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             aspect: vk::ImageAspectFlags::COLOR,
         }
     }
@@ -179,6 +188,25 @@ impl Sampler {
             .address_mode_u(vk::SamplerAddressMode::REPEAT)
             .address_mode_v(vk::SamplerAddressMode::REPEAT)
             .address_mode_w(vk::SamplerAddressMode::REPEAT)
+            .max_lod(0.0);
+        // SAFETY: valid create info.
+        let sampler =
+            unsafe { ctx.device().create_sampler(&info, None) }.ctx("creating a sampler")?;
+        Ok(Sampler {
+            ctx: ctx.clone(),
+            sampler,
+        })
+    }
+
+    /// Nearest filtering, clamped (for exact texel reads).
+    pub fn nearest_clamp(ctx: &Arc<Context>) -> Result<Sampler> {
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::NEAREST)
+            .min_filter(vk::Filter::NEAREST)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .max_lod(0.0);
         // SAFETY: valid create info.
         let sampler =

@@ -87,8 +87,8 @@ pub struct GraphicsDesc<'a> {
     pub vertices: Option<VertexLayout>,
     /// Colour attachment format.
     pub color_format: vk::Format,
-    /// Depth-stencil attachment format.
-    pub depth_format: vk::Format,
+    /// Depth-stencil attachment format; `None` for passes without one.
+    pub depth_format: Option<vk::Format>,
     /// Whether fragments write colour at all (false for stencil-marking passes).
     pub color_write: bool,
 }
@@ -167,8 +167,8 @@ impl Pipeline {
         let color_formats = [desc.color_format];
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(&color_formats)
-            .depth_attachment_format(desc.depth_format)
-            .stencil_attachment_format(desc.depth_format);
+            .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED))
+            .stencil_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED));
         let info = vk::GraphicsPipelineCreateInfo::default()
             .stages(&stages)
             .vertex_input_state(&vertex_input)

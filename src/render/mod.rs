@@ -1,6 +1,7 @@
 //! The renderer: GPU resources built once per scene, then per frame each pass
 //! records "draw the scene as seen through this transform".
 
+mod encode;
 mod gpu_data;
 mod resources;
 pub mod state;
@@ -13,6 +14,7 @@ use ash::vk;
 use glam::{Mat4, Vec3};
 use image::RgbImage;
 
+use encode::Encoder;
 pub use gpu_data::{Push, NO_CLIP};
 use resources::SceneResources;
 use state::{Depth, Stencil};
@@ -21,7 +23,7 @@ use targets::FrameTargets;
 use crate::error::{Error, Result};
 use crate::gpu::commands::{submit_once, transition, Transition};
 use crate::gpu::validation::validation_requested_by_env;
-use crate::gpu::{readback, Context, ContextOptions, ValidationCounts};
+use crate::gpu::{readback, Context, ContextOptions, ImageDesc, ValidationCounts};
 use crate::scene::{Camera, Scene};
 
 /// How to create a [`Renderer`].
@@ -37,6 +39,7 @@ pub struct RenderOptions {
 pub struct Renderer {
     ctx: Arc<Context>,
     resources: SceneResources,
+    encoder: Encoder,
     targets: Option<FrameTargets>,
     camera: Camera,
     background: Vec3,
@@ -55,11 +58,13 @@ impl Renderer {
 
     /// Uploads `scene` to an existing context.
     pub fn with_context(ctx: Arc<Context>, scene: &Scene) -> Result<Renderer> {
-        let resources = SceneResources::new(&ctx, scene, vk::Format::R8G8B8A8_SRGB)?;
+        let resources = SceneResources::new(&ctx, scene, ctx.hdr_format())?;
+        let encoder = Encoder::new(&ctx, ImageDesc::output_target(1, 1).format)?;
         techniques::announce_fallbacks(scene);
         Ok(Renderer {
             ctx,
             resources,
+            encoder,
             targets: None,
             camera: scene.camera,
             background: scene.render.background,
@@ -105,7 +110,7 @@ impl Renderer {
         }
         let targets = match self.targets.take() {
             Some(t) => t,
-            None => FrameTargets::new(&self.ctx, width, height)?,
+            None => FrameTargets::new(&self.ctx, &self.encoder, width, height)?,
         };
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
             self.record_frame(cmd, &targets);
@@ -120,19 +125,29 @@ impl Renderer {
         let device = self.ctx.device();
         let extent = targets.extent();
         // 1. Attachments from "don't care" to writable.
+        let color_write = Transition {
+            old: vk::ImageLayout::UNDEFINED,
+            new: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            // Waits for the previous frame's reads of the image (encode pass, copy).
+            src_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER | vk::PipelineStageFlags2::COPY,
+            src_access: vk::AccessFlags2::NONE,
+            dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE
+                | vk::AccessFlags2::COLOR_ATTACHMENT_READ,
+        };
         transition(
             device,
             cmd,
-            targets.color.handle(),
-            targets.color.desc().full_range(),
-            Transition {
-                old: vk::ImageLayout::UNDEFINED,
-                new: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                src_stage: vk::PipelineStageFlags2::COPY,
-                src_access: vk::AccessFlags2::NONE,
-                dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-            },
+            targets.hdr.handle(),
+            targets.hdr.desc().full_range(),
+            color_write,
+        );
+        transition(
+            device,
+            cmd,
+            targets.output.handle(),
+            targets.output.desc().full_range(),
+            color_write,
         );
         transition(
             device,
@@ -166,12 +181,29 @@ impl Renderer {
         self.draw_scene(cmd, clip_from_world, self.camera.eye);
         // SAFETY: rendering began in begin_rendering.
         unsafe { device.cmd_end_rendering(cmd) };
-        // 4. Copy the colour image back to the host.
+        // 4. Linear HDR to exact 8-bit sRGB.
         transition(
             device,
             cmd,
-            targets.color.handle(),
-            targets.color.desc().full_range(),
+            targets.hdr.handle(),
+            targets.hdr.desc().full_range(),
+            Transition {
+                old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                new: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+                dst_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
+            },
+        );
+        self.encoder
+            .record(cmd, &targets.encode_set, &targets.output);
+        // 5. Copy the output back to the host.
+        transition(
+            device,
+            cmd,
+            targets.output.handle(),
+            targets.output.desc().full_range(),
             Transition {
                 old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
                 new: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
@@ -181,17 +213,17 @@ impl Renderer {
                 dst_access: vk::AccessFlags2::TRANSFER_READ,
             },
         );
-        readback::record_copy(device, cmd, &targets.color, &targets.readback);
+        readback::record_copy(device, cmd, &targets.output, &targets.readback);
     }
 
     fn begin_rendering(&self, cmd: vk::CommandBuffer, targets: &FrameTargets) {
         let bg = self.background;
         let color = [vk::RenderingAttachmentInfo::default()
-            .image_view(targets.color.view())
+            .image_view(targets.hdr.view())
             .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
-            // Clear values are linear; the sRGB attachment encodes them like shaded pixels.
+            // The background is linear, like everything in the HDR target.
             .clear_value(vk::ClearValue {
                 color: vk::ClearColorValue {
                     float32: [bg.x, bg.y, bg.z, 1.0],

@@ -124,7 +124,7 @@ impl SceneResources {
                 fragment: spirv::BASE_SCENE_FRAG,
                 vertices: Some(SCENE_VERTEX),
                 color_format,
-                depth_format: ctx.depth_format(),
+                depth_format: Some(ctx.depth_format()),
                 color_write: true,
             },
         )?;

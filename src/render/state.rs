@@ -21,6 +21,12 @@ impl Depth {
         write: true,
         compare: vk::CompareOp::LESS,
     };
+    /// No depth test or write (full-screen passes).
+    pub const OFF: Depth = Depth {
+        test: false,
+        write: false,
+        compare: vk::CompareOp::ALWAYS,
+    };
 }
 
 /// Stencil test and update, for both faces.

@@ -1,0 +1,128 @@
+//! The reference ray tracer against answers computed by hand.
+
+use std::path::Path;
+
+use glam::Vec3;
+use mirage::reference::Reference;
+use mirage::scene::Files;
+use mirage::Scene;
+
+/// A mirror in the plane z = 0 facing +Z, a small green emissive ball in front
+/// of it at P, the eye on the +Z axis. Nothing is lit: only emission and the
+/// blue background show, so each pixel's colour says what its ray hit.
+fn mirror_scene(bounces: u32) -> Scene {
+    let text = format!(
+        r#"
+[render]
+width = 160
+height = 90
+background = [0.0, 0.0, 0.5]
+ambient = [0.0, 0.0, 0.0]
+bounces = {bounces}
+
+[camera]
+eye = [0.0, 0.0, 4.0]
+target = [0.0, 0.0, 0.0]
+fov_y = 40.0
+
+[materials.mirror]
+diffuse = [0.0, 0.0, 0.0]
+reflectance = [1.0, 1.0, 1.0]
+
+[materials.green]
+diffuse = [0.0, 0.0, 0.0]
+emissive = [0.0, 1.0, 0.0]
+
+[[object]]
+name = "mirror"
+primitive = "plane"
+material = "mirror"
+rotate = [90.0, 0.0, 0.0]
+scale = 4.0
+[object.reflect]
+
+[[object]]
+name = "ball"
+primitive = "sphere"
+material = "green"
+translate = [0.6, 0.3, 1.0]
+scale = 0.2
+"#
+    );
+    Scene::from_toml(&text, Path::new("mirror.toml"), Files::Disk(".".into())).unwrap()
+}
+
+/// The pixel whose centre ray is closest to the ray from the eye towards `p`.
+fn pixel_towards(scene: &Scene, p: Vec3) -> (u32, u32) {
+    let cam = &scene.camera;
+    let want = (p - cam.eye).normalize();
+    let (w, h) = (scene.render.width, scene.render.height);
+    let mut best = (0, 0, f32::MAX);
+    for y in 0..h {
+        for x in 0..w {
+            let d = cam.ray_direction(x as f32 + 0.5, y as f32 + 0.5, w, h);
+            let err = (d - want).length();
+            if err < best.2 {
+                best = (x, y, err);
+            }
+        }
+    }
+    (best.0, best.1)
+}
+
+#[test]
+fn a_flat_mirror_shows_the_object_where_geometry_says() {
+    let scene = mirror_scene(1);
+    let reference = Reference::new(&scene);
+    let ball = Vec3::new(0.6, 0.3, 1.0);
+    // Reflecting P in z = 0 gives its virtual image P' = (0.6, 0.3, -1). The eye
+    // ray towards P' crosses the mirror at 4/5 of the way: (0.48, 0.24, 0), well
+    // inside the 4×4 mirror, so that pixel must see the ball's emission.
+    let image = Vec3::new(0.6, 0.3, -1.0);
+    let crossing = scene.camera.eye + (image - scene.camera.eye) * 0.8;
+    assert!((crossing - Vec3::new(0.48, 0.24, 0.0)).length() < 1e-6);
+    let (x, y) = pixel_towards(&scene, image);
+    assert_eq!(
+        reference.pixel(x, y),
+        Vec3::new(0.0, 1.0, 0.0),
+        "reflection of the ball at pixel ({x}, {y})"
+    );
+    // The ball itself, seen directly.
+    let (dx, dy) = pixel_towards(&scene, ball);
+    assert_eq!(
+        reference.pixel(dx, dy),
+        Vec3::new(0.0, 1.0, 0.0),
+        "the ball at ({dx}, {dy})"
+    );
+    assert!(
+        dx > x && dy < y,
+        "the image lies nearer the centre than the ball (it is farther away)"
+    );
+    // Mirrored at the centre of the image: the ray goes straight back past the
+    // ball and sees the background.
+    assert_eq!(reference.pixel(80, 45), Vec3::new(0.0, 0.0, 0.5));
+    // Pixels on the far side of the axis see neither the ball nor its image.
+    let (ox, oy) = pixel_towards(&scene, Vec3::new(-0.6, -0.3, -1.0));
+    assert_eq!(reference.pixel(ox, oy), Vec3::new(0.0, 0.0, 0.5));
+}
+
+#[test]
+fn with_no_bounces_a_mirror_shows_its_local_colour_only() {
+    let scene = mirror_scene(0);
+    let reference = Reference::new(&scene);
+    let (x, y) = pixel_towards(&scene, Vec3::new(0.6, 0.3, -1.0));
+    assert_eq!(
+        reference.pixel(x, y),
+        Vec3::ZERO,
+        "the mirror's own colour is black"
+    );
+}
+
+#[test]
+fn rendering_is_deterministic_and_sized() {
+    let scene = mirror_scene(1);
+    let a = mirage::reference::render(&scene, false);
+    let b = mirage::reference::render(&scene, false);
+    assert_eq!(a.dimensions(), (160, 90));
+    assert!(a.as_raw() == b.as_raw());
+}
