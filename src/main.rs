@@ -255,7 +255,7 @@ fn compare(
     println!("{metrics}");
     if let Some(path) = heatmap {
         write_png(&mirage::compare::heatmap(&a, &b)?, path)?;
-        println!("heatmap {}", path.display());
+        println!("heatmap: {}", path.display());
     }
     match max_flip {
         Some(max) if metrics.flip_mean > max => Err(Error::Threshold(format!(
