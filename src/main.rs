@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand};
 use mirage::output::{check_png_path, write_png};
+use mirage::scene::ReflectTechnique;
 use mirage::{Error, RenderOptions, Renderer, Scene};
 
 /// Classic real-time reflection and refraction on Vulkan, measured against a
@@ -37,10 +38,24 @@ enum Command {
         /// Turn on the Vulkan validation layer (as MIRAGE_VALIDATION=1 does).
         #[arg(long)]
         validate: bool,
+        /// Draw every planar mirror with this technique: stencil, stencil-erase or texture.
+        #[arg(long, value_name = "TECH", value_parser = parse_planar)]
+        reflect: Option<ReflectTechnique>,
         /// Also ray trace the reference, write it as OUT-reference.png with a FLIP
         /// heatmap OUT-flip.png, and print how the two differ.
         #[arg(long)]
         compare: bool,
+    },
+    /// Time each planar-mirror technique (and reflections off) on a scene.
+    Bench {
+        /// The scene file.
+        scene: PathBuf,
+        /// Image size WxH, overriding [render] width and height.
+        #[arg(long, value_parser = parse_size)]
+        size: Option<(u32, u32)>,
+        /// Frames timed per technique (at least 30).
+        #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(30..=100000))]
+        frames: u32,
     },
     /// Ray trace the physical ground truth of a scene to a PNG.
     Reference {
@@ -69,6 +84,16 @@ enum Command {
     },
 }
 
+fn parse_planar(s: &str) -> Result<ReflectTechnique, String> {
+    let t = ReflectTechnique::parse(s)?;
+    if !t.is_planar() {
+        return Err(format!(
+            "`{s}` is not a planar-mirror technique (stencil, stencil-erase, texture)"
+        ));
+    }
+    Ok(t)
+}
+
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once(['x', 'X'])
@@ -92,20 +117,30 @@ fn main() -> ExitCode {
         .format_timestamp(None)
         .init();
     let result = match cli.command {
-        None => render(
-            None,
-            Some(PathBuf::from("showcase.png")),
-            None,
-            false,
-            false,
-        ),
+        None => render(RenderJob {
+            output: Some(PathBuf::from("showcase.png")),
+            ..RenderJob::default()
+        }),
         Some(Command::Render {
             scene,
             output,
             size,
             validate,
+            reflect,
             compare,
-        }) => render(Some(&scene), output, size, validate, compare),
+        }) => render(RenderJob {
+            scene: Some(scene),
+            output,
+            size,
+            validate,
+            reflect,
+            compare,
+        }),
+        Some(Command::Bench {
+            scene,
+            size,
+            frames,
+        }) => bench(&scene, size, frames as usize),
         Some(Command::Reference {
             scene,
             output,
@@ -127,22 +162,37 @@ fn main() -> ExitCode {
     }
 }
 
-fn render(
-    scene_path: Option<&Path>,
+/// What `mirage render` (or plain `mirage`) was asked to do.
+#[derive(Default)]
+struct RenderJob {
+    scene: Option<PathBuf>,
     output: Option<PathBuf>,
     size: Option<(u32, u32)>,
     validate: bool,
-    compare_with_reference: bool,
-) -> Result<(), Error> {
-    let start = Instant::now();
-    let mut scene = match scene_path {
+    reflect: Option<ReflectTechnique>,
+    compare: bool,
+}
+
+/// Loads the scene (or the showcase) and applies --size.
+fn load_scene(path: Option<&Path>, size: Option<(u32, u32)>) -> Result<Scene, Error> {
+    let mut scene = match path {
         Some(path) => Scene::load(path)?,
         None => Scene::showcase()?,
     };
     if let Some((w, h)) = size {
         scene.set_size(w, h)?;
     }
-    let output = output.unwrap_or_else(|| {
+    Ok(scene)
+}
+
+fn render(job: RenderJob) -> Result<(), Error> {
+    let start = Instant::now();
+    let scene_path = job.scene.as_deref();
+    let mut scene = load_scene(scene_path, job.size)?;
+    if let Some(technique) = job.reflect {
+        scene.set_planar_technique(technique);
+    }
+    let output = job.output.unwrap_or_else(|| {
         let stem = scene_path
             .and_then(Path::file_stem)
             .map(|s| s.to_os_string())
@@ -153,12 +203,12 @@ fn render(
     let mut renderer = Renderer::new(
         &scene,
         &RenderOptions {
-            validation: validate,
+            validation: job.validate,
             device: None,
         },
     )?;
     let image = renderer.render()?;
-    let reference_image = compare_with_reference.then(|| {
+    let reference_image = job.compare.then(|| {
         mirage::reference::render(&scene, std::io::IsTerminal::is_terminal(&std::io::stderr()))
     });
     let counts = renderer.validation();
@@ -182,7 +232,7 @@ fn render(
             &flip_path,
         )?;
         println!(
-            "reference {} , FLIP heatmap {}",
+            "reference: {}, FLIP heatmap: {}",
             ref_path.display(),
             flip_path.display()
         );
@@ -264,4 +314,11 @@ fn compare(
         ))),
         _ => Ok(()),
     }
+}
+
+fn bench(scene_path: &Path, size: Option<(u32, u32)>, frames: usize) -> Result<(), Error> {
+    let scene = load_scene(Some(scene_path), size)?;
+    let report = mirage::bench::run(&scene, &RenderOptions::default(), frames)?;
+    print!("{report}");
+    Ok(())
 }

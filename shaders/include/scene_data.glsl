@@ -12,6 +12,7 @@ struct Material {
     vec4 diffuse;    // rgb, a: texture index or -1
     vec4 specular;   // rgb, a: shininess
     vec4 emissive;   // rgb
+    vec4 reflectance; // rgb
 };
 
 layout(std430, set = 0, binding = 0) readonly buffer Frame {

@@ -172,22 +172,25 @@ impl Drop for Image {
     }
 }
 
-/// A sampler (bilinear, repeat, no mipmaps: what the reference tracer models).
+/// A sampler without mipmaps.
 pub struct Sampler {
     ctx: Arc<Context>,
     sampler: vk::Sampler,
 }
 
 impl Sampler {
-    /// Bilinear filtering with repeat addressing and a single mip level.
-    pub fn bilinear_repeat(ctx: &Arc<Context>) -> Result<Sampler> {
+    fn new(
+        ctx: &Arc<Context>,
+        filter: vk::Filter,
+        address: vk::SamplerAddressMode,
+    ) -> Result<Sampler> {
         let info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::LINEAR)
-            .min_filter(vk::Filter::LINEAR)
+            .mag_filter(filter)
+            .min_filter(filter)
             .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .address_mode_u(vk::SamplerAddressMode::REPEAT)
-            .address_mode_v(vk::SamplerAddressMode::REPEAT)
-            .address_mode_w(vk::SamplerAddressMode::REPEAT)
+            .address_mode_u(address)
+            .address_mode_v(address)
+            .address_mode_w(address)
             .max_lod(0.0);
         // SAFETY: valid create info.
         let sampler =
@@ -198,23 +201,28 @@ impl Sampler {
         })
     }
 
-    /// Nearest filtering, clamped (for exact texel reads).
+    /// Bilinear filtering with repeat addressing and a single mip level: scene
+    /// textures, as the reference tracer models them.
+    pub fn bilinear_repeat(ctx: &Arc<Context>) -> Result<Sampler> {
+        Sampler::new(ctx, vk::Filter::LINEAR, vk::SamplerAddressMode::REPEAT)
+    }
+
+    /// Bilinear filtering, clamped: reading rendered images.
+    pub fn bilinear_clamp(ctx: &Arc<Context>) -> Result<Sampler> {
+        Sampler::new(
+            ctx,
+            vk::Filter::LINEAR,
+            vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        )
+    }
+
+    /// Nearest filtering, clamped: exact texel reads.
     pub fn nearest_clamp(ctx: &Arc<Context>) -> Result<Sampler> {
-        let info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::NEAREST)
-            .min_filter(vk::Filter::NEAREST)
-            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .max_lod(0.0);
-        // SAFETY: valid create info.
-        let sampler =
-            unsafe { ctx.device().create_sampler(&info, None) }.ctx("creating a sampler")?;
-        Ok(Sampler {
-            ctx: ctx.clone(),
-            sampler,
-        })
+        Sampler::new(
+            ctx,
+            vk::Filter::NEAREST,
+            vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        )
     }
 
     /// The raw handle.

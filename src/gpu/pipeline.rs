@@ -25,7 +25,18 @@ pub const DYNAMIC_STATES: &[vk::DynamicState] = &[
     vk::DynamicState::STENCIL_COMPARE_MASK,
     vk::DynamicState::STENCIL_WRITE_MASK,
     vk::DynamicState::STENCIL_REFERENCE,
+    vk::DynamicState::BLEND_CONSTANTS,
 ];
+
+/// How a pipeline's output combines with the colour already there.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Blend {
+    /// Replace it.
+    Off,
+    /// out = src + constant × dst: a surface's own colour plus a weighted
+    /// fraction of what is behind it (a mirror's `reflectance` × its reflection).
+    AddScaledDestination,
+}
 
 /// A pipeline layout.
 pub struct PipelineLayout {
@@ -91,6 +102,8 @@ pub struct GraphicsDesc<'a> {
     pub depth_format: Option<vk::Format>,
     /// Whether fragments write colour at all (false for stencil-marking passes).
     pub color_write: bool,
+    /// Colour blending.
+    pub blend: Blend,
 }
 
 /// A graphics pipeline.
@@ -159,8 +172,20 @@ impl Pipeline {
         } else {
             vk::ColorComponentFlags::empty()
         };
-        let blend_attachments =
-            [vk::PipelineColorBlendAttachmentState::default().color_write_mask(write_mask)];
+        let attachment =
+            vk::PipelineColorBlendAttachmentState::default().color_write_mask(write_mask);
+        let attachment = match desc.blend {
+            Blend::Off => attachment,
+            Blend::AddScaledDestination => attachment
+                .blend_enable(true)
+                .src_color_blend_factor(vk::BlendFactor::ONE)
+                .dst_color_blend_factor(vk::BlendFactor::CONSTANT_COLOR)
+                .color_blend_op(vk::BlendOp::ADD)
+                .src_alpha_blend_factor(vk::BlendFactor::ONE)
+                .dst_alpha_blend_factor(vk::BlendFactor::ZERO)
+                .alpha_blend_op(vk::BlendOp::ADD),
+        };
+        let blend_attachments = [attachment];
         let blend =
             vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(DYNAMIC_STATES);

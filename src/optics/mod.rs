@@ -1,7 +1,41 @@
 //! Pure optics, on the CPU, unit-tested against the formulas they implement.
 //! Shared by the reference ray tracer and (later) the techniques.
 
-use glam::Vec3;
+use glam::{Mat4, Vec3, Vec4};
+
+/// The reflection about the plane through `p` with unit normal `v`:
+/// R = I − 2vvᵀ in the upper 3×3 and 2(p·v)v in the translation column. The
+/// whole scene drawn through R is the virtual scene a planar mirror shows.
+pub fn reflection_matrix(p: Vec3, v: Vec3) -> Mat4 {
+    let d = 2.0 * p.dot(v);
+    Mat4::from_cols(
+        Vec4::new(
+            1.0 - 2.0 * v.x * v.x,
+            -2.0 * v.x * v.y,
+            -2.0 * v.x * v.z,
+            0.0,
+        ),
+        Vec4::new(
+            -2.0 * v.y * v.x,
+            1.0 - 2.0 * v.y * v.y,
+            -2.0 * v.y * v.z,
+            0.0,
+        ),
+        Vec4::new(
+            -2.0 * v.z * v.x,
+            -2.0 * v.z * v.y,
+            1.0 - 2.0 * v.z * v.z,
+            0.0,
+        ),
+        Vec4::new(d * v.x, d * v.y, d * v.z, 1.0),
+    )
+}
+
+/// The plane through `p` with unit normal `v` as (a, b, c, d): a point x is on
+/// the side `v` points to when a·x + b·y + c·z + d > 0.
+pub fn plane_equation(p: Vec3, v: Vec3) -> Vec4 {
+    v.extend(-p.dot(v))
+}
 
 /// Mirror reflection of direction `d` about unit normal `n`: d − 2(d·n)n.
 pub fn reflect(d: Vec3, n: Vec3) -> Vec3 {
@@ -92,6 +126,43 @@ mod tests {
 
     fn close(a: f32, b: f32) -> bool {
         (a - b).abs() < 1e-5
+    }
+
+    #[test]
+    fn reflection_matrix_is_an_involution_with_determinant_minus_one() {
+        let (p, v) = (
+            Vec3::new(0.3, -1.0, 2.0),
+            Vec3::new(1.0, 2.0, -0.5).normalize(),
+        );
+        let r = reflection_matrix(p, v);
+        assert!((r * r).abs_diff_eq(Mat4::IDENTITY, 1e-5), "R·R = I");
+        assert!((r.determinant() + 1.0).abs() < 1e-5, "det R = −1");
+        // Points on the plane stay put; the normal direction is negated.
+        let on_plane = p + v.any_orthonormal_vector() * 1.7;
+        assert!((r.transform_point3(on_plane) - on_plane).length() < 1e-5);
+        assert!((r.transform_vector3(v) + v).length() < 1e-6);
+        // By hand: a point at height h above the plane lands at −h below it.
+        let q = p + v * 0.8 + v.any_orthonormal_vector() * 0.3;
+        let expected = q - v * 1.6;
+        assert!((r.transform_point3(q) - expected).length() < 1e-5);
+        // The floor y = 0: (x, y, z) -> (x, −y, z); the wall z = −4 facing +Z: z -> −8 − z.
+        let floor = reflection_matrix(Vec3::ZERO, Vec3::Y);
+        assert!(
+            (floor.transform_point3(Vec3::new(1.0, 2.0, 3.0)) - Vec3::new(1.0, -2.0, 3.0)).length()
+                < 1e-6
+        );
+        let wall = reflection_matrix(Vec3::new(0.0, 0.0, -4.0), Vec3::Z);
+        assert!(
+            (wall.transform_point3(Vec3::new(1.0, 2.0, 3.0)) - Vec3::new(1.0, 2.0, -11.0)).length()
+                < 1e-5
+        );
+    }
+
+    #[test]
+    fn plane_equation_is_positive_in_front() {
+        let e = plane_equation(Vec3::new(0.0, 1.0, 0.0), Vec3::Y);
+        assert!(e.dot(Vec3::new(5.0, 2.0, 1.0).extend(1.0)) > 0.0);
+        assert!(e.dot(Vec3::new(5.0, 0.5, 1.0).extend(1.0)) < 0.0);
     }
 
     #[test]

@@ -8,7 +8,7 @@ use ash::vk;
 use super::state::{self, Depth, Stencil};
 use crate::error::Result;
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
-use crate::gpu::pipeline::{GraphicsDesc, Pipeline, PipelineLayout};
+use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
 use crate::gpu::shaders::spirv;
 use crate::gpu::{Context, Image, Sampler};
 
@@ -36,6 +36,7 @@ impl Encoder {
                 color_format: output_format,
                 depth_format: None,
                 color_write: true,
+                blend: Blend::Off,
             },
         )?;
         Ok(Encoder {

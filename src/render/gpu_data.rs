@@ -56,7 +56,8 @@ pub fn material_bytes(scene: &Scene) -> Vec<u8> {
         let tex = m.texture.map_or(-1.0, |t| t as f32);
         w.vec4(m.diffuse.extend(tex))
             .vec4(m.specular.extend(m.shininess))
-            .vec4(m.emissive.extend(0.0));
+            .vec4(m.emissive.extend(0.0))
+            .vec4(m.reflectance.extend(0.0));
     }
     w.0
 }

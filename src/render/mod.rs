@@ -1,8 +1,11 @@
 //! The renderer: GPU resources built once per scene, then per frame each pass
 //! records "draw the scene as seen through this transform".
 
+pub mod draw;
 mod encode;
+mod frame;
 mod gpu_data;
+pub mod pipelines;
 mod resources;
 pub mod state;
 mod targets;
@@ -11,20 +14,22 @@ pub mod techniques;
 use std::sync::Arc;
 
 use ash::vk;
-use glam::{Mat4, Vec3};
+use glam::Vec3;
 use image::RgbImage;
 
 use encode::Encoder;
+pub use frame::begin_rendering;
 pub use gpu_data::{Push, NO_CLIP};
+use pipelines::Pipelines;
 use resources::SceneResources;
-use state::{Depth, Stencil};
 use targets::FrameTargets;
+use techniques::Mirror;
 
 use crate::error::{Error, Result};
-use crate::gpu::commands::{submit_once, transition, Transition};
+use crate::gpu::commands::submit_once;
 use crate::gpu::validation::validation_requested_by_env;
-use crate::gpu::{readback, Context, ContextOptions, ImageDesc, ValidationCounts};
-use crate::scene::{Camera, Scene};
+use crate::gpu::{Context, ContextOptions, ImageDesc, ValidationCounts};
+use crate::scene::{Camera, ReflectTechnique, Scene};
 
 /// How to create a [`Renderer`].
 #[derive(Debug, Clone, Default)]
@@ -35,14 +40,37 @@ pub struct RenderOptions {
     pub device: Option<String>,
 }
 
+/// The two corrections every virtual scene needs, switchable to show that each
+/// is needed (tests and demonstrations; both are on by default).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MirrorCorrections {
+    /// Clip real geometry behind the mirror plane out of the virtual scene.
+    pub clip_plane: bool,
+    /// Flip the front face, since the reflection matrix has determinant −1.
+    pub flip_winding: bool,
+}
+
+impl Default for MirrorCorrections {
+    fn default() -> Self {
+        MirrorCorrections {
+            clip_plane: true,
+            flip_winding: true,
+        }
+    }
+}
+
 /// Renders one scene, headless, as often as asked.
 pub struct Renderer {
     ctx: Arc<Context>,
     resources: SceneResources,
+    pipelines: Pipelines,
     encoder: Encoder,
     targets: Option<FrameTargets>,
     camera: Camera,
     background: Vec3,
+    bounces: u32,
+    mirrors: Vec<Mirror>,
+    corrections: MirrorCorrections,
     size: (u32, u32),
 }
 
@@ -58,16 +86,21 @@ impl Renderer {
 
     /// Uploads `scene` to an existing context.
     pub fn with_context(ctx: Arc<Context>, scene: &Scene) -> Result<Renderer> {
-        let resources = SceneResources::new(&ctx, scene, ctx.hdr_format())?;
+        let resources = SceneResources::new(&ctx, scene)?;
+        let pipelines = Pipelines::new(&ctx, &resources)?;
         let encoder = Encoder::new(&ctx, ImageDesc::output_target(1, 1).format)?;
         techniques::announce_fallbacks(scene);
         Ok(Renderer {
             ctx,
             resources,
+            pipelines,
             encoder,
             targets: None,
             camera: scene.camera,
             background: scene.render.background,
+            bounces: scene.render.bounces,
+            mirrors: techniques::planar_mirrors(scene),
+            corrections: MirrorCorrections::default(),
             size: (scene.render.width, scene.render.height),
         })
     }
@@ -92,8 +125,45 @@ impl Renderer {
         self.size = (width, height);
     }
 
-    /// Renders one frame and reads it back as 8-bit sRGB.
-    pub fn render(&mut self) -> Result<RgbImage> {
+    /// Changes the most mirror reflections per path for later frames.
+    pub fn set_bounces(&mut self, bounces: u32) {
+        self.bounces = bounces;
+    }
+
+    /// Switches the virtual-scene corrections (see [`MirrorCorrections`]).
+    pub fn set_mirror_corrections(&mut self, corrections: MirrorCorrections) {
+        self.corrections = corrections;
+    }
+
+    /// Whether the scene has planar mirrors.
+    pub fn has_planar_mirrors(&self) -> bool {
+        !self.mirrors.is_empty()
+    }
+
+    /// Draws every planar mirror with `technique` in later frames.
+    pub fn set_planar_technique(&mut self, technique: ReflectTechnique) {
+        for mirror in &mut self.mirrors {
+            mirror.technique = technique;
+        }
+        self.targets = None; // texture mirrors need (or no longer need) their images
+    }
+
+    /// Renders one frame without reading it back and returns how long it took,
+    /// from the start of recording to the GPU's fence (for `mirage bench`).
+    pub fn time_frame(&mut self) -> Result<std::time::Duration> {
+        let targets = self.take_targets()?;
+        let start = std::time::Instant::now();
+        let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
+            self.record_frame(cmd, &targets);
+            Ok(())
+        });
+        let elapsed = start.elapsed();
+        self.targets = Some(targets);
+        result.map(|()| elapsed)
+    }
+
+    /// The targets for the current size, made or remade as needed.
+    fn take_targets(&mut self) -> Result<FrameTargets> {
         let (width, height) = self.size;
         let max = self.ctx.limits().max_image_dimension2_d;
         if width == 0 || height == 0 || width > max || height > max {
@@ -108,10 +178,23 @@ impl Renderer {
         {
             self.targets = None; // free the old size before allocating the new one
         }
-        let targets = match self.targets.take() {
-            Some(t) => t,
-            None => FrameTargets::new(&self.ctx, &self.encoder, width, height)?,
-        };
+        match self.targets.take() {
+            Some(t) => Ok(t),
+            None => FrameTargets::new(
+                &self.ctx,
+                &self.encoder,
+                &self.pipelines,
+                &self.mirrors,
+                width,
+                height,
+            ),
+        }
+    }
+
+    /// Renders one frame and reads it back as 8-bit sRGB.
+    pub fn render(&mut self) -> Result<RgbImage> {
+        let (width, height) = self.size;
+        let targets = self.take_targets()?;
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
             self.record_frame(cmd, &targets);
             Ok(())
@@ -119,184 +202,6 @@ impl Renderer {
         .and_then(|()| read_rgb(&targets, width, height));
         self.targets = Some(targets);
         result
-    }
-
-    fn record_frame(&self, cmd: vk::CommandBuffer, targets: &FrameTargets) {
-        let device = self.ctx.device();
-        let extent = targets.extent();
-        // 1. Attachments from "don't care" to writable.
-        let color_write = Transition {
-            old: vk::ImageLayout::UNDEFINED,
-            new: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            // Waits for the previous frame's reads of the image (encode pass, copy).
-            src_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER | vk::PipelineStageFlags2::COPY,
-            src_access: vk::AccessFlags2::NONE,
-            dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE
-                | vk::AccessFlags2::COLOR_ATTACHMENT_READ,
-        };
-        transition(
-            device,
-            cmd,
-            targets.hdr.handle(),
-            targets.hdr.desc().full_range(),
-            color_write,
-        );
-        transition(
-            device,
-            cmd,
-            targets.output.handle(),
-            targets.output.desc().full_range(),
-            color_write,
-        );
-        transition(
-            device,
-            cmd,
-            targets.depth.handle(),
-            targets.depth.desc().full_range(),
-            Transition {
-                old: vk::ImageLayout::UNDEFINED,
-                new: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
-                src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-                src_access: vk::AccessFlags2::NONE,
-                dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-                dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
-                    | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
-            },
-        );
-        // 2. Clear to the background, far depth, stencil 0.
-        self.begin_rendering(cmd, targets);
-        // 3. The real scene, opaque, through the main camera.
-        state::record(
-            device,
-            cmd,
-            extent,
-            vk::FrontFace::COUNTER_CLOCKWISE,
-            Depth::OPAQUE,
-            Stencil::OFF,
-        );
-        let aspect = extent.width as f32 / extent.height as f32;
-        let clip_from_world = self.camera.projection(aspect) * self.camera.view();
-        self.draw_scene(cmd, clip_from_world, self.camera.eye);
-        // SAFETY: rendering began in begin_rendering.
-        unsafe { device.cmd_end_rendering(cmd) };
-        // 4. Linear HDR to exact 8-bit sRGB.
-        transition(
-            device,
-            cmd,
-            targets.hdr.handle(),
-            targets.hdr.desc().full_range(),
-            Transition {
-                old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                new: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                dst_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
-                dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
-            },
-        );
-        self.encoder
-            .record(cmd, &targets.encode_set, &targets.output);
-        // 5. Copy the output back to the host.
-        transition(
-            device,
-            cmd,
-            targets.output.handle(),
-            targets.output.desc().full_range(),
-            Transition {
-                old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                new: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                dst_stage: vk::PipelineStageFlags2::COPY,
-                dst_access: vk::AccessFlags2::TRANSFER_READ,
-            },
-        );
-        readback::record_copy(device, cmd, &targets.output, &targets.readback);
-    }
-
-    fn begin_rendering(&self, cmd: vk::CommandBuffer, targets: &FrameTargets) {
-        let bg = self.background;
-        let color = [vk::RenderingAttachmentInfo::default()
-            .image_view(targets.hdr.view())
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            // The background is linear, like everything in the HDR target.
-            .clear_value(vk::ClearValue {
-                color: vk::ClearColorValue {
-                    float32: [bg.x, bg.y, bg.z, 1.0],
-                },
-            })];
-        let depth = vk::RenderingAttachmentInfo::default()
-            .image_view(targets.depth.view())
-            .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .clear_value(vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
-                    stencil: 0,
-                },
-            });
-        let info = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D::default(),
-                extent: targets.extent(),
-            })
-            .layer_count(1)
-            .color_attachments(&color)
-            .depth_attachment(&depth)
-            .stencil_attachment(&depth);
-        // SAFETY: cmd is recording; the attachments are in the layouts named above.
-        unsafe { self.ctx.device().cmd_begin_rendering(cmd, &info) };
-    }
-
-    /// Draws every object shaded, through `clip_from_world`, lit as seen from `eye`.
-    fn draw_scene(&self, cmd: vk::CommandBuffer, clip_from_world: Mat4, eye: Vec3) {
-        let device = self.ctx.device();
-        let r = &self.resources;
-        // SAFETY: cmd is recording inside a rendering scope whose formats match the pipeline.
-        unsafe {
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, r.shaded.handle());
-            device.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                r.layout.handle(),
-                0,
-                &[r.set.handle()],
-                &[],
-            );
-            device.cmd_bind_vertex_buffers(cmd, 0, &[r.vertices.handle()], &[0]);
-            device.cmd_bind_index_buffer(cmd, r.indices.handle(), 0, vk::IndexType::UINT32);
-        }
-        for draw in &r.draws {
-            let push = Push {
-                clip_from_world,
-                clip_plane: NO_CLIP,
-                eye,
-                material: draw.material,
-            };
-            // SAFETY: as above; the push block is PUSH_SIZE bytes as the layout declares.
-            unsafe {
-                device.cmd_push_constants(
-                    cmd,
-                    r.layout.handle(),
-                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    &push.bytes(),
-                );
-                device.cmd_draw_indexed(
-                    cmd,
-                    draw.index_count,
-                    1,
-                    draw.first_index,
-                    draw.vertex_offset,
-                    0,
-                );
-            }
-        }
     }
 }
 

@@ -1,15 +1,14 @@
-//! GPU resources built once per scene: geometry, materials, lights, textures,
-//! the descriptor set and the scene pipeline.
+//! GPU resources built once per scene: geometry, materials, lights, textures
+//! and the descriptor set every scene draw binds.
 
 use std::sync::Arc;
 
 use ash::vk;
 
-use super::gpu_data::{frame_bytes, material_bytes, Std430, PUSH_SIZE};
+use super::gpu_data::{frame_bytes, material_bytes, Std430};
 use crate::error::{Error, Result};
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
-use crate::gpu::pipeline::{GraphicsDesc, Pipeline, PipelineLayout, VertexLayout};
-use crate::gpu::shaders::spirv;
+use crate::gpu::pipeline::VertexLayout;
 use crate::gpu::{upload, Buffer, Context, Image, Sampler};
 use crate::scene::Scene;
 
@@ -50,25 +49,18 @@ pub struct SceneResources {
     pub draws: Vec<Draw>,
     /// Set 0 of every scene pipeline.
     pub set: DescriptorSet,
-    /// Layout of scene pipelines.
-    pub layout: PipelineLayout,
-    /// The base shading pipeline.
-    pub shaded: Pipeline,
+    /// Its layout.
+    pub set_layout: SetLayout,
     // Kept alive for the descriptor set.
     _frame: Buffer,
     _materials: Buffer,
     _textures: Vec<Image>,
     _sampler: Sampler,
-    _set_layout: SetLayout,
 }
 
 impl SceneResources {
-    /// Uploads `scene` and builds its pipeline for the given attachment formats.
-    pub fn new(
-        ctx: &Arc<Context>,
-        scene: &Scene,
-        color_format: vk::Format,
-    ) -> Result<SceneResources> {
+    /// Uploads `scene`.
+    pub fn new(ctx: &Arc<Context>, scene: &Scene) -> Result<SceneResources> {
         check_textures(ctx, scene)?;
         let (vertices, indices, draws) = geometry(ctx, scene)?;
         let frame = Buffer::with_data(
@@ -115,31 +107,16 @@ impl SceneResources {
             .map(|i| textures.get(i + 1).unwrap_or(&textures[0]).view())
             .collect();
         set.write_textures(2, sampler.handle(), &views);
-        let layout = PipelineLayout::new(ctx, &[&set_layout], PUSH_SIZE)?;
-        let shaded = Pipeline::graphics(
-            ctx,
-            &layout,
-            &GraphicsDesc {
-                vertex: spirv::BASE_SCENE_VERT,
-                fragment: spirv::BASE_SCENE_FRAG,
-                vertices: Some(SCENE_VERTEX),
-                color_format,
-                depth_format: Some(ctx.depth_format()),
-                color_write: true,
-            },
-        )?;
         Ok(SceneResources {
             vertices,
             indices,
             draws,
             set,
-            layout,
-            shaded,
+            set_layout,
             _frame: frame,
             _materials: materials,
             _textures: textures,
             _sampler: sampler,
-            _set_layout: set_layout,
         })
     }
 }

@@ -21,6 +21,18 @@ impl Depth {
         write: true,
         compare: vk::CompareOp::LESS,
     };
+    /// Depth written unconditionally (resetting a region to the far plane).
+    pub const OVERWRITE: Depth = Depth {
+        test: true,
+        write: true,
+        compare: vk::CompareOp::ALWAYS,
+    };
+    /// Tested but not written (marking a visible surface).
+    pub const TEST_ONLY: Depth = Depth {
+        test: true,
+        write: false,
+        compare: vk::CompareOp::LESS,
+    };
     /// No depth test or write (full-screen passes).
     pub const OFF: Depth = Depth {
         test: false,
@@ -29,7 +41,13 @@ impl Depth {
     };
 }
 
-/// Stencil test and update, for both faces.
+/// Stencil test and update, for both faces. The test passes where
+/// `(reference & compare_mask) op (stencil & compare_mask)`; passing fragments
+/// apply `pass`, writing `reference & write_mask` for REPLACE.
+///
+/// Planar mirrors use two parts of the 8 bits: bit 7 marks a finished mirror
+/// region that no later mirror may draw over, and the low bits mark the region
+/// of the mirror being drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Stencil {
     /// Whether the stencil test runs.
@@ -38,9 +56,16 @@ pub struct Stencil {
     pub compare: vk::CompareOp,
     /// Value compared and written.
     pub reference: u32,
-    /// Operation when both tests pass.
+    /// Bits compared.
+    pub compare_mask: u32,
+    /// Bits written.
+    pub write_mask: u32,
+    /// Operation when both the stencil and depth tests pass.
     pub pass: vk::StencilOp,
 }
+
+/// Bit 7: a finished mirror region.
+pub const FINISHED: u32 = 0x80;
 
 impl Stencil {
     /// No stencil test, stencil untouched.
@@ -48,8 +73,55 @@ impl Stencil {
         test: false,
         compare: vk::CompareOp::ALWAYS,
         reference: 0,
+        compare_mask: 0xff,
+        write_mask: 0,
         pass: vk::StencilOp::KEEP,
     };
+
+    /// Only where no finished mirror region is; stencil untouched.
+    pub const UNFINISHED: Stencil = Stencil {
+        test: true,
+        compare: vk::CompareOp::EQUAL,
+        reference: 0,
+        compare_mask: FINISHED,
+        write_mask: 0,
+        pass: vk::StencilOp::KEEP,
+    };
+
+    /// Marks the mirror being drawn (stencil = 1) wherever no finished region is.
+    pub const MARK_MIRROR: Stencil = Stencil {
+        test: true,
+        compare: vk::CompareOp::EQUAL,
+        reference: 1,
+        compare_mask: FINISHED,
+        write_mask: 0xff,
+        pass: vk::StencilOp::REPLACE,
+    };
+
+    /// Only inside the marked mirror region (stencil = 1); stencil untouched.
+    pub const IN_MIRROR: Stencil = Stencil::equal(1);
+
+    /// Inside the marked mirror region, turning it into a finished region.
+    pub const FINISH_MIRROR: Stencil = Stencil {
+        test: true,
+        compare: vk::CompareOp::EQUAL,
+        reference: FINISHED | 1,
+        compare_mask: !FINISHED & 0xff,
+        write_mask: 0xff,
+        pass: vk::StencilOp::REPLACE,
+    };
+
+    /// Only where the stencil is exactly `level`; stencil untouched.
+    pub const fn equal(level: u32) -> Stencil {
+        Stencil {
+            test: true,
+            compare: vk::CompareOp::EQUAL,
+            reference: level,
+            compare_mask: 0xff,
+            write_mask: 0,
+            pass: vk::StencilOp::KEEP,
+        }
+    }
 }
 
 /// Records viewport, scissor, culling, winding, depth and stencil state.
@@ -94,8 +166,8 @@ pub fn record(
             vk::StencilOp::KEEP,
             stencil.compare,
         );
-        device.cmd_set_stencil_compare_mask(cmd, faces, 0xff);
-        device.cmd_set_stencil_write_mask(cmd, faces, 0xff);
+        device.cmd_set_stencil_compare_mask(cmd, faces, stencil.compare_mask);
+        device.cmd_set_stencil_write_mask(cmd, faces, stencil.write_mask);
         device.cmd_set_stencil_reference(cmd, faces, stencil.reference);
     }
 }

@@ -5,12 +5,17 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::encode::Encoder;
+use super::pipelines::Pipelines;
+use super::techniques::texture::MirrorTarget;
+use super::techniques::Mirror;
 use crate::error::Result;
 use crate::gpu::descriptors::DescriptorSet;
 use crate::gpu::{readback, Buffer, Context, Image, ImageDesc};
+use crate::scene::ReflectTechnique;
 
 /// Attachments of one size: linear HDR colour and depth-stencil for the passes,
-/// the 8-bit output the encode pass writes, and a readback buffer.
+/// the 8-bit output the encode pass writes, a readback buffer, and the images
+/// of texture mirrors.
 pub struct FrameTargets {
     /// Linear colour every pass draws and blends into.
     pub hdr: Image,
@@ -22,13 +27,18 @@ pub struct FrameTargets {
     pub readback: Buffer,
     /// The encode pass's view of `hdr`.
     pub encode_set: DescriptorSet,
+    /// One image per texture mirror, in `mirrors` order.
+    pub mirrors: Vec<MirrorTarget>,
 }
 
 impl FrameTargets {
-    /// Targets of `width` × `height`.
+    /// Targets of `width` × `height`. Texture mirrors get an image of
+    /// `reflect.resolution` squared, else of the frame size.
     pub fn new(
         ctx: &Arc<Context>,
         encoder: &Encoder,
+        pipelines: &Pipelines,
+        mirrors: &[Mirror],
         width: u32,
         height: u32,
     ) -> Result<FrameTargets> {
@@ -45,13 +55,27 @@ impl FrameTargets {
         let output = Image::new(ctx, "frame output", ImageDesc::output_target(width, height))?;
         let readback = readback::readback_buffer(ctx, &output)?;
         let encode_set = encoder.bind(&hdr)?;
+        let mirrors = mirrors
+            .iter()
+            .filter(|m| m.technique == ReflectTechnique::Texture)
+            .map(|m| {
+                let (w, h) = m.resolution.map_or((width, height), |r| (r, r));
+                MirrorTarget::new(ctx, pipelines, m.object, w, h)
+            })
+            .collect::<Result<Vec<_>>>()?;
         Ok(FrameTargets {
             hdr,
             depth,
             output,
             readback,
             encode_set,
+            mirrors,
         })
+    }
+
+    /// The image of texture mirror `object`, if it is one.
+    pub fn mirror(&self, object: usize) -> Option<&MirrorTarget> {
+        self.mirrors.iter().find(|t| t.object == object)
     }
 
     /// Their size.

@@ -174,6 +174,15 @@ impl Scene {
         Ok(())
     }
 
+    /// Draws every planar reflector with `technique` (as `--reflect` does).
+    pub fn set_planar_technique(&mut self, technique: ReflectTechnique) {
+        for reflect in self.objects.iter_mut().filter_map(|o| o.reflect.as_mut()) {
+            if reflect.plane.is_some() {
+                reflect.technique = technique;
+            }
+        }
+    }
+
     /// Objects with a `[reflect]` or `[refract]` section.
     pub fn optical_objects(&self) -> impl Iterator<Item = &Object> {
         self.objects

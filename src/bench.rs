@@ -1,0 +1,106 @@
+//! `mirage bench`: median frame times of each applicable technique, measured
+//! in one run on one device, reported as ratios to the scene with reflections
+//! off. Timings are never asserted in tests.
+
+use std::fmt;
+use std::time::Duration;
+
+use crate::error::Result;
+use crate::scene::{ReflectTechnique, Scene};
+use crate::{RenderOptions, Renderer};
+
+/// Frames rendered before timing starts (pipeline caches, allocations, JIT).
+pub const WARM_UP: usize = 5;
+
+/// One row of the table.
+#[derive(Debug, Clone)]
+pub struct Row {
+    /// "off" or the technique's name.
+    pub name: String,
+    /// Median frame time.
+    pub median: Duration,
+    /// Fastest frame.
+    pub min: Duration,
+}
+
+/// The result of a benchmark run.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// Device name.
+    pub device: String,
+    /// Frame size.
+    pub size: (u32, u32),
+    /// Frames timed per row.
+    pub frames: usize,
+    /// "off" first, then each technique.
+    pub rows: Vec<Row>,
+}
+
+/// Times `frames` frames (after [`WARM_UP`]) with reflections off and with each
+/// planar technique the scene can use.
+pub fn run(scene: &Scene, options: &RenderOptions, frames: usize) -> Result<Report> {
+    let mut renderer = Renderer::new(scene, options)?;
+    let device = renderer.context().device_name().to_string();
+    let mut rows = Vec::new();
+    renderer.set_bounces(0);
+    rows.push(time(&mut renderer, "off", frames)?);
+    renderer.set_bounces(scene.render.bounces.max(1));
+    if renderer.has_planar_mirrors() {
+        for technique in [
+            ReflectTechnique::Stencil,
+            ReflectTechnique::StencilErase,
+            ReflectTechnique::Texture,
+        ] {
+            renderer.set_planar_technique(technique);
+            rows.push(time(&mut renderer, &technique.to_string(), frames)?);
+        }
+    }
+    Ok(Report {
+        device,
+        size: (scene.render.width, scene.render.height),
+        frames,
+        rows,
+    })
+}
+
+fn time(renderer: &mut Renderer, name: &str, frames: usize) -> Result<Row> {
+    for _ in 0..WARM_UP {
+        renderer.time_frame()?;
+    }
+    let mut times = (0..frames)
+        .map(|_| renderer.time_frame())
+        .collect::<Result<Vec<_>>>()?;
+    times.sort();
+    Ok(Row {
+        name: name.to_string(),
+        median: times[times.len() / 2],
+        min: times[0],
+    })
+}
+
+impl fmt::Display for Report {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{}x{} on {}, median of {} frames after {} warm-up (recording to fence)",
+            self.size.0, self.size.1, self.device, self.frames, WARM_UP
+        )?;
+        writeln!(
+            f,
+            "{:<16}{:>12}{:>12}{:>10}",
+            "technique", "median ms", "min ms", "vs off"
+        )?;
+        let off = self.rows.first().map_or(1.0, |r| r.median.as_secs_f64());
+        for r in &self.rows {
+            writeln!(
+                f,
+                "{:<16}{:>12.3}{:>12.3}{:>9.2}x",
+                r.name,
+                r.median.as_secs_f64() * 1e3,
+                r.min.as_secs_f64() * 1e3,
+                r.median.as_secs_f64() / off
+            )?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,207 @@
+//! Planar mirrors: each of the three techniques on each mirror scene, measured
+//! against the reference ray tracer, against each other, and against goldens.
+
+mod common;
+
+use std::path::Path;
+
+use common::{check_golden, gpu, render_validated};
+use image::RgbImage;
+use mirage::compare::{compare, Metrics};
+use mirage::render::MirrorCorrections;
+use mirage::scene::ReflectTechnique;
+use mirage::{Renderer, Scene};
+
+const TECHNIQUES: [ReflectTechnique; 3] = [
+    ReflectTechnique::Stencil,
+    ReflectTechnique::StencilErase,
+    ReflectTechnique::Texture,
+];
+
+/// Bounds from the issue: FLIP mean at most 0.02, under 1% of pixels over 32/255.
+fn within_bounds(m: &Metrics) -> bool {
+    m.flip_mean <= 0.02 && m.over[2] < 0.01
+}
+
+fn scene(name: &str) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(format!("{name}.toml"));
+    let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    scene.set_size(320, 180).unwrap();
+    scene
+}
+
+/// Renders `scene` with every planar mirror drawn by `technique`, validated.
+fn render(
+    scene: &Scene,
+    technique: ReflectTechnique,
+    corrections: MirrorCorrections,
+) -> Option<RgbImage> {
+    let ctx = gpu()?;
+    let counts = ctx.validation();
+    let image = {
+        let mut renderer = Renderer::with_context(ctx, scene).unwrap();
+        renderer.set_planar_technique(technique);
+        renderer.set_mirror_corrections(corrections);
+        renderer.render().unwrap()
+    };
+    assert_eq!(counts.total(), 0, "validation messages with {technique}");
+    Some(image)
+}
+
+/// Every technique against the reference and against each other; goldens for each.
+fn check_scene(name: &str) {
+    let scene = scene(name);
+    let reference = mirage::reference::render(&scene, false);
+    let mut images = Vec::new();
+    let mut failures = Vec::new();
+    for technique in TECHNIQUES {
+        let Some(image) = render(&scene, technique, MirrorCorrections::default()) else {
+            return;
+        };
+        let m = compare(&reference, &image).unwrap();
+        eprintln!("{name} {technique}: {m}");
+        if !within_bounds(&m) {
+            failures.push(format!("{technique} vs reference: {m}"));
+        }
+        check_golden(&format!("{name}-{technique}"), &image);
+        images.push((technique, image));
+    }
+    for (i, (a, ia)) in images.iter().enumerate() {
+        for (b, ib) in &images[i + 1..] {
+            let m = compare(ia, ib).unwrap();
+            eprintln!("{name} {a} vs {b}: {m}");
+            if !within_bounds(&m) {
+                failures.push(format!("{a} vs {b}: {m}"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{name}: {}", failures.join("; "));
+}
+
+#[test]
+fn floor_mirror() {
+    check_scene("floor_mirror");
+}
+
+#[test]
+fn wall_mirror_with_an_object_through_it() {
+    check_scene("wall_mirror");
+}
+
+#[test]
+fn small_mirror_at_a_grazing_angle() {
+    check_scene("grazing_mirror");
+}
+
+#[test]
+fn two_mirrors_in_one_view() {
+    check_scene("two_mirrors");
+}
+
+/// Without the clip plane, the tilted box's far half and the column behind
+/// the mirror show up in the reflection.
+#[test]
+fn the_clip_plane_is_needed() {
+    let scene = scene("wall_mirror");
+    let reference = mirage::reference::render(&scene, false);
+    let off = MirrorCorrections {
+        clip_plane: false,
+        ..Default::default()
+    };
+    for technique in TECHNIQUES {
+        let Some(with) = render(&scene, technique, MirrorCorrections::default()) else {
+            return;
+        };
+        let without = render(&scene, technique, off).unwrap();
+        let (good, bad) = (
+            compare(&reference, &with).unwrap(),
+            compare(&reference, &without).unwrap(),
+        );
+        eprintln!("{technique}: with clip plane {good}; without {bad}");
+        assert!(
+            within_bounds(&good) && good.over[1] < 0.001,
+            "{technique}: {good}"
+        );
+        // The column's reflection alone covers well over 1% of the image.
+        assert!(
+            bad.over[1] >= 0.01,
+            "{technique}: the clip plane made no measurable difference: {bad}"
+        );
+    }
+}
+
+/// Without flipping the front face, culling keeps the back faces of the
+/// virtual scene: reflections are drawn inside out.
+#[test]
+fn the_winding_flip_is_needed() {
+    let scene = scene("floor_mirror");
+    let reference = mirage::reference::render(&scene, false);
+    let off = MirrorCorrections {
+        flip_winding: false,
+        ..Default::default()
+    };
+    for technique in TECHNIQUES {
+        let Some(without) = render(&scene, technique, off) else {
+            return;
+        };
+        let bad = compare(&reference, &without).unwrap();
+        eprintln!("{technique}: without the winding flip {bad}");
+        assert!(
+            !within_bounds(&bad),
+            "{technique}: the winding flip made no measurable difference: {bad}"
+        );
+    }
+}
+
+/// A mirror seen from behind is invisible and reflects nothing: the image
+/// equals the same scene without the mirror's reflection (bounces = 0), and a
+/// mirror outside the view changes nothing either.
+#[test]
+fn mirrors_behind_or_outside_the_view_show_nothing() {
+    let mut behind = scene("wall_mirror");
+    behind.camera.eye = glam::Vec3::new(0.5, 1.4, -4.5);
+    behind.camera.target = glam::Vec3::new(0.0, 0.8, 0.0);
+    let mut no_reflection = behind.clone();
+    no_reflection.render.bounces = 0;
+    let (Some(a), Some(b)) = (render_validated(&behind), render_validated(&no_reflection)) else {
+        return;
+    };
+    assert!(
+        a.as_raw() == b.as_raw(),
+        "a mirror seen from behind changed the image"
+    );
+    let reference = mirage::reference::render(&behind, false);
+    assert!(within_bounds(&compare(&reference, &a).unwrap()));
+
+    let mut away = scene("floor_mirror");
+    away.camera.target = glam::Vec3::new(0.0, 6.0, 4.5); // looking up, away from the floor
+    let mut away_off = away.clone();
+    away_off.render.bounces = 0;
+    let (a, b) = (
+        render_validated(&away).unwrap(),
+        render_validated(&away_off).unwrap(),
+    );
+    assert!(a.as_raw() == b.as_raw());
+}
+
+#[test]
+fn the_showcase_mirror_matches_the_reference_where_refraction_is_not_involved() {
+    let mut scene = Scene::showcase().unwrap();
+    scene.set_size(480, 270).unwrap();
+    // The glass ball's technique does not exist yet; make it an ordinary
+    // object in both renderers so that the comparison measures the mirror.
+    for o in &mut scene.objects {
+        o.refract = None;
+    }
+    let reference = mirage::reference::render(&scene, false);
+    for technique in TECHNIQUES {
+        let Some(image) = render(&scene, technique, MirrorCorrections::default()) else {
+            return;
+        };
+        let m = compare(&reference, &image).unwrap();
+        eprintln!("showcase {technique}: {m}");
+        assert!(within_bounds(&m), "showcase {technique}: {m}");
+    }
+}
