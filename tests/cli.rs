@@ -70,17 +70,33 @@ fn reflect_overrides_the_technique_of_every_planar_mirror() {
     for tech in ["stencil", "texture"] {
         let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
             .current_dir(dir.path())
-            .args(["render", scene, "--size", "160x90", "--validate", "--reflect", tech, "-o"])
+            .args([
+                "render",
+                scene,
+                "--size",
+                "160x90",
+                "--validate",
+                "--reflect",
+                tech,
+                "-o",
+            ])
             .arg(format!("{tech}.png"))
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
-        if out.status.code() == Some(1) && std::env::var_os("CI").is_none() && stderr.contains("Vulkan") {
+        if out.status.code() == Some(1)
+            && std::env::var_os("CI").is_none()
+            && stderr.contains("Vulkan")
+        {
             eprintln!("SKIPPED (no Vulkan here; under CI this fails): {stderr}");
             return;
         }
         assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");
-        images.push(image::open(dir.path().join(format!("{tech}.png"))).unwrap().to_rgb8());
+        images.push(
+            image::open(dir.path().join(format!("{tech}.png")))
+                .unwrap()
+                .to_rgb8(),
+        );
     }
     // Both draw the same reflections, up to texture-sampling rounding...
     let m = mirage::compare::compare(&images[0], &images[1]).unwrap();
@@ -90,18 +106,32 @@ fn reflect_overrides_the_technique_of_every_planar_mirror() {
 #[test]
 fn bench_prints_a_table_with_ratios_to_off() {
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/floor_mirror.toml");
-    let out = Command::new(env!("CARGO_BIN_EXE_mirage")).args(["bench", scene, "--size", "64x36"]).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(["bench", scene, "--size", "64x36"])
+        .output()
+        .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    if out.status.code() == Some(1) && std::env::var_os("CI").is_none() && stderr.contains("Vulkan") {
+    if out.status.code() == Some(1) && std::env::var_os("CI").is_none() && stderr.contains("Vulkan")
+    {
         eprintln!("SKIPPED (no Vulkan here; under CI this fails): {stderr}");
         return;
     }
     assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");
     for row in ["off", "stencil", "stencil-erase", "texture"] {
-        assert!(stdout.lines().any(|l| l.starts_with(row)), "no `{row}` row in:\n{stdout}");
+        assert!(
+            stdout.lines().any(|l| l.starts_with(row)),
+            "no `{row}` row in:\n{stdout}"
+        );
     }
     assert!(stdout.contains("1.00x"), "{stdout}");
-    let few = Command::new(env!("CARGO_BIN_EXE_mirage")).args(["bench", scene, "--frames", "5"]).output().unwrap();
-    assert_eq!(few.status.code(), Some(2), "fewer than 30 frames is refused");
+    let few = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(["bench", scene, "--frames", "5"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        few.status.code(),
+        Some(2),
+        "fewer than 30 frames is refused"
+    );
 }

@@ -14,6 +14,9 @@ out gl_PerVertex {
     vec4 gl_Position;
     float gl_ClipDistance[1];
 };
+// No `invariant gl_Position`: Mesa 22 warns about glslang's decoration of it.
+// The depth pre-pass and the colour pass both run this same shader, which
+// gives identical depths in practice.
 
 void main() {
     out_position = in_position;

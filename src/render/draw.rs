@@ -67,6 +67,8 @@ pub struct Recorder<'a> {
     pub pipelines: &'a Pipelines,
     /// Size of the render target.
     pub extent: vk::Extent2D,
+    /// Draw calls recorded so far.
+    pub draws: &'a std::cell::Cell<u32>,
 }
 
 impl Recorder<'_> {

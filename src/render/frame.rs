@@ -1,74 +1,106 @@
 //! One frame, step by step: mirror images, mirror regions, the real scene,
 //! the sRGB encode and the copy back.
 
+use std::cell::{Cell, RefCell};
+
 use ash::vk;
 use glam::Vec3;
 
 use super::draw::{Recorder, View};
 use super::state::{Depth, Stencil};
 use super::targets::FrameTargets;
-use super::techniques::{stencil, stencil_erase, texture, Mirror};
+use super::techniques::interreflection::{Exclusions, FrameStats, Paths};
+use super::techniques::{stencil_erase, texture};
 use super::Renderer;
 use crate::gpu::commands::{transition, Transition};
 use crate::gpu::{readback, Image};
 use crate::scene::ReflectTechnique;
 
 impl Renderer {
-    pub(super) fn record_frame(&self, cmd: vk::CommandBuffer, targets: &FrameTargets) {
+    pub(super) fn record_frame(
+        &self,
+        cmd: vk::CommandBuffer,
+        targets: &FrameTargets,
+    ) -> FrameStats {
         let device = self.ctx.device();
         let extent = targets.extent();
         let view = View::camera(&self.camera, extent.width as f32 / extent.height as f32);
-        let mirrors = self.mirrors_to_draw(&view);
+        let stats = RefCell::new(FrameStats::default());
+        let draws = Cell::new(0);
+        let paths = Paths {
+            mirrors: &self.mirrors,
+            background: self.background,
+            corrections: self.corrections,
+            stats: &stats,
+        };
         let rec = Recorder {
             device,
             cmd,
             resources: &self.resources,
             pipelines: &self.pipelines,
             extent,
+            draws: &draws,
         };
+        let bounces = self.bounces;
+        // The mirrors the camera sees, nearest first; none at bounces = 0 (then
+        // mirrors show their local colour only).
+        let top = if bounces == 0 {
+            Vec::new()
+        } else {
+            paths.children(&view, None, |_| true)
+        };
+        // `stencil-erase` has one bounce; deeper, its mirrors recurse like `stencil` ones.
+        let erased = |o: usize| {
+            bounces == 1
+                && top
+                    .iter()
+                    .any(|(m, _)| m.object == o && m.technique == ReflectTechnique::StencilErase)
+        };
+        let textured =
+            |o: usize| targets.mirror(o).is_some() && top.iter().any(|(m, _)| m.object == o);
         // 1. Each texture mirror's virtual scene, into its own image.
-        for (mirror, virtual_view) in &mirrors {
-            let Some(target) = targets.mirror(mirror.object) else {
-                continue;
-            };
-            let offscreen = Recorder {
-                extent: target.color.desc().extent,
-                ..rec
-            };
-            texture::record_virtual(&offscreen, target, mirror, virtual_view, self.background);
+        for (mirror, virtual_view) in &top {
+            if let Some(target) = targets.mirror(mirror.object) {
+                let offscreen = Recorder {
+                    extent: target.color.desc().extent,
+                    ..rec
+                };
+                texture::record_virtual(
+                    &offscreen,
+                    &paths,
+                    target,
+                    mirror,
+                    virtual_view,
+                    bounces - 1,
+                );
+            }
         }
         // 2. The main pass: clear to the background, far depth, stencil 0.
         attachments_writable(device, cmd, targets);
         begin_rendering(device, cmd, &targets.hdr, &targets.depth, self.background);
-        // 3. Stencil mirrors, nearest first, each finishing its region.
-        for (mirror, virtual_view) in &mirrors {
-            match mirror.technique {
-                ReflectTechnique::Stencil => stencil::record(&rec, mirror, &view, virtual_view),
-                ReflectTechnique::StencilErase => {
-                    stencil_erase::record(&rec, mirror, &view, virtual_view, self.background)
-                }
-                _ => {}
-            }
+        // 3. `stencil-erase` mirrors, nearest first, each finishing its region
+        //    (they need the untouched image around them, so they go first).
+        for (mirror, virtual_view) in top.iter().filter(|(m, _)| erased(m.object)) {
+            paths.count_path(1);
+            stencil_erase::record(&rec, mirror, &view, virtual_view, self.background);
         }
-        // 4. The real scene, opaque, through the main camera: everything but the
-        //    finished stencil mirrors; texture mirrors look up their images.
-        rec.state(view.front_face, Depth::OPAQUE, Stencil::OFF);
-        let finished = |o: usize| {
-            mirrors
-                .iter()
-                .any(|(m, _)| m.object == o && m.technique != ReflectTechnique::Texture)
+        // 4. The real scene through the main camera, with the reflections of the
+        //    `stencil` mirrors it contains, recursively.
+        let skip = Exclusions {
+            finished: &erased,
+            custom: &textured,
         };
-        let textured =
-            |o: usize| targets.mirror(o).is_some() && mirrors.iter().any(|(m, _)| m.object == o);
-        rec.draw_scene(&view, |o| !finished(o) && !textured(o));
-        for (mirror, _) in &mirrors {
+        paths.draw_region(&rec, &view, None, 0, 0, bounces, skip);
+        // 5. Texture mirrors, each looking up its image.
+        rec.state(view.front_face, Depth::OPAQUE, Stencil::OFF);
+        for (mirror, _) in &top {
             if let Some(target) = targets.mirror(mirror.object) {
                 texture::draw_surface(&rec, target, mirror, &view);
             }
         }
         // SAFETY: rendering began in begin_rendering.
         unsafe { device.cmd_end_rendering(cmd) };
-        // 5. Linear HDR to exact 8-bit sRGB, then back to the host.
+        // 6. Linear HDR to exact 8-bit sRGB, then back to the host.
         transition(
             device,
             cmd,
@@ -100,38 +132,9 @@ impl Renderer {
             },
         );
         readback::record_copy(device, cmd, &targets.output, &targets.readback);
-    }
-
-    /// The mirrors whose reflections this frame draws, nearest first (so that
-    /// where two overlap on screen the nearer one finishes its region first),
-    /// each with the view of its virtual scene. None when `bounces` is 0: then
-    /// mirrors show their local colour only. Mirrors seen from behind or outside
-    /// the view cost nothing.
-    fn mirrors_to_draw(&self, view: &View) -> Vec<(Mirror, View)> {
-        if self.bounces == 0 {
-            return Vec::new();
-        }
-        let mut mirrors: Vec<Mirror> = self
-            .mirrors
-            .iter()
-            .filter(|m| m.visible(view))
-            .copied()
-            .collect();
-        let distance = |m: &Mirror| ((m.bounds.0 + m.bounds.1) * 0.5 - view.eye).length();
-        mirrors.sort_by(|a, b| distance(a).total_cmp(&distance(b)));
-        mirrors
-            .into_iter()
-            .map(|m| {
-                let mut virtual_view = view.reflected(m.point, m.normal);
-                if !self.corrections.clip_plane {
-                    virtual_view.clip_plane = super::NO_CLIP;
-                }
-                if !self.corrections.flip_winding {
-                    virtual_view.front_face = view.front_face;
-                }
-                (m, virtual_view)
-            })
-            .collect()
+        let mut stats = stats.into_inner();
+        stats.draws = draws.get();
+        stats
     }
 }
 

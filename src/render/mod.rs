@@ -23,6 +23,7 @@ pub use gpu_data::{Push, NO_CLIP};
 use pipelines::Pipelines;
 use resources::SceneResources;
 use targets::FrameTargets;
+pub use techniques::interreflection::FrameStats;
 use techniques::Mirror;
 
 use crate::error::{Error, Result};
@@ -72,6 +73,7 @@ pub struct Renderer {
     mirrors: Vec<Mirror>,
     corrections: MirrorCorrections,
     size: (u32, u32),
+    stats: FrameStats,
 }
 
 impl Renderer {
@@ -102,6 +104,7 @@ impl Renderer {
             mirrors: techniques::planar_mirrors(scene),
             corrections: MirrorCorrections::default(),
             size: (scene.render.width, scene.render.height),
+            stats: FrameStats::default(),
         })
     }
 
@@ -135,6 +138,11 @@ impl Renderer {
         self.corrections = corrections;
     }
 
+    /// What the last frame drew (mirror paths per depth, draw calls).
+    pub fn last_frame_stats(&self) -> &FrameStats {
+        &self.stats
+    }
+
     /// Whether the scene has planar mirrors.
     pub fn has_planar_mirrors(&self) -> bool {
         !self.mirrors.is_empty()
@@ -154,12 +162,14 @@ impl Renderer {
         let targets = self.take_targets()?;
         let start = std::time::Instant::now();
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
-            self.record_frame(cmd, &targets);
-            Ok(())
+            Ok(self.record_frame(cmd, &targets))
         });
         let elapsed = start.elapsed();
         self.targets = Some(targets);
-        result.map(|()| elapsed)
+        result.map(|stats| {
+            self.stats = stats;
+            elapsed
+        })
     }
 
     /// The targets for the current size, made or remade as needed.
@@ -196,10 +206,17 @@ impl Renderer {
         let (width, height) = self.size;
         let targets = self.take_targets()?;
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
-            self.record_frame(cmd, &targets);
-            Ok(())
+            Ok(self.record_frame(cmd, &targets))
         })
-        .and_then(|()| read_rgb(&targets, width, height));
+        .and_then(|stats| {
+            log::info!(
+                "frame: mirror paths per depth {:?}, {} draw calls",
+                stats.paths,
+                stats.draws
+            );
+            self.stats = stats;
+            read_rgb(&targets, width, height)
+        });
         self.targets = Some(targets);
         result
     }

@@ -21,6 +21,13 @@ impl Depth {
         write: true,
         compare: vk::CompareOp::LESS,
     };
+    /// The colour pass after a depth pre-pass of the same geometry: equal
+    /// depth passes.
+    pub const PREPASSED: Depth = Depth {
+        test: true,
+        write: true,
+        compare: vk::CompareOp::LESS_OR_EQUAL,
+    };
     /// Depth written unconditionally (resetting a region to the far plane).
     pub const OVERWRITE: Depth = Depth {
         test: true,
@@ -110,6 +117,26 @@ impl Stencil {
         write_mask: 0xff,
         pass: vk::StencilOp::REPLACE,
     };
+
+    /// Where the stencil is `level`, raise it to `level + 1` (a mirror's region
+    /// inside its parent's).
+    pub const fn increment(level: u32) -> Stencil {
+        Stencil {
+            pass: vk::StencilOp::INCREMENT_AND_CLAMP,
+            write_mask: 0xff,
+            ..Stencil::equal(level)
+        }
+    }
+
+    /// Where the stencil is `level`, lower it to `level - 1` (restoring the
+    /// parent's region for the siblings).
+    pub const fn decrement(level: u32) -> Stencil {
+        Stencil {
+            pass: vk::StencilOp::DECREMENT_AND_CLAMP,
+            write_mask: 0xff,
+            ..Stencil::equal(level)
+        }
+    }
 
     /// Only where the stencil is exactly `level`; stencil untouched.
     pub const fn equal(level: u32) -> Stencil {

@@ -3,6 +3,7 @@
 //! and refractors still render with their local colour, and the renderer says
 //! so once per scene.
 
+pub mod interreflection;
 pub mod stencil;
 pub mod stencil_erase;
 pub mod texture;
@@ -62,18 +63,28 @@ impl Mirror {
     }
 }
 
+impl Mirror {
+    /// Whether part of the mirror lies on the kept side of a clip plane.
+    pub fn in_front_of(&self, plane: glam::Vec4) -> bool {
+        corners(self.bounds)
+            .iter()
+            .any(|c| plane.dot(c.extend(1.0)) > 0.0)
+    }
+}
+
+fn corners((lo, hi): (Vec3, Vec3)) -> [Vec3; 8] {
+    std::array::from_fn(|i| {
+        Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
 /// False when all eight corners of `bounds` lie outside one plane of the view volume.
-fn in_view(clip_from_world: Mat4, (lo, hi): (Vec3, Vec3)) -> bool {
-    let corners: Vec<glam::Vec4> = (0..8)
-        .map(|i| {
-            let c = Vec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            );
-            clip_from_world * c.extend(1.0)
-        })
-        .collect();
+fn in_view(clip_from_world: Mat4, bounds: (Vec3, Vec3)) -> bool {
+    let corners = corners(bounds).map(|c| clip_from_world * c.extend(1.0));
     let outside = |f: &dyn Fn(&glam::Vec4) -> bool| corners.iter().all(f);
     !(outside(&|c| c.x < -c.w)
         || outside(&|c| c.x > c.w)

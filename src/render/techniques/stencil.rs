@@ -1,36 +1,59 @@
 //! `stencil`: the virtual scene clipped to the mirror by the stencil buffer.
+//! With `bounces` > 1 the same steps recurse through the mirrors the virtual
+//! scene contains (see `interreflection.rs`).
 
 use glam::Vec3;
 
+use super::interreflection::{Exclusions, Paths};
 use super::Mirror;
 use crate::render::draw::{Recorder, View};
 use crate::render::state::{Depth, Stencil};
 
-/// Records one mirror into the main pass, before the real scene is drawn.
-/// On entry the pixels outside finished mirror regions hold the background and
-/// far depth; on exit the mirror's region is finished.
-pub fn record(rec: &Recorder, mirror: &Mirror, view: &View, virtual_view: &View) {
+/// Records `mirror`, seen by `view` inside the region whose stencil is `level`
+/// (reached by a mirror path of length `depth`), after the region's depth has
+/// been laid down without the mirror.
+pub fn record_child(
+    rec: &Recorder,
+    paths: &Paths,
+    mirror: &Mirror,
+    view: &View,
+    virtual_view: &View,
+    (level, depth): (u32, u32),
+    remaining: u32,
+) {
     let p = rec.pipelines;
-    // 1. Draw the reflector into the stencil only (stencil = 1 where it is
-    //    visible and no nearer mirror has finished); colour and depth writes off.
-    rec.state(view.front_face, Depth::TEST_ONLY, Stencil::MARK_MIRROR);
+    // 1. Draw the reflector into the stencil only (level -> level + 1 where it
+    //    is visible); colour and depth writes off.
+    rec.state(view.front_face, Depth::TEST_ONLY, Stencil::increment(level));
     rec.bind(&p.mark, &p.scene_layout);
     rec.draw(&p.scene_layout, mirror.object, view);
-    // 2. Draw the virtual scene — through R, clipped to the real side of the
-    //    mirror plane, winding flipped — only where the stencil is set. The
-    //    mirror itself lies in its own plane and is not part of its reflection.
-    rec.state(virtual_view.front_face, Depth::OPAQUE, Stencil::IN_MIRROR);
-    rec.draw_scene(virtual_view, |o| o != mirror.object);
-    finish_surface(rec, mirror, view);
+    // 2. Its region starts as the background at the far plane.
+    rec.state(view.front_face, Depth::OVERWRITE, Stencil::equal(level + 1));
+    rec.fill(paths.background);
+    // 3. The virtual scene — through R, clipped to the real side of the mirror
+    //    plane, winding flipped — only where the stencil is set, with the
+    //    mirrors it contains in turn. The mirror itself lies in its own plane
+    //    and is not part of its reflection.
+    paths.draw_region(
+        rec,
+        virtual_view,
+        Some(mirror.object),
+        level + 1,
+        depth + 1,
+        remaining,
+        Exclusions::NONE,
+    );
+    // 4. The reflector's own surface over it, and the stencil back to the
+    //    parent's level for the mirrors that follow.
+    draw_surface(rec, mirror, view, Stencil::decrement(level + 1));
 }
 
-/// Draws the mirror's own surface over its reflection — local colour plus
-/// `reflectance` × what is behind it, by blending — and finishes its region.
-/// Within the region nothing real is drawn yet, so the mirror is in front of
-/// everything there: its depth simply overwrites the virtual scene's.
-pub(super) fn finish_surface(rec: &Recorder, mirror: &Mirror, view: &View) {
+/// Draws the mirror's own surface over its reflection: local colour plus
+/// `reflectance` × what is behind it, by blending. Inside the region nothing
+/// nearer is drawn yet, so the mirror's depth simply overwrites.
+pub(super) fn draw_surface(rec: &Recorder, mirror: &Mirror, view: &View, stencil: Stencil) {
     let p = rec.pipelines;
-    rec.state(view.front_face, Depth::OVERWRITE, Stencil::FINISH_MIRROR);
+    rec.state(view.front_face, Depth::OVERWRITE, stencil);
     rec.blend_constants(mirror.reflectance);
     rec.bind(&p.surface, &p.scene_layout);
     rec.draw(&p.scene_layout, mirror.object, view);

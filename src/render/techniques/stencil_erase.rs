@@ -1,9 +1,10 @@
 //! `stencil-erase`: draw the virtual scene everywhere, then erase all of it
-//! that lies outside the mirror.
+//! that lies outside the mirror. One bounce only: with `bounces` > 1 these
+//! mirrors fall back to the `stencil` recursion (interreflection.rs).
 
 use glam::Vec3;
 
-use super::stencil::finish_surface;
+use super::stencil::draw_surface;
 use super::Mirror;
 use crate::render::draw::{Recorder, View};
 use crate::render::state::{Depth, Stencil};
@@ -31,5 +32,5 @@ pub fn record(rec: &Recorder, mirror: &Mirror, view: &View, virtual_view: &View,
     // 5. The reflector's surface. Its own geometry bounds what it covers, so the
     //    stencil test is not needed to clip it; the test is kept only to mark
     //    the region finished for the mirrors that follow.
-    finish_surface(rec, mirror, view);
+    draw_surface(rec, mirror, view, Stencil::FINISH_MIRROR);
 }

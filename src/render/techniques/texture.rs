@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::interreflection::{Exclusions, Paths};
 use super::Mirror;
 use crate::error::Result;
 use crate::gpu::commands::{transition, Transition};
@@ -13,7 +14,6 @@ use crate::gpu::descriptors::DescriptorSet;
 use crate::gpu::{Context, Image, ImageDesc};
 use crate::render::draw::{Recorder, View};
 use crate::render::pipelines::Pipelines;
-use crate::render::state::{Depth, Stencil};
 
 /// The offscreen image (and depth) one texture mirror's reflection is drawn into.
 pub struct MirrorTarget {
@@ -60,13 +60,15 @@ impl MirrorTarget {
 /// Step 1, before the main pass: render the virtual scene (through R, clipped
 /// to the real side of the mirror plane, winding flipped) into the mirror's
 /// image with the main camera's projection, so image and window coordinates
-/// correspond. The image is left ready for sampling.
+/// correspond. Mirrors inside it reflect `remaining` more times by the
+/// stencil recursion. The image is left ready for sampling.
 pub fn record_virtual(
     rec: &Recorder,
+    paths: &Paths,
     target: &MirrorTarget,
     mirror: &Mirror,
     virtual_view: &View,
-    background: glam::Vec3,
+    remaining: u32,
 ) {
     let (device, cmd) = (rec.device, rec.cmd);
     transition(
@@ -99,9 +101,16 @@ pub fn record_virtual(
                 | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
         },
     );
-    crate::render::begin_rendering(device, cmd, &target.color, &target.depth, background);
-    rec.state(virtual_view.front_face, Depth::OPAQUE, Stencil::OFF);
-    rec.draw_scene(virtual_view, |o| o != mirror.object);
+    crate::render::begin_rendering(device, cmd, &target.color, &target.depth, paths.background);
+    paths.draw_region(
+        rec,
+        virtual_view,
+        Some(mirror.object),
+        0,
+        1,
+        remaining,
+        Exclusions::NONE,
+    );
     // SAFETY: rendering began above.
     unsafe { device.cmd_end_rendering(cmd) };
     transition(
@@ -120,9 +129,9 @@ pub fn record_virtual(
     );
 }
 
-/// Step 2, in the main pass with the real scene: draw the mirror, each fragment
-/// looking up its own window position in the image (local colour plus
-/// `reflectance` × the reflection).
+/// Step 2, in the main pass after the real scene's depth: draw the mirror,
+/// each fragment looking up its own window position in the image (local
+/// colour plus `reflectance` × the reflection).
 pub fn draw_surface(rec: &Recorder, target: &MirrorTarget, mirror: &Mirror, view: &View) {
     let p = rec.pipelines;
     rec.bind(&p.mirror, &p.mirror_layout);
