@@ -15,12 +15,14 @@ pub const WARM_UP: usize = 5;
 /// One row of the table.
 #[derive(Debug, Clone)]
 pub struct Row {
-    /// "off" or the technique's name.
+    /// "off", the technique's name, or the bounce count.
     pub name: String,
     /// Median frame time.
     pub median: Duration,
     /// Fastest frame.
     pub min: Duration,
+    /// Mirror paths drawn per depth in the last frame.
+    pub paths: Vec<u32>,
 }
 
 /// The result of a benchmark run.
@@ -42,9 +44,9 @@ pub fn run(scene: &Scene, options: &RenderOptions, frames: usize) -> Result<Repo
     let mut renderer = Renderer::new(scene, options)?;
     let device = renderer.context().device_name().to_string();
     let mut rows = Vec::new();
-    renderer.set_bounces(0);
+    renderer.set_bounces(0)?;
     rows.push(time(&mut renderer, "off", frames)?);
-    renderer.set_bounces(scene.render.bounces.max(1));
+    renderer.set_bounces(scene.render.bounces.max(1))?;
     if renderer.has_planar_mirrors() {
         for technique in [
             ReflectTechnique::Stencil,
@@ -54,6 +56,28 @@ pub fn run(scene: &Scene, options: &RenderOptions, frames: usize) -> Result<Repo
             renderer.set_planar_technique(technique);
             rows.push(time(&mut renderer, &technique.to_string(), frames)?);
         }
+    }
+    Ok(Report {
+        device,
+        size: (scene.render.width, scene.render.height),
+        frames,
+        rows,
+    })
+}
+
+/// Times the scene's own techniques at each bounce count in `bounces`.
+pub fn sweep_bounces(
+    scene: &Scene,
+    options: &RenderOptions,
+    bounces: &[u32],
+    frames: usize,
+) -> Result<Report> {
+    let mut renderer = Renderer::new(scene, options)?;
+    let device = renderer.context().device_name().to_string();
+    let mut rows = Vec::new();
+    for &b in bounces {
+        renderer.set_bounces(b)?;
+        rows.push(time(&mut renderer, &format!("bounces {b}"), frames)?);
     }
     Ok(Report {
         device,
@@ -75,6 +99,7 @@ fn time(renderer: &mut Renderer, name: &str, frames: usize) -> Result<Row> {
         name: name.to_string(),
         median: times[times.len() / 2],
         min: times[0],
+        paths: renderer.last_frame_stats().paths.clone(),
     })
 }
 
@@ -85,20 +110,26 @@ impl fmt::Display for Report {
             "{}x{} on {}, median of {} frames after {} warm-up (recording to fence)",
             self.size.0, self.size.1, self.device, self.frames, WARM_UP
         )?;
+        let base = self.rows.first();
+        let base_name = base.map_or("off", |r| r.name.as_str());
         writeln!(
             f,
-            "{:<16}{:>12}{:>12}{:>10}",
-            "technique", "median ms", "min ms", "vs off"
+            "{:<16}{:>12}{:>12}{:>14}   mirror paths per depth",
+            "",
+            "median ms",
+            "min ms",
+            format!("vs {base_name}")
         )?;
-        let off = self.rows.first().map_or(1.0, |r| r.median.as_secs_f64());
+        let base = base.map_or(1.0, |r| r.median.as_secs_f64());
         for r in &self.rows {
             writeln!(
                 f,
-                "{:<16}{:>12.3}{:>12.3}{:>9.2}x",
+                "{:<16}{:>12.3}{:>12.3}{:>13.2}x   {:?}",
                 r.name,
                 r.median.as_secs_f64() * 1e3,
                 r.min.as_secs_f64() * 1e3,
-                r.median.as_secs_f64() / off
+                r.median.as_secs_f64() / base,
+                r.paths
             )?;
         }
         Ok(())

@@ -38,6 +38,9 @@ enum Command {
         /// Turn on the Vulkan validation layer (as MIRAGE_VALIDATION=1 does).
         #[arg(long)]
         validate: bool,
+        /// Most mirror reflections per path, overriding [render] bounces.
+        #[arg(long, value_name = "N")]
+        bounces: Option<u32>,
         /// Draw every planar mirror with this technique: stencil, stencil-erase or texture.
         #[arg(long, value_name = "TECH", value_parser = parse_planar)]
         reflect: Option<ReflectTechnique>,
@@ -53,6 +56,10 @@ enum Command {
         /// Image size WxH, overriding [render] width and height.
         #[arg(long, value_parser = parse_size)]
         size: Option<(u32, u32)>,
+        /// Sweep these bounce counts instead of comparing techniques, e.g. 0-6 or
+        /// 1,2,4: frame time, mirror paths per depth and the ratio to the first.
+        #[arg(long, value_name = "LIST", value_parser = parse_list)]
+        bounces: Option<BounceList>,
         /// Frames timed per technique (at least 30).
         #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(30..=100000))]
         frames: u32,
@@ -61,6 +68,9 @@ enum Command {
     Reference {
         /// The scene file.
         scene: PathBuf,
+        /// Most mirror reflections per path, overriding [render] bounces.
+        #[arg(long, value_name = "N")]
+        bounces: Option<u32>,
         /// Output PNG [default: the scene's name with -reference.png].
         #[arg(short, long)]
         output: Option<PathBuf>,
@@ -92,6 +102,31 @@ fn parse_planar(s: &str) -> Result<ReflectTechnique, String> {
         ));
     }
     Ok(t)
+}
+
+/// `--bounces 0-6` or `--bounces 1,2,4` of `mirage bench`.
+#[derive(Clone)]
+struct BounceList(Vec<u32>);
+
+fn parse_list(s: &str) -> Result<BounceList, String> {
+    let bad = || format!("`{s}` is not a list of bounce counts such as 0-6 or 1,2,4");
+    let mut out = Vec::new();
+    for part in s.split(',') {
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (
+                    a.trim().parse::<u32>().map_err(|_| bad())?,
+                    b.trim().parse::<u32>().map_err(|_| bad())?,
+                );
+                if a > b {
+                    return Err(bad());
+                }
+                out.extend(a..=b);
+            }
+            None => out.push(part.trim().parse().map_err(|_| bad())?),
+        }
+    }
+    Ok(BounceList(out))
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -126,6 +161,7 @@ fn main() -> ExitCode {
             output,
             size,
             validate,
+            bounces,
             reflect,
             compare,
         }) => render(RenderJob {
@@ -133,19 +169,22 @@ fn main() -> ExitCode {
             output,
             size,
             validate,
+            bounces,
             reflect,
             compare,
         }),
         Some(Command::Bench {
             scene,
             size,
+            bounces,
             frames,
-        }) => bench(&scene, size, frames as usize),
+        }) => bench(&scene, size, bounces, frames as usize),
         Some(Command::Reference {
             scene,
+            bounces,
             output,
             size,
-        }) => reference(&scene, output, size),
+        }) => reference(&scene, output, size, bounces),
         Some(Command::Compare {
             reference,
             test,
@@ -169,12 +208,17 @@ struct RenderJob {
     output: Option<PathBuf>,
     size: Option<(u32, u32)>,
     validate: bool,
+    bounces: Option<u32>,
     reflect: Option<ReflectTechnique>,
     compare: bool,
 }
 
-/// Loads the scene (or the showcase) and applies --size.
-fn load_scene(path: Option<&Path>, size: Option<(u32, u32)>) -> Result<Scene, Error> {
+/// Loads the scene (or the showcase) and applies --size and --bounces.
+fn load_scene(
+    path: Option<&Path>,
+    size: Option<(u32, u32)>,
+    bounces: Option<u32>,
+) -> Result<Scene, Error> {
     let mut scene = match path {
         Some(path) => Scene::load(path)?,
         None => Scene::showcase()?,
@@ -182,13 +226,16 @@ fn load_scene(path: Option<&Path>, size: Option<(u32, u32)>) -> Result<Scene, Er
     if let Some((w, h)) = size {
         scene.set_size(w, h)?;
     }
+    if let Some(b) = bounces {
+        scene.render.bounces = b;
+    }
     Ok(scene)
 }
 
 fn render(job: RenderJob) -> Result<(), Error> {
     let start = Instant::now();
     let scene_path = job.scene.as_deref();
-    let mut scene = load_scene(scene_path, job.size)?;
+    let mut scene = load_scene(scene_path, job.size, job.bounces)?;
     if let Some(technique) = job.reflect {
         scene.set_planar_technique(technique);
     }
@@ -255,12 +302,10 @@ fn reference(
     scene_path: &Path,
     output: Option<PathBuf>,
     size: Option<(u32, u32)>,
+    bounces: Option<u32>,
 ) -> Result<(), Error> {
     let start = Instant::now();
-    let mut scene = Scene::load(scene_path)?;
-    if let Some((w, h)) = size {
-        scene.set_size(w, h)?;
-    }
+    let scene = load_scene(Some(scene_path), size, bounces)?;
     let output = output.unwrap_or_else(|| {
         let stem = scene_path
             .file_stem()
@@ -316,9 +361,22 @@ fn compare(
     }
 }
 
-fn bench(scene_path: &Path, size: Option<(u32, u32)>, frames: usize) -> Result<(), Error> {
-    let scene = load_scene(Some(scene_path), size)?;
-    let report = mirage::bench::run(&scene, &RenderOptions::default(), frames)?;
-    print!("{report}");
+fn bench(
+    scene_path: &Path,
+    size: Option<(u32, u32)>,
+    bounces: Option<BounceList>,
+    frames: usize,
+) -> Result<(), Error> {
+    let scene = load_scene(Some(scene_path), size, None)?;
+    match bounces {
+        Some(BounceList(list)) => print!(
+            "{}",
+            mirage::bench::sweep_bounces(&scene, &RenderOptions::default(), &list, frames)?
+        ),
+        None => print!(
+            "{}",
+            mirage::bench::run(&scene, &RenderOptions::default(), frames)?
+        ),
+    }
     Ok(())
 }

@@ -78,6 +78,11 @@ fn cases() -> Vec<Case> {
         case("unknown material", "[[object]]\nprimitive = \"cube\"\nmaterial = \"gold\"\n", &["object[0].material", "gold"]),
         case("point light without position", "[[light]]\ntype = \"point\"\n", &["light[0].position"]),
         case("directional light with zero direction", "[[light]]\ntype = \"directional\"\ndirection = [0.0, 0.0, 0.0]\n", &["light[0].direction", "zero length"]),
+        case(
+            "bounces beyond the stencil depth",
+            "[render]\nbounces = 200\n[[object]]\nprimitive = \"plane\"\n[object.reflect]\n[[object]]\nprimitive = \"plane\"\nrotate = [90.0, 0.0, 0.0]\n[object.reflect]\n",
+            &["render.bounces", "127"],
+        ),
         case("unknown light type", "[[light]]\ntype = \"spot\"\n", &["light[0].type", "spot"]),
         case("negative ior", "[materials.glass]\nior = -1.0\n", &["materials.glass.ior"]),
         case("unknown technique", "[[object]]\nprimitive = \"plane\"\n[object.reflect]\ntechnique = \"raytrace\"\n", &["object[0].reflect.technique", "raytrace", "stencil"]),

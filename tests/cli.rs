@@ -125,6 +125,28 @@ fn bench_prints_a_table_with_ratios_to_off() {
         );
     }
     assert!(stdout.contains("1.00x"), "{stdout}");
+    let sweep = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args([
+            "bench",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/facing_mirrors.toml"),
+            "--size",
+            "64x36",
+            "--bounces",
+            "0-2",
+        ])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&sweep.stdout);
+    assert_eq!(
+        sweep.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&sweep.stderr)
+    );
+    assert!(
+        stdout.contains("bounces 2") && stdout.contains("[1, 1]"),
+        "{stdout}"
+    );
     let few = Command::new(env!("CARGO_BIN_EXE_mirage"))
         .args(["bench", scene, "--frames", "5"])
         .output()

@@ -88,6 +88,35 @@ impl<'a> Reference<'a> {
         )
     }
 
+    /// How many mirror reflections in a row the eye path through pixel (`x`, `y`)
+    /// makes before it meets something that is not a mirror (or nothing),
+    /// counting at most `limit`. Raising `render.bounces` from N to N + 1 can
+    /// only change pixels where this is more than N.
+    pub fn mirror_depth(&self, x: u32, y: u32, limit: u32) -> u32 {
+        let (w, h) = (self.scene.render.width, self.scene.render.height);
+        let cam = &self.scene.camera;
+        let mut dir = cam.ray_direction(x as f32 + 0.5, y as f32 + 0.5, w, h);
+        let axis_cos = dir.dot((cam.target - cam.eye).normalize());
+        let (mut origin, mut t_min, mut t_max) = (cam.eye, cam.near / axis_cos, cam.far / axis_cos);
+        let mut depth = 0;
+        while depth < limit {
+            let Some(hit) = self
+                .accel
+                .intersect(origin, dir, t_min, t_max, Faces { inside: None })
+            else {
+                break;
+            };
+            let object = &self.scene.objects[hit.object];
+            if object.reflect.is_none() {
+                break;
+            }
+            let (p, n, _) = surface(object, &hit, origin + dir * hit.t);
+            depth += 1;
+            (origin, dir, t_min, t_max) = (p, reflect(dir, n), self.epsilon, f32::INFINITY);
+        }
+        depth
+    }
+
     /// The whole image as 8-bit sRGB, in parallel rows; `progress` shows a bar.
     pub fn render(&self, progress: bool) -> RgbImage {
         let (w, h) = (self.scene.render.width, self.scene.render.height);

@@ -149,6 +149,7 @@ impl Recorder<'_> {
                 0,
             );
         }
+        self.draws.set(self.draws.get() + 1);
     }
 
     /// Draws every object for which `keep` is true, shaded, as `view` sees it.
@@ -198,5 +199,6 @@ impl Recorder<'_> {
             self.device
                 .cmd_set_cull_mode(self.cmd, vk::CullModeFlags::BACK);
         }
+        self.draws.set(self.draws.get() + 1);
     }
 }

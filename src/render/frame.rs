@@ -9,9 +9,10 @@ use glam::Vec3;
 use super::draw::{Recorder, View};
 use super::state::{Depth, Stencil};
 use super::targets::FrameTargets;
-use super::techniques::interreflection::{Exclusions, FrameStats, Paths};
+use super::techniques::interreflection::{Exclusions, FrameStats, Paths, MAX_PATHS};
 use super::techniques::{stencil_erase, texture};
 use super::Renderer;
+use crate::error::{Error, Result};
 use crate::gpu::commands::{transition, Transition};
 use crate::gpu::{readback, Image};
 use crate::scene::ReflectTechnique;
@@ -21,7 +22,7 @@ impl Renderer {
         &self,
         cmd: vk::CommandBuffer,
         targets: &FrameTargets,
-    ) -> FrameStats {
+    ) -> Result<FrameStats> {
         let device = self.ctx.device();
         let extent = targets.extent();
         let view = View::camera(&self.camera, extent.width as f32 / extent.height as f32);
@@ -42,6 +43,13 @@ impl Renderer {
             draws: &draws,
         };
         let bounces = self.bounces;
+        let planned = paths.plan(&view, None, bounces, MAX_PATHS);
+        if planned > MAX_PATHS {
+            return Err(Error::Usage(format!(
+                "bounces = {bounces}: the mirrors in view make more than {MAX_PATHS} mirror paths per frame \
+                 (the count grows exponentially when three or more mirrors see each other); lower the bounces"
+            )));
+        }
         // The mirrors the camera sees, nearest first; none at bounces = 0 (then
         // mirrors show their local colour only).
         let top = if bounces == 0 {
@@ -134,7 +142,7 @@ impl Renderer {
         readback::record_copy(device, cmd, &targets.output, &targets.readback);
         let mut stats = stats.into_inner();
         stats.draws = draws.get();
-        stats
+        Ok(stats)
     }
 }
 

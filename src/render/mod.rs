@@ -88,6 +88,9 @@ impl Renderer {
 
     /// Uploads `scene` to an existing context.
     pub fn with_context(ctx: Arc<Context>, scene: &Scene) -> Result<Renderer> {
+        let mirrors = techniques::planar_mirrors(scene);
+        check_bounces(scene.render.bounces, mirrors.len())
+            .map_err(|e| Error::input(&scene.source, "render.bounces", e.to_string()))?;
         let resources = SceneResources::new(&ctx, scene)?;
         let pipelines = Pipelines::new(&ctx, &resources)?;
         let encoder = Encoder::new(&ctx, ImageDesc::output_target(1, 1).format)?;
@@ -101,7 +104,7 @@ impl Renderer {
             camera: scene.camera,
             background: scene.render.background,
             bounces: scene.render.bounces,
-            mirrors: techniques::planar_mirrors(scene),
+            mirrors,
             corrections: MirrorCorrections::default(),
             size: (scene.render.width, scene.render.height),
             stats: FrameStats::default(),
@@ -129,8 +132,10 @@ impl Renderer {
     }
 
     /// Changes the most mirror reflections per path for later frames.
-    pub fn set_bounces(&mut self, bounces: u32) {
+    pub fn set_bounces(&mut self, bounces: u32) -> Result<()> {
+        check_bounces(bounces, self.mirrors.len())?;
         self.bounces = bounces;
+        Ok(())
     }
 
     /// Switches the virtual-scene corrections (see [`MirrorCorrections`]).
@@ -162,7 +167,7 @@ impl Renderer {
         let targets = self.take_targets()?;
         let start = std::time::Instant::now();
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
-            Ok(self.record_frame(cmd, &targets))
+            self.record_frame(cmd, &targets)
         });
         let elapsed = start.elapsed();
         self.targets = Some(targets);
@@ -206,7 +211,7 @@ impl Renderer {
         let (width, height) = self.size;
         let targets = self.take_targets()?;
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
-            Ok(self.record_frame(cmd, &targets))
+            self.record_frame(cmd, &targets)
         })
         .and_then(|stats| {
             log::info!(
@@ -220,6 +225,19 @@ impl Renderer {
         self.targets = Some(targets);
         result
     }
+}
+
+/// Refuses reflection depths the stencil cannot count. One mirror never sees
+/// itself, so with fewer than two mirrors any `bounces` is fine.
+fn check_bounces(bounces: u32, mirrors: usize) -> Result<()> {
+    let max = techniques::interreflection::MAX_DEPTH;
+    if mirrors >= 2 && bounces > max {
+        return Err(Error::Usage(format!(
+            "bounces = {bounces}: interreflection counts reflections in the stencil buffer's 7 low bits, \
+             so at most {max} reflections per path are possible"
+        )));
+    }
+    Ok(())
 }
 
 /// The frame just rendered into `targets`, without its alpha channel.

@@ -21,6 +21,7 @@ pub use files::Files;
 pub use mesh::Mesh;
 pub use technique::{Reflect, ReflectTechnique, Refract, RefractTechnique};
 pub use texture::Texture;
+pub use validate::MAX_BOUNCES;
 
 use crate::error::{Error, Result};
 

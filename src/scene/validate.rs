@@ -12,6 +12,9 @@ use super::schema::{LightSection, LightType, MaterialSection, SceneFile};
 use super::{texture, Camera, Light, LightKind, Material, RenderSettings, Scene, MAX_IMAGE_SIDE};
 use crate::error::{Error, Result};
 
+/// Most mirror reflections per path between planar mirrors (the stencil depth).
+pub const MAX_BOUNCES: u32 = 127;
+
 pub(super) fn build(text: &str, source: &Path, files: &Files) -> Result<Scene> {
     let file = parse(text, source)?;
     let mut b = Builder {
@@ -39,6 +42,20 @@ pub(super) fn build(text: &str, source: &Path, files: &Files) -> Result<Scene> {
     let mut objects = Vec::new();
     for (i, o) in file.objects.iter().enumerate() {
         objects.extend(b.object(i, o)?);
+    }
+    let planar = objects
+        .iter()
+        .filter(|o| o.reflect.is_some_and(|r| r.plane.is_some()))
+        .count();
+    if planar >= 2 && render.bounces > MAX_BOUNCES {
+        return Err(b.err(
+            "render.bounces",
+            format!(
+                "{}: with {planar} planar mirrors, interreflection counts reflections in the stencil buffer's \
+                 7 low bits, so at most {MAX_BOUNCES} are possible",
+                render.bounces
+            ),
+        ));
     }
     Ok(Scene {
         source: source.to_path_buf(),

@@ -24,7 +24,12 @@ use crate::render::MirrorCorrections;
 
 /// Most reflections per path: the stencil's low 7 bits hold the depth of the
 /// region (bit 7 marks the regions of finished `stencil-erase` mirrors).
-pub const MAX_DEPTH: u32 = 127;
+pub const MAX_DEPTH: u32 = crate::scene::MAX_BOUNCES;
+
+/// Most mirror paths one frame may draw. The number of paths grows
+/// exponentially with `bounces` when three or more mirrors see each other; past
+/// this a frame would take minutes, so it is refused with an explanation.
+pub const MAX_PATHS: u32 = 20_000;
 
 /// What one frame drew: mirror paths per depth, and draw calls.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -75,6 +80,27 @@ impl Exclusions<'_> {
 }
 
 impl Paths<'_> {
+    /// How many mirror paths a frame seen by `view` will draw, up to `limit`
+    /// (counting stops there), without recording anything.
+    pub fn plan(&self, view: &View, exclude: Option<usize>, remaining: u32, limit: u32) -> u32 {
+        if remaining == 0 {
+            return 0;
+        }
+        let mut total = 0;
+        for (mirror, virtual_view) in self.children(view, exclude, |_| true) {
+            total += 1 + self.plan(
+                &virtual_view,
+                Some(mirror.object),
+                remaining - 1,
+                limit.saturating_sub(total + 1),
+            );
+            if total > limit {
+                break;
+            }
+        }
+        total
+    }
+
     /// Counts one drawn mirror path of length `depth` (0: the camera's own view).
     pub fn count_path(&self, depth: u32) {
         if depth == 0 {

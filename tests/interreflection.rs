@@ -1,0 +1,199 @@
+//! Interreflection between planar mirrors (the stencil recursion), against
+//! the reference ray tracer at the same bounce counts.
+
+mod common;
+
+use std::path::Path;
+
+use common::{check_golden, gpu};
+use image::RgbImage;
+use mirage::compare::compare;
+use mirage::reference::Reference;
+use mirage::render::FrameStats;
+use mirage::scene::Files;
+use mirage::{Renderer, Scene};
+
+const SCENES: [&str; 3] = ["facing_mirrors", "angled_mirrors", "corner_mirrors"];
+
+fn scene(name: &str, bounces: u32) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(format!("{name}.toml"));
+    let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    scene.set_size(320, 180).unwrap();
+    scene.render.bounces = bounces;
+    scene
+}
+
+/// The showcase with its two mirrors, the glass ball made an ordinary object
+/// (its technique does not exist yet) so that the mirrors are what is measured.
+fn showcase(bounces: u32) -> Scene {
+    let mut scene = Scene::showcase().unwrap();
+    scene.set_size(320, 180).unwrap();
+    scene.render.bounces = bounces;
+    for o in &mut scene.objects {
+        o.refract = None;
+    }
+    scene
+}
+
+/// Renders validated; returns the image and what the frame drew.
+fn render(scene: &Scene) -> Option<(RgbImage, FrameStats)> {
+    let ctx = gpu()?;
+    let counts = ctx.validation();
+    let result = {
+        let mut renderer = Renderer::with_context(ctx, scene).unwrap();
+        let image = renderer.render().unwrap_or_else(|e| panic!("{e}"));
+        (image, renderer.last_frame_stats().clone())
+    };
+    assert_eq!(counts.total(), 0, "validation messages");
+    Some(result)
+}
+
+fn accuracy(name: &str, make: impl Fn(u32) -> Scene) {
+    let mut failures = Vec::new();
+    for bounces in [1, 2, 3, 5] {
+        let scene = make(bounces);
+        let Some((image, stats)) = render(&scene) else {
+            return;
+        };
+        let m = compare(&mirage::reference::render(&scene, false), &image).unwrap();
+        eprintln!("{name} bounces {bounces}: paths {:?}; {m}", stats.paths);
+        if !(m.flip_mean <= 0.03 && m.over[2] < 0.01) {
+            failures.push(format!("bounces {bounces}: {m}"));
+        }
+        check_golden(&format!("{name}-bounces{bounces}"), &image);
+    }
+    assert!(failures.is_empty(), "{name}: {}", failures.join("; "));
+}
+
+#[test]
+fn facing_mirrors_match_the_reference() {
+    accuracy("facing_mirrors", |b| scene("facing_mirrors", b));
+}
+
+#[test]
+fn mirrors_at_60_degrees_match_the_reference() {
+    accuracy("angled_mirrors", |b| scene("angled_mirrors", b));
+}
+
+#[test]
+fn a_three_mirror_corner_matches_the_reference() {
+    accuracy("corner_mirrors", |b| scene("corner_mirrors", b));
+}
+
+#[test]
+fn the_showcase_mirrors_see_each_other() {
+    accuracy("showcase_mirrors", showcase);
+}
+
+/// From N to N + 1 bounces only pixels whose eye path makes more than N mirror
+/// reflections in a row (by the reference's own ray) may change.
+#[test]
+fn one_more_bounce_changes_only_the_next_regions() {
+    for name in SCENES {
+        for n in 1..=3 {
+            let (lower, higher) = (scene(name, n), scene(name, n + 1));
+            let (Some((a, _)), Some((b, _))) = (render(&lower), render(&higher)) else {
+                return;
+            };
+            let reference = Reference::new(&lower);
+            let (mut outside_changed, mut inside_changed, mut outside, mut inside) =
+                (0u32, 0u32, 0u32, 0u32);
+            for (x, y, pa) in a.enumerate_pixels() {
+                let changed = (0..3).any(|c| pa[c].abs_diff(b.get_pixel(x, y)[c]) > 1);
+                if reference.mirror_depth(x, y, n + 1) > n {
+                    inside += 1;
+                    inside_changed += u32::from(changed);
+                } else {
+                    outside += 1;
+                    outside_changed += u32::from(changed);
+                }
+            }
+            eprintln!("{name} {n} -> {}: {inside_changed} changed inside, {outside_changed} of {outside} outside", n + 1);
+            // Mirror outlines are sampled the same way by both renderers, but a
+            // handful of edge pixels may round differently.
+            assert!(
+                outside_changed as f64 <= 0.0005 * outside as f64,
+                "{name} {n} -> {}: {outside_changed} pixels changed outside",
+                n + 1
+            );
+            // Where some path makes more than N reflections, the extra bounce must
+            // show (a corner or a 60° wedge allows only three).
+            if inside > 100 {
+                assert!(
+                    inside_changed > inside / 2,
+                    "{name} {n} -> {}: the extra bounce changed too little",
+                    n + 1
+                );
+            }
+        }
+    }
+}
+
+/// The recorded path tree is the one the mirrors in view imply: between two
+/// facing mirrors, with only the front one in the camera's view, one path per
+/// depth; in a corner reflector each path meets each mirror at most once
+/// (3, then 3 × 2, then 3 × 2 × 1); in a 60° wedge at most three reflections.
+/// Draw calls follow: each region draws its objects twice (depth pre-pass and
+/// colour) less the mirrors it excludes, and each mirror in it costs three
+/// more (mark, reset, surface).
+#[test]
+fn the_recorded_paths_match_the_mirrors_in_view() {
+    for bounces in 1..=5u32 {
+        let Some((_, stats)) = render(&scene("facing_mirrors", bounces)) else {
+            return;
+        };
+        assert_eq!(
+            stats.paths,
+            vec![1; bounces as usize],
+            "facing mirrors at bounces {bounces}"
+        );
+        // 5 objects: the top region hides the front mirror (its child), the last
+        // region only the mirror it looks through, the ones between both mirrors.
+        let expected = (2 * 4 + 3) + (bounces - 1) * (2 * 3 + 3) + 2 * 4;
+        assert_eq!(stats.draws, expected, "draw calls at bounces {bounces}");
+    }
+    let (_, corner) = render(&scene("corner_mirrors", 5)).unwrap();
+    assert_eq!(corner.paths, vec![3, 6, 6]);
+    let (_, wedge) = render(&scene("angled_mirrors", 5)).unwrap();
+    assert_eq!(wedge.paths, vec![2, 2, 2]);
+}
+
+#[test]
+fn too_many_paths_are_refused_with_a_clear_error() {
+    // Three mirrors facing into a triangle see each other endlessly: 3 × 2^(k-1)
+    // paths at depth k, more than the limit long before 127 bounces.
+    let mut text = String::from(
+        "[render]\nwidth = 64\nheight = 36\nbounces = 40\n[camera]\neye = [0.0, 0.5, 0.0]\ntarget = [0.0, 0.5, -1.0]\nfov_y = 90.0\n",
+    );
+    for angle in [0.0f32, 120.0, 240.0] {
+        let (s, c) = angle.to_radians().sin_cos();
+        text += &format!(
+            "[[object]]\nprimitive = \"plane\"\ntranslate = [{:.4}, 0.5, {:.4}]\nrotate = [90.0, {angle}, 0.0]\nscale = [2.0, 1.0, 1.0]\n[object.reflect]\n",
+            -s * 0.6,
+            -c * 0.6
+        );
+    }
+    let scene =
+        Scene::from_toml(&text, Path::new("triangle.toml"), Files::Disk(".".into())).unwrap();
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::with_context(ctx, &scene).unwrap();
+    let err = renderer.render().unwrap_err().to_string();
+    assert!(
+        err.contains("mirror paths") && err.contains("lower the bounces"),
+        "{err}"
+    );
+    assert!(
+        renderer.set_bounces(200).is_err(),
+        "beyond the stencil's 7 bits"
+    );
+    renderer.set_bounces(3).unwrap();
+    renderer.render().unwrap();
+    let paths = &renderer.last_frame_stats().paths;
+    assert_eq!(
+        (paths.len(), paths[0]),
+        (3, 3),
+        "all three mirrors in view, three levels: {paths:?}"
+    );
+}
