@@ -10,6 +10,7 @@ pub mod output;
 pub mod reference;
 pub mod render;
 pub mod scene;
+pub mod viewer;
 
 pub use error::{Error, Result};
 pub use render::{render_to_image, RenderOptions, Renderer};

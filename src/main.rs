@@ -49,6 +49,32 @@ enum Command {
         #[arg(long)]
         compare: bool,
     },
+    /// Open a window and render the scene live (the showcase when no scene is
+    /// given). Drag: orbit; right-drag: look around; W A S D Q E: fly; wheel:
+    /// zoom; R: reset the camera; C: print it as [camera] TOML; F12: screenshot;
+    /// Esc: quit. The scene file is reloaded when it changes.
+    View {
+        /// The scene file.
+        scene: Option<PathBuf>,
+        /// Initial window size WxH.
+        #[arg(long, value_parser = parse_size)]
+        size: Option<(u32, u32)>,
+        /// Turn on the Vulkan validation layer.
+        #[arg(long)]
+        validate: bool,
+        /// Scripted run: close after N frames (printing the final camera).
+        #[arg(long, value_name = "N")]
+        frames: Option<u32>,
+        /// Scripted run: write the last frame to this PNG before closing.
+        #[arg(long, value_name = "OUT.png")]
+        screenshot: Option<PathBuf>,
+        /// Scripted camera: orbit this many degrees per frame.
+        #[arg(long, default_value_t = 0.0, value_name = "DEG")]
+        orbit: f32,
+        /// Scripted window: resize it every four frames.
+        #[arg(long)]
+        resize: bool,
+    },
     /// Time each planar-mirror technique (and reflections off) on a scene.
     Bench {
         /// The scene file.
@@ -185,6 +211,23 @@ fn main() -> ExitCode {
             output,
             size,
         }) => reference(&scene, output, size, bounces),
+        Some(Command::View {
+            scene,
+            size,
+            validate,
+            frames,
+            screenshot,
+            orbit,
+            resize,
+        }) => view(mirage::viewer::ViewerOptions {
+            scene,
+            size,
+            validation: validate,
+            frames,
+            screenshot,
+            orbit,
+            resize,
+        }),
         Some(Command::Compare {
             reference,
             test,
@@ -379,4 +422,16 @@ fn bench(
         ),
     }
     Ok(())
+}
+
+fn view(options: mirage::viewer::ViewerOptions) -> Result<(), Error> {
+    if let Some(path) = &options.screenshot {
+        check_png_path(path)?;
+        if options.frames.is_none() {
+            return Err(Error::Usage(
+                "--screenshot needs --frames N (a scripted run)".into(),
+            ));
+        }
+    }
+    mirage::viewer::run(options)
 }

@@ -5,8 +5,9 @@ use std::ffi::{c_char, CStr};
 use std::mem::ManuallyDrop;
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use ash::{ext, vk};
+use ash::{ext, khr, vk};
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 
 use super::validation::{messenger_info, ValidationCounts};
 use crate::error::{Error, Result, VkContext};
@@ -25,6 +26,17 @@ pub struct ContextOptions {
     /// Device selection: an index into the device list or a substring of the
     /// device name. `None` reads `MIRAGE_DEVICE`, then prefers a discrete GPU.
     pub device: Option<String>,
+    /// Present to this window: creates its surface and enables swapchains. The
+    /// window must outlive the context.
+    pub window: Option<(RawDisplayHandle, RawWindowHandle)>,
+}
+
+/// A window surface and the loader for its queries.
+pub struct Surface {
+    /// `VK_KHR_surface` functions.
+    pub loader: khr::surface::Instance,
+    /// The surface.
+    pub surface: vk::SurfaceKHR,
 }
 
 /// Instance, device, queue and memory allocator.
@@ -33,6 +45,7 @@ pub struct Context {
     entry: ash::Entry,
     instance: ash::Instance,
     debug: Option<(ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    surface: Option<Surface>,
     physical: vk::PhysicalDevice,
     device: ash::Device,
     queue: Mutex<vk::Queue>,
@@ -56,10 +69,22 @@ impl Context {
             ))
         })?;
         let validation = Arc::new(ValidationCounts::default());
-        let instance = create_instance(&entry, options.validation, &validation)?;
+        let window_extensions = match options.window {
+            Some((display, _)) => ash_window::enumerate_required_extensions(display)
+                .map_err(|e| {
+                    Error::NoVulkan(format!(
+                        "this Vulkan driver cannot present to windows here: {e}"
+                    ))
+                })?
+                .to_vec(),
+            None => Vec::new(),
+        };
+        let instance =
+            create_instance(&entry, options.validation, &validation, &window_extensions)?;
         let mut partial = Partial {
             instance: instance.clone(),
             debug: None,
+            surface: None,
             armed: true,
         };
         if options.validation {
@@ -70,12 +95,36 @@ impl Context {
                     .ctx("creating the debug messenger")?;
             partial.debug = Some((loader, messenger));
         }
+        if let Some((display, window)) = options.window {
+            // SAFETY: the caller keeps the window alive for the context's lifetime.
+            let surface =
+                unsafe { ash_window::create_surface(&entry, &instance, display, window, None) }
+                    .ctx("creating a window surface")?;
+            partial.surface = Some(Surface {
+                loader: khr::surface::Instance::new(&entry, &instance),
+                surface,
+            });
+        }
         let selector = options
             .device
             .clone()
             .or_else(|| std::env::var("MIRAGE_DEVICE").ok());
         let (physical, queue_family) = pick_device(&instance, selector.as_deref())?;
-        let device = create_device(&instance, physical, queue_family)?;
+        if let Some(s) = &partial.surface {
+            // SAFETY: valid handles; plain query.
+            let ok = unsafe {
+                s.loader
+                    .get_physical_device_surface_support(physical, queue_family, s.surface)
+            }
+            .ctx("querying presentation support")?;
+            if !ok {
+                return Err(Error::NoVulkan(format!(
+                    "{} cannot present to this window from its graphics queue",
+                    device_name(&instance, physical)
+                )));
+            }
+        }
+        let device = create_device(&instance, physical, queue_family, partial.surface.is_some())?;
         // SAFETY: the family was checked to exist; queue 0 was requested.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
         let allocator = Allocator::new(&AllocatorCreateDesc {
@@ -102,13 +151,13 @@ impl Context {
             .device_name_as_c_str()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let (instance, debug) = partial.take();
+        let (instance, debug, surface) = partial.take();
         let Some(depth_format) = depth_format else {
             // SAFETY: tearing down what was created above, children first.
             unsafe {
                 drop(allocator);
                 device.destroy_device(None);
-                destroy_instance(&instance, debug);
+                destroy_instance(&instance, debug, surface);
             }
             return Err(Error::NoVulkan(format!(
                 "{device_name} supports neither D32_SFLOAT_S8_UINT nor D24_UNORM_S8_UINT as a depth-stencil attachment"
@@ -119,6 +168,7 @@ impl Context {
             entry,
             instance,
             debug,
+            surface,
             physical,
             device,
             queue: Mutex::new(queue),
@@ -145,6 +195,11 @@ impl Context {
     /// The loader entry points.
     pub fn entry(&self) -> &ash::Entry {
         &self.entry
+    }
+
+    /// The window surface, when the context was made for one.
+    pub fn surface(&self) -> Option<&Surface> {
+        self.surface.as_ref()
     }
 
     /// The physical device in use.
@@ -216,7 +271,7 @@ impl Drop for Context {
         // SAFETY: children before parents: device, then messenger, then instance.
         unsafe {
             self.device.destroy_device(None);
-            destroy_instance(&self.instance, self.debug.take());
+            destroy_instance(&self.instance, self.debug.take(), self.surface.take());
         }
     }
 }
@@ -226,19 +281,25 @@ impl Drop for Context {
 struct Partial {
     instance: ash::Instance,
     debug: Option<(ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    surface: Option<Surface>,
     armed: bool,
 }
 
+type Handles = (
+    ash::Instance,
+    Option<(ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    Option<Surface>,
+);
+
 impl Partial {
     /// Hands the handles over to the caller, who destroys them from now on.
-    fn take(
-        &mut self,
-    ) -> (
-        ash::Instance,
-        Option<(ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
-    ) {
+    fn take(&mut self) -> Handles {
         self.armed = false;
-        (self.instance.clone(), self.debug.take())
+        (
+            self.instance.clone(),
+            self.debug.take(),
+            self.surface.take(),
+        )
     }
 }
 
@@ -246,7 +307,7 @@ impl Drop for Partial {
     fn drop(&mut self) {
         if self.armed {
             // SAFETY: nothing else owns these handles while Partial is armed.
-            unsafe { destroy_instance(&self.instance, self.debug.take()) };
+            unsafe { destroy_instance(&self.instance, self.debug.take(), self.surface.take()) };
         }
     }
 }
@@ -254,7 +315,12 @@ impl Drop for Partial {
 unsafe fn destroy_instance(
     instance: &ash::Instance,
     debug: Option<(ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    surface: Option<Surface>,
 ) {
+    if let Some(s) = surface {
+        // SAFETY: every swapchain of the surface is already destroyed.
+        unsafe { s.loader.destroy_surface(s.surface, None) };
+    }
     if let Some((loader, messenger)) = debug {
         // SAFETY: the messenger was created from this loader and is destroyed once.
         unsafe { loader.destroy_debug_utils_messenger(messenger, None) };
@@ -267,6 +333,7 @@ fn create_instance(
     entry: &ash::Entry,
     validation: bool,
     counts: &Arc<ValidationCounts>,
+    window_extensions: &[*const c_char],
 ) -> Result<ash::Instance> {
     // SAFETY: plain query.
     let version =
@@ -284,7 +351,7 @@ fn create_instance(
         .engine_name(c"mirage")
         .api_version(vk::API_VERSION_1_3);
     let mut layers: Vec<*const c_char> = Vec::new();
-    let mut extensions: Vec<*const c_char> = Vec::new();
+    let mut extensions: Vec<*const c_char> = window_extensions.to_vec();
     if validation {
         // SAFETY: plain query.
         let available = unsafe { entry.enumerate_instance_layer_properties() }
@@ -405,6 +472,7 @@ fn create_device(
     instance: &ash::Instance,
     physical: vk::PhysicalDevice,
     family: u32,
+    swapchain: bool,
 ) -> Result<ash::Device> {
     // SAFETY: plain query.
     let supported = unsafe { instance.get_physical_device_features(physical) };
@@ -426,7 +494,13 @@ fn create_device(
     let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
         .dynamic_rendering(true)
         .synchronization2(true);
+    let extensions: Vec<*const c_char> = if swapchain {
+        vec![khr::swapchain::NAME.as_ptr()]
+    } else {
+        Vec::new()
+    };
     let info = vk::DeviceCreateInfo::default()
+        .enabled_extension_names(&extensions)
         .queue_create_infos(&queues)
         .enabled_features(&features)
         .push_next(&mut features13);
@@ -462,5 +536,44 @@ fn pick_hdr_format(instance: &ash::Instance, physical: vk::PhysicalDevice) -> vk
     } else {
         // Every Vulkan device supports this one for colour attachments with blending.
         vk::Format::R16G16B16A16_SFLOAT
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gpu_allocator::vulkan::{AllocationCreateDesc, AllocationScheme};
+    use gpu_allocator::MemoryLocation;
+
+    /// mirage's own leak check: an allocation never freed is counted as an
+    /// error when the context shuts down.
+    #[test]
+    fn a_leaked_allocation_is_reported_at_shutdown() {
+        let ctx = match Context::new(&ContextOptions::default()) {
+            Ok(ctx) => ctx,
+            Err(Error::NoVulkan(why)) if std::env::var_os("CI").is_none() => {
+                eprintln!("SKIPPED (no Vulkan; under CI this fails): {why}");
+                return;
+            }
+            Err(e) => panic!("{e}"),
+        };
+        let counts = ctx.validation();
+        let requirements = vk::MemoryRequirements {
+            size: 256,
+            alignment: 16,
+            memory_type_bits: u32::MAX,
+        };
+        let leaked = ctx.allocator().allocate(&AllocationCreateDesc {
+            name: "deliberately leaked",
+            requirements,
+            location: MemoryLocation::CpuToGpu,
+            linear: true,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        });
+        assert!(leaked.is_ok());
+        std::mem::forget(leaked);
+        assert_eq!(counts.errors(), 0);
+        drop(ctx);
+        assert_eq!(counts.errors(), 1, "the leaked allocation was not reported");
     }
 }

@@ -18,10 +18,13 @@ use crate::gpu::{readback, Image};
 use crate::scene::ReflectTechnique;
 
 impl Renderer {
+    /// Records a whole frame; with `readback`, also the copy to the host buffer
+    /// (else the output is left in TRANSFER_SRC_OPTIMAL for a blit).
     pub(super) fn record_frame(
         &self,
         cmd: vk::CommandBuffer,
         targets: &FrameTargets,
+        readback: bool,
     ) -> Result<FrameStats> {
         let device = self.ctx.device();
         let extent = targets.extent();
@@ -135,11 +138,14 @@ impl Renderer {
                 new: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                 src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
                 src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                dst_stage: vk::PipelineStageFlags2::COPY,
+                // A copy back to the host, or the viewer's blit to the swapchain.
+                dst_stage: vk::PipelineStageFlags2::COPY | vk::PipelineStageFlags2::BLIT,
                 dst_access: vk::AccessFlags2::TRANSFER_READ,
             },
         );
-        readback::record_copy(device, cmd, &targets.output, &targets.readback);
+        if readback {
+            readback::record_copy(device, cmd, &targets.output, &targets.readback);
+        }
         let mut stats = stats.into_inner();
         stats.draws = draws.get();
         Ok(stats)
@@ -152,7 +158,9 @@ fn attachments_writable(device: &ash::Device, cmd: vk::CommandBuffer, targets: &
         old: vk::ImageLayout::UNDEFINED,
         new: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
         // Waits for the previous frame's reads of the image (encode pass, copy).
-        src_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER | vk::PipelineStageFlags2::COPY,
+        src_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER
+            | vk::PipelineStageFlags2::COPY
+            | vk::PipelineStageFlags2::BLIT,
         src_access: vk::AccessFlags2::NONE,
         dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
         dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE

@@ -82,6 +82,7 @@ impl Renderer {
         let ctx = Context::new(&ContextOptions {
             validation: options.validation || validation_requested_by_env(),
             device: options.device.clone(),
+            window: None,
         })?;
         Renderer::with_context(ctx, scene)
     }
@@ -167,7 +168,7 @@ impl Renderer {
         let targets = self.take_targets()?;
         let start = std::time::Instant::now();
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
-            self.record_frame(cmd, &targets)
+            self.record_frame(cmd, &targets, true)
         });
         let elapsed = start.elapsed();
         self.targets = Some(targets);
@@ -175,6 +176,29 @@ impl Renderer {
             self.stats = stats;
             elapsed
         })
+    }
+
+    /// Records one frame into `cmd` for presentation and returns the 8-bit
+    /// output image (left in TRANSFER_SRC_OPTIMAL) and its size. The caller
+    /// submits `cmd` and waits for it before recording the next frame or
+    /// dropping the renderer.
+    pub fn record_for_present(
+        &mut self,
+        cmd: vk::CommandBuffer,
+    ) -> Result<(vk::Image, vk::Extent2D)> {
+        let targets = self.take_targets()?;
+        let result = self.record_frame(cmd, &targets, false);
+        let output = (targets.output.handle(), targets.extent());
+        self.targets = Some(targets);
+        result.map(|stats| {
+            self.stats = stats;
+            output
+        })
+    }
+
+    /// The camera of later frames.
+    pub fn camera(&self) -> Camera {
+        self.camera
     }
 
     /// The targets for the current size, made or remade as needed.
@@ -211,7 +235,7 @@ impl Renderer {
         let (width, height) = self.size;
         let targets = self.take_targets()?;
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
-            self.record_frame(cmd, &targets)
+            self.record_frame(cmd, &targets, true)
         })
         .and_then(|stats| {
             log::info!(

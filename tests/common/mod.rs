@@ -37,6 +37,7 @@ pub fn gpu() -> Option<Arc<Context>> {
     match Context::new(&ContextOptions {
         validation: true,
         device: None,
+        window: None,
     }) {
         Ok(ctx) => Some(ctx),
         Err(Error::NoVulkan(why)) if std::env::var_os("CI").is_none() => {

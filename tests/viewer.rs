@@ -1,0 +1,184 @@
+//! `mirage view` under Xvfb: scripted frames with a moving camera and a
+//! resizing window, validation on, and a screenshot that matches what
+//! `mirage render` makes of the same camera and size.
+
+use std::path::Path;
+use std::process::{Child, Command, Output, Stdio};
+
+/// An Xvfb server on its own display, stopped on drop.
+struct Xvfb {
+    child: Child,
+    display: String,
+}
+
+impl Xvfb {
+    fn start() -> Option<Xvfb> {
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        let display = format!(":{}", 100 + (std::process::id() % 400) * 4 + n);
+        let child = match Command::new("Xvfb")
+            .args([&display, "-screen", "0", "1024x768x24", "-nolisten", "tcp"])
+            .stderr(Stdio::null())
+            .spawn()
+        {
+            Ok(c) => c,
+            Err(e) if std::env::var_os("CI").is_none() => {
+                eprintln!("SKIPPED (Xvfb is not installed: {e}; under CI this fails)");
+                return None;
+            }
+            Err(e) => panic!("Xvfb is needed for the viewer tests: {e}"),
+        };
+        // Wait until the server accepts connections.
+        let socket = format!("/tmp/.X11-unix/X{}", &display[1..]);
+        for _ in 0..100 {
+            if Path::new(&socket).exists() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        Some(Xvfb { child, display })
+    }
+
+    fn mirage(&self, dir: &Path, args: &[&str]) -> Output {
+        Command::new(env!("CARGO_BIN_EXE_mirage"))
+            .args(args)
+            .current_dir(dir)
+            .env("DISPLAY", &self.display)
+            .env_remove("WAYLAND_DISPLAY")
+            .output()
+            .unwrap()
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// The scene text with its `[camera]` table replaced by `camera`.
+fn with_camera(scene: &str, camera: &str) -> String {
+    let mut out = String::new();
+    let mut skipping = false;
+    for line in scene.lines() {
+        if line.trim_start().starts_with('[') {
+            skipping = line.trim() == "[camera]";
+        }
+        if !skipping {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    out + "\n" + camera
+}
+
+/// Runs a scripted viewer session and checks its screenshot; returns how many
+/// swapchains it made.
+fn scripted(args: &[&str], scene_name: &str) -> u32 {
+    let Some(x) = Xvfb::start() else { return 0 };
+    let dir = tempfile::tempdir().unwrap();
+    let scene_src = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(scene_name);
+    let mut full = vec![
+        "view",
+        scene_src.to_str().unwrap(),
+        "--validate",
+        "--screenshot",
+        "view.png",
+    ];
+    full.extend(args);
+    let out = x.mirage(dir.path(), &full);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout: {stdout}\nstderr: {stderr}"
+    );
+    assert!(!stderr.contains("validation"), "{stderr}");
+    // The viewer prints the final window size and camera.
+    let size_line = stdout
+        .lines()
+        .find(|l| l.starts_with("# window "))
+        .expect("window size line");
+    let size = size_line.split_whitespace().nth(2).unwrap().to_string();
+    let camera = &stdout[stdout.find("[camera]").expect("camera block")..];
+    let text = with_camera(&std::fs::read_to_string(&scene_src).unwrap(), camera);
+    // Same scene, same camera, same size, rendered headless.
+    let scene_copy = scene_src
+        .parent()
+        .unwrap()
+        .join(format!(".viewer-test-{}.toml", std::process::id()));
+    std::fs::write(&scene_copy, text).unwrap();
+    let render = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args([
+            "render",
+            scene_copy.to_str().unwrap(),
+            "--size",
+            &size,
+            "-o",
+        ])
+        .arg(dir.path().join("render.png"))
+        .output()
+        .unwrap();
+    std::fs::remove_file(&scene_copy).unwrap();
+    assert_eq!(
+        render.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&render.stderr)
+    );
+    let a = image::open(dir.path().join("view.png")).unwrap().to_rgb8();
+    let b = image::open(dir.path().join("render.png"))
+        .unwrap()
+        .to_rgb8();
+    let m = mirage::compare::compare(&b, &a).unwrap();
+    eprintln!("viewer screenshot vs mirage render ({size}): {m}");
+    assert!(m.flip_mean <= 0.01, "{m}");
+    size_line
+        .split(", ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .expect("swapchain count")
+}
+
+#[test]
+fn scripted_frames_with_an_orbiting_camera_match_mirage_render() {
+    scripted(
+        &["--frames", "12", "--orbit", "3", "--size", "320x180"],
+        "floor_mirror.toml",
+    );
+}
+
+#[test]
+fn resizing_while_running_keeps_rendering_cleanly() {
+    let swapchains = scripted(
+        &["--frames", "20", "--resize", "--size", "320x180"],
+        "facing_mirrors.toml",
+    );
+    if swapchains > 0 {
+        assert!(
+            swapchains >= 3,
+            "the window was resized but only {swapchains} swapchain(s) were made"
+        );
+    }
+}
+
+#[test]
+fn without_a_display_it_says_so_and_suggests_render() {
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .arg("view")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("display") && stderr.contains("mirage render"),
+        "{stderr}"
+    );
+}
