@@ -65,6 +65,9 @@ enum Command {
         /// Scripted run: close after N frames (printing the final camera).
         #[arg(long, value_name = "N")]
         frames: Option<u32>,
+        /// Scripted run: close after S seconds (printing the final camera).
+        #[arg(long, value_name = "S")]
+        seconds: Option<f32>,
         /// Scripted run: write the last frame to this PNG before closing.
         #[arg(long, value_name = "OUT.png")]
         screenshot: Option<PathBuf>,
@@ -216,6 +219,7 @@ fn main() -> ExitCode {
             size,
             validate,
             frames,
+            seconds,
             screenshot,
             orbit,
             resize,
@@ -224,6 +228,7 @@ fn main() -> ExitCode {
             size,
             validation: validate,
             frames,
+            seconds,
             screenshot,
             orbit,
             resize,
@@ -427,9 +432,9 @@ fn bench(
 fn view(options: mirage::viewer::ViewerOptions) -> Result<(), Error> {
     if let Some(path) = &options.screenshot {
         check_png_path(path)?;
-        if options.frames.is_none() {
+        if options.frames.is_none() && options.seconds.is_none() {
             return Err(Error::Usage(
-                "--screenshot needs --frames N (a scripted run)".into(),
+                "--screenshot needs --frames N or --seconds S (a scripted run)".into(),
             ));
         }
     }

@@ -182,3 +182,63 @@ fn without_a_display_it_says_so_and_suggests_render() {
         "{stderr}"
     );
 }
+
+/// Editing the scene file while the viewer runs: a broken edit shows its error
+/// and keeps the last good scene; the next good edit is picked up.
+#[test]
+fn scene_edits_are_picked_up_and_broken_ones_are_survived() {
+    let Some(x) = Xvfb::start() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let original = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/prim_sphere.toml"),
+    )
+    .unwrap();
+    let scene = dir.path().join("live.toml");
+    std::fs::write(&scene, &original).unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args([
+            "view",
+            scene.to_str().unwrap(),
+            "--validate",
+            "--seconds",
+            "5",
+            "--screenshot",
+            "live.png",
+            "--size",
+            "320x180",
+        ])
+        .current_dir(dir.path())
+        .env("DISPLAY", &x.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    std::fs::write(
+        &scene,
+        original.replace("primitive = \"sphere\"", "primitive = \"sphere\"\ncolr = 1"),
+    )
+    .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let edited = original.replace(
+        "background = [0.1, 0.12, 0.16]",
+        "background = [0.5, 0.1, 0.1]",
+    );
+    assert_ne!(edited, original);
+    std::fs::write(&scene, &edited).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("object[0].colr"),
+        "the broken edit's error was not shown: {stderr}"
+    );
+    // The final frame is the edited scene's.
+    let shot = image::open(dir.path().join("live.png")).unwrap().to_rgb8();
+    let corner = shot.get_pixel(0, 0);
+    assert!(
+        corner[0] > 150 && corner[1] < 100,
+        "background after the edit: {corner:?}"
+    );
+}

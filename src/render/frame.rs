@@ -69,6 +69,10 @@ impl Renderer {
         };
         let textured =
             |o: usize| targets.mirror(o).is_some() && top.iter().any(|(m, _)| m.object == o);
+        let timer = self.timer.as_ref();
+        if let Some(t) = timer {
+            t.start(cmd);
+        }
         // 1. Each texture mirror's virtual scene, into its own image.
         for (mirror, virtual_view) in &top {
             if let Some(target) = targets.mirror(mirror.object) {
@@ -85,6 +89,9 @@ impl Renderer {
                     bounces - 1,
                 );
             }
+        }
+        if let Some(t) = timer {
+            t.end_of(cmd, 0);
         }
         // 2. The main pass: clear to the background, far depth, stencil 0.
         attachments_writable(device, cmd, targets);
@@ -111,6 +118,9 @@ impl Renderer {
         }
         // SAFETY: rendering began in begin_rendering.
         unsafe { device.cmd_end_rendering(cmd) };
+        if let Some(t) = timer {
+            t.end_of(cmd, 1);
+        }
         // 6. Linear HDR to exact 8-bit sRGB, then back to the host.
         transition(
             device,
@@ -128,6 +138,9 @@ impl Renderer {
         );
         self.encoder
             .record(cmd, &targets.encode_set, &targets.output);
+        if let Some(t) = timer {
+            t.end_of(cmd, 2);
+        }
         transition(
             device,
             cmd,

@@ -10,6 +10,7 @@ mod resources;
 pub mod state;
 mod targets;
 pub mod techniques;
+pub mod timing;
 
 use std::sync::Arc;
 
@@ -74,6 +75,9 @@ pub struct Renderer {
     corrections: MirrorCorrections,
     size: (u32, u32),
     stats: FrameStats,
+    timer: Option<timing::PassTimer>,
+    /// Whether the timer's queries hold a completed frame.
+    timed: bool,
 }
 
 impl Renderer {
@@ -93,6 +97,7 @@ impl Renderer {
         check_bounces(scene.render.bounces, mirrors.len())
             .map_err(|e| Error::input(&scene.source, "render.bounces", e.to_string()))?;
         let resources = SceneResources::new(&ctx, scene)?;
+        let timer = timing::PassTimer::new(&ctx)?;
         let pipelines = Pipelines::new(&ctx, &resources)?;
         let encoder = Encoder::new(&ctx, ImageDesc::output_target(1, 1).format)?;
         techniques::announce_fallbacks(scene);
@@ -109,6 +114,8 @@ impl Renderer {
             corrections: MirrorCorrections::default(),
             size: (scene.render.width, scene.render.height),
             stats: FrameStats::default(),
+            timer,
+            timed: false,
         })
     }
 
@@ -144,6 +151,43 @@ impl Renderer {
         self.corrections = corrections;
     }
 
+    /// GPU milliseconds of each pass of [`timing::PASSES`] in the last completed
+    /// frame (call only once that frame's work has finished).
+    pub fn last_pass_times(&self) -> Option<Vec<f64>> {
+        self.timer
+            .as_ref()
+            .filter(|_| self.timed)
+            .and_then(|t| t.read())
+    }
+
+    /// The planar mirrors: (object index, technique, `reflect.resolution`).
+    pub fn mirrors(&self) -> Vec<(usize, ReflectTechnique, Option<u32>)> {
+        self.mirrors
+            .iter()
+            .map(|m| (m.object, m.technique, m.resolution))
+            .collect()
+    }
+
+    /// Changes one planar mirror's technique and texture resolution for later frames.
+    pub fn set_mirror(
+        &mut self,
+        object: usize,
+        technique: ReflectTechnique,
+        resolution: Option<u32>,
+    ) {
+        for m in self.mirrors.iter_mut().filter(|m| m.object == object) {
+            if (m.technique, m.resolution) != (technique, resolution) {
+                (m.technique, m.resolution) = (technique, resolution);
+                self.targets = None; // texture mirrors need (or no longer need) their images
+            }
+        }
+    }
+
+    /// The most mirror reflections per path of later frames.
+    pub fn bounces(&self) -> u32 {
+        self.bounces
+    }
+
     /// What the last frame drew (mirror paths per depth, draw calls).
     pub fn last_frame_stats(&self) -> &FrameStats {
         &self.stats
@@ -174,6 +218,7 @@ impl Renderer {
         self.targets = Some(targets);
         result.map(|stats| {
             self.stats = stats;
+            self.timed = true;
             elapsed
         })
     }
@@ -192,6 +237,7 @@ impl Renderer {
         self.targets = Some(targets);
         result.map(|stats| {
             self.stats = stats;
+            self.timed = true;
             output
         })
     }
@@ -244,6 +290,7 @@ impl Renderer {
                 stats.draws
             );
             self.stats = stats;
+            self.timed = true;
             read_rgb(&targets, width, height)
         });
         self.targets = Some(targets);

@@ -15,7 +15,8 @@ const FRAME_TIMEOUT_NS: u64 = 10_000_000_000;
 /// Command pool, buffer, fence and acquire semaphore of the frame in flight.
 pub struct FrameSync {
     ctx: Arc<Context>,
-    pool: vk::CommandPool,
+    /// The pool `cmd` comes from (the UI uploads its textures with it too).
+    pub pool: vk::CommandPool,
     /// The frame's command buffer.
     pub cmd: vk::CommandBuffer,
     /// Signalled when the frame's commands finish.
@@ -101,7 +102,7 @@ impl Drop for FrameSync {
 }
 
 /// Records the blit of the frame's output (TRANSFER_SRC_OPTIMAL) into the
-/// swapchain image, leaving the latter ready to present.
+/// swapchain image, leaving the latter in COLOR_ATTACHMENT_OPTIMAL for the UI.
 pub fn record_blit(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
@@ -161,9 +162,32 @@ pub fn record_blit(
         range,
         Transition {
             old: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            new: vk::ImageLayout::PRESENT_SRC_KHR,
+            new: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
             src_stage: vk::PipelineStageFlags2::BLIT,
             src_access: vk::AccessFlags2::TRANSFER_WRITE,
+            dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_READ
+                | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+        },
+    );
+}
+
+/// Records the swapchain image's move from the UI pass to presentation.
+pub fn record_present(device: &ash::Device, cmd: vk::CommandBuffer, image: vk::Image) {
+    let range = vk::ImageSubresourceRange::default()
+        .aspect_mask(vk::ImageAspectFlags::COLOR)
+        .level_count(1)
+        .layer_count(1);
+    transition(
+        device,
+        cmd,
+        image,
+        range,
+        Transition {
+            old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            new: vk::ImageLayout::PRESENT_SRC_KHR,
+            src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
             dst_stage: vk::PipelineStageFlags2::NONE,
             dst_access: vk::AccessFlags2::NONE,
         },

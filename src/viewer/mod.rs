@@ -4,6 +4,7 @@
 mod camera;
 mod frame;
 mod swapchain;
+mod ui;
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -20,8 +21,9 @@ use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
 pub use camera::Controls;
-use frame::{record_blit, FrameSync};
+use frame::{record_blit, record_present, FrameSync};
 use swapchain::Swapchain;
+use ui::{Change, Ui};
 
 use crate::error::{Error, Result, VkContext};
 use crate::gpu::{Context, ContextOptions};
@@ -39,6 +41,8 @@ pub struct ViewerOptions {
     pub validation: bool,
     /// Scripted run: exit after this many frames.
     pub frames: Option<u32>,
+    /// Scripted run: exit after this many seconds.
+    pub seconds: Option<f32>,
     /// Scripted run: write the last frame here before exiting.
     pub screenshot: Option<PathBuf>,
     /// Scripted camera: orbit this many degrees per frame.
@@ -101,6 +105,7 @@ struct App {
 /// order: GPU objects, then the context (which destroys the surface), then
 /// the window the surface belongs to.
 struct View {
+    ui: Option<Ui>,
     sync: FrameSync,
     swapchain: Option<Swapchain>,
     /// The swapchain no longer fits the window.
@@ -112,6 +117,7 @@ struct View {
     controls: Controls,
     input: Input,
     frames: u32,
+    started: Instant,
     last_frame: Instant,
     watched: Option<(PathBuf, Option<SystemTime>, Instant)>,
     window: Arc<Window>,
@@ -152,15 +158,34 @@ impl ApplicationHandler for App {
         let Some(view) = self.view.as_mut() else {
             return;
         };
+        let window = view.window.clone();
+        let consumed = view
+            .ui
+            .as_mut()
+            .is_some_and(|ui| ui.on_event(&window, &event));
+        let input_event = matches!(
+            event,
+            WindowEvent::KeyboardInput { .. }
+                | WindowEvent::MouseInput { .. }
+                | WindowEvent::MouseWheel { .. }
+        );
+        if consumed && input_event {
+            return; // egui used it
+        }
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             // Remade at the next frame, once the GPU is done with the old one.
             WindowEvent::Resized(_) => view.stale = true,
             WindowEvent::RedrawRequested => {
-                if let Err(e) = view.redraw(&self.options) {
+                if let Err(e) = view.redraw(&self.options, &self.scene) {
                     self.result = Err(e);
                     event_loop.exit();
-                } else if self.options.frames.is_some_and(|n| view.frames >= n) {
+                } else if self.options.frames.is_some_and(|n| view.frames >= n)
+                    || self
+                        .options
+                        .seconds
+                        .is_some_and(|s| view.started.elapsed().as_secs_f32() >= s)
+                {
                     self.result = view.finish(&self.options);
                     event_loop.exit();
                 }
@@ -264,6 +289,7 @@ impl App {
             (p, t, Instant::now())
         });
         Ok(View {
+            ui: None,
             sync: FrameSync::new(&ctx)?,
             swapchain: None,
             stale: false,
@@ -273,6 +299,7 @@ impl App {
             controls: Controls::new(self.scene.camera),
             input: Input::default(),
             frames: 0,
+            started: Instant::now(),
             last_frame: Instant::now(),
             watched,
             window,
@@ -281,13 +308,17 @@ impl App {
 }
 
 impl View {
-    fn redraw(&mut self, options: &ViewerOptions) -> Result<()> {
+    fn redraw(&mut self, options: &ViewerOptions, scene: &Scene) -> Result<()> {
         let size = self.window.inner_size();
         if size.width == 0 || size.height == 0 {
             return Ok(());
         }
         self.sync.wait()?;
+        if let Some(ui) = &mut self.ui {
+            ui.after_frame()?;
+        }
         let now = Instant::now();
+        let frame_s = now.duration_since(self.last_frame).as_secs_f32();
         self.step_camera(
             options,
             now.duration_since(self.last_frame).as_secs_f32().min(0.1),
@@ -309,6 +340,9 @@ impl View {
                 (size.width, size.height),
                 self.swapchain.as_ref(),
             )?;
+            if self.ui.is_none() {
+                self.ui = Some(Ui::new(&self.ctx, &self.window, new.format)?);
+            }
             self.swapchain = Some(new);
             self.stale = false;
             self.swapchains += 1;
@@ -342,13 +376,27 @@ impl View {
             .set_size(swapchain.extent.width, swapchain.extent.height);
         self.renderer.set_camera(self.controls.camera);
         let output = self.renderer.record_for_present(cmd)?;
-        record_blit(
-            device,
-            cmd,
-            output,
-            swapchain.images[index as usize],
-            swapchain.extent,
-        );
+        let image = swapchain.images[index as usize];
+        record_blit(device, cmd, output, image, swapchain.extent);
+        let mut changes = Vec::new();
+        if let Some(ui) = &mut self.ui {
+            let target = (
+                swapchain.views[index as usize],
+                swapchain.extent,
+                swapchain.format,
+            );
+            changes = ui.record(
+                &self.ctx,
+                &self.window,
+                cmd,
+                self.sync.pool,
+                target,
+                scene,
+                &self.renderer,
+                frame_s,
+            )?;
+        }
+        record_present(device, cmd, image);
         let waits = [vk::SemaphoreSubmitInfo::default()
             .semaphore(self.sync.acquired)
             .stage_mask(vk::PipelineStageFlags2::BLIT)];
@@ -375,6 +423,14 @@ impl View {
             self.stale = true;
         }
         self.frames += 1;
+        for change in changes {
+            match change {
+                Change::Bounces(b) => self.renderer.set_bounces(b)?,
+                Change::Mirror(object, technique, resolution) => {
+                    self.renderer.set_mirror(object, technique, resolution)
+                }
+            }
+        }
         if options.resize && self.frames % 4 == 0 {
             let (w, h) = if (self.frames / 4) % 2 == 1 {
                 (size.width * 3 / 4, size.height * 3 / 4)
@@ -410,6 +466,11 @@ impl View {
         match code {
             KeyCode::Escape => event_loop.exit(),
             KeyCode::KeyR => self.controls.reset(),
+            KeyCode::Tab => {
+                if let Some(ui) = &mut self.ui {
+                    ui.visible = !ui.visible;
+                }
+            }
             KeyCode::KeyC => println!("{}", self.controls.toml()),
             SCREENSHOT_KEY => {
                 let path = next_screenshot_path();
@@ -487,9 +548,15 @@ impl View {
                 *scene = new;
                 self.window
                     .set_title(&format!("mirage — {}", path.display()));
+                if let Some(ui) = &mut self.ui {
+                    ui.error = None;
+                }
                 log::info!("reloaded {}", path.display());
             }
             Err(e) => {
+                if let Some(ui) = &mut self.ui {
+                    ui.error = Some(e.to_string());
+                }
                 log::error!("{e}");
                 self.window
                     .set_title(&format!("mirage — {} — ERROR: {e}", path.display()));

@@ -15,8 +15,12 @@ pub struct Swapchain {
     swapchain: vk::SwapchainKHR,
     /// Its images (owned by the swapchain).
     pub images: Vec<vk::Image>,
+    /// A view of each image (the UI draws into it).
+    pub views: Vec<vk::ImageView>,
     /// Signalled when rendering into image `i` is done; waited on by presentation.
     pub rendered: Vec<vk::Semaphore>,
+    /// Pixel format (an 8-bit UNORM one: frames arrive already sRGB-encoded).
+    pub format: vk::Format,
     /// Pixel size.
     pub extent: vk::Extent2D,
 }
@@ -96,13 +100,30 @@ impl Swapchain {
             loader,
             swapchain,
             images: Vec::new(),
+            views: Vec::new(),
             rendered: Vec::new(),
+            format: format.format,
             extent,
         };
         // SAFETY: the swapchain is valid.
         this.images = unsafe { this.loader.get_swapchain_images(swapchain) }
             .ctx("listing swapchain images")?;
-        for _ in &this.images {
+        for &image in &this.images.clone() {
+            let info = vk::ImageViewCreateInfo::default()
+                .image(image)
+                .view_type(vk::ImageViewType::TYPE_2D)
+                .format(format.format)
+                .subresource_range(
+                    vk::ImageSubresourceRange::default()
+                        .aspect_mask(vk::ImageAspectFlags::COLOR)
+                        .level_count(1)
+                        .layer_count(1),
+                );
+            // SAFETY: the image belongs to the swapchain; the view is destroyed in Drop.
+            this.views.push(
+                unsafe { ctx.device().create_image_view(&info, None) }
+                    .ctx("creating a swapchain view")?,
+            );
             // SAFETY: valid create info; destroyed in Drop.
             let s = unsafe {
                 ctx.device()
@@ -162,6 +183,9 @@ impl Drop for Swapchain {
     fn drop(&mut self) {
         // SAFETY: the owner waits for the device to be idle before dropping it.
         unsafe {
+            for &v in &self.views {
+                self.ctx.device().destroy_image_view(v, None);
+            }
             for &s in &self.rendered {
                 self.ctx.device().destroy_semaphore(s, None);
             }

@@ -1,0 +1,241 @@
+//! The on-screen panel (egui through egui-ash-renderer): frame and pass times,
+//! each mirror's technique and resolution, `bounces`; changes apply from the
+//! next frame on.
+
+use std::sync::Arc;
+
+use ash::vk;
+use egui_ash_renderer::{DynamicRendering, Options, RenderMode};
+use winit::window::Window;
+
+use crate::error::{Error, Result};
+use crate::gpu::Context;
+use crate::render::timing::PASSES;
+use crate::scene::{ReflectTechnique, Scene};
+use crate::Renderer;
+
+/// egui's state and its Vulkan renderer.
+pub struct Ui {
+    egui: egui::Context,
+    state: egui_winit::State,
+    painter: egui_ash_renderer::Renderer<egui_ash_renderer::allocator::DefaultAllocator>,
+    format: vk::Format,
+    to_free: Vec<egui::TextureId>,
+    /// Smoothed frame time, milliseconds.
+    frame_ms: f32,
+    /// Whether the panel is shown (Tab toggles).
+    pub visible: bool,
+    /// The last scene reload's error, shown until a good edit replaces it.
+    pub error: Option<String>,
+}
+
+/// What the user changed in the panel this frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Change {
+    /// A new `bounces`.
+    Bounces(u32),
+    /// A planar mirror's technique and texture resolution.
+    Mirror(usize, ReflectTechnique, Option<u32>),
+}
+
+fn ui_error(e: impl std::fmt::Display) -> Error {
+    Error::NoVulkan(format!("the on-screen UI failed: {e}"))
+}
+
+impl Ui {
+    /// A UI drawing into swapchain images of `format`.
+    pub fn new(ctx: &Arc<Context>, window: &Window, format: vk::Format) -> Result<Ui> {
+        let egui = egui::Context::default();
+        let state = egui_winit::State::new(
+            egui.clone(),
+            egui::ViewportId::ROOT,
+            window,
+            Some(window.scale_factor() as f32),
+            None,
+            None,
+        );
+        let painter = egui_ash_renderer::Renderer::with_default_allocator(
+            ctx.instance(),
+            ctx.physical_device(),
+            ctx.device().clone(),
+            RenderMode::DynamicRendering(DynamicRendering {
+                color_attachment_format: format,
+                depth_attachment_format: None,
+                stencil_attachment_format: None,
+            }),
+            // UNORM swapchain: egui's shader encodes its colours to sRGB itself.
+            Options {
+                in_flight_frames: 1,
+                srgb_framebuffer: false,
+                ..Default::default()
+            },
+        )
+        .map_err(ui_error)?;
+        Ok(Ui {
+            egui,
+            state,
+            painter,
+            format,
+            to_free: Vec::new(),
+            frame_ms: 0.0,
+            visible: true,
+            error: None,
+        })
+    }
+
+    /// Feeds a window event to egui; true when egui used it (the camera should not).
+    pub fn on_event(&mut self, window: &Window, event: &winit::event::WindowEvent) -> bool {
+        self.state.on_window_event(window, event).consumed
+    }
+
+    /// Lays the panel out for this frame and records it into the swapchain image
+    /// `view` (in COLOR_ATTACHMENT_OPTIMAL). `frame_s` is the last frame's time.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &mut self,
+        ctx: &Context,
+        window: &Window,
+        cmd: vk::CommandBuffer,
+        pool: vk::CommandPool,
+        (view, extent, format): (vk::ImageView, vk::Extent2D, vk::Format),
+        scene: &Scene,
+        renderer: &Renderer,
+        frame_s: f32,
+    ) -> Result<Vec<Change>> {
+        if format != self.format {
+            self.painter
+                .set_render_mode(RenderMode::DynamicRendering(DynamicRendering {
+                    color_attachment_format: format,
+                    depth_attachment_format: None,
+                    stencil_attachment_format: None,
+                }))
+                .map_err(ui_error)?;
+            self.format = format;
+        }
+        self.frame_ms = if self.frame_ms == 0.0 {
+            frame_s * 1e3
+        } else {
+            self.frame_ms * 0.9 + frame_s * 1e3 * 0.1
+        };
+        let mut changes = Vec::new();
+        let input = self.state.take_egui_input(window);
+        let visible = self.visible;
+        let frame_ms = self.frame_ms;
+        let error = self.error.as_deref();
+        let mut output = self.egui.run_ui(input, |ui| {
+            if visible {
+                panel(ui.ctx(), scene, renderer, frame_ms, error, &mut changes);
+            }
+        });
+        self.state
+            .handle_platform_output(window, output.platform_output);
+        let primitives = self.egui.tessellate(output.shapes, output.pixels_per_point);
+        {
+            let queue = ctx.queue();
+            for (id, deltas) in &output.textures_delta.set {
+                for delta in deltas {
+                    self.painter
+                        .set_texture(*queue, pool, *id, delta)
+                        .map_err(ui_error)?;
+                }
+            }
+        }
+        let device = ctx.device();
+        let color = [vk::RenderingAttachmentInfo::default()
+            .image_view(view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::LOAD)
+            .store_op(vk::AttachmentStoreOp::STORE)];
+        let info = vk::RenderingInfo::default()
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent,
+            })
+            .layer_count(1)
+            .color_attachments(&color);
+        // SAFETY: cmd is recording; the view's image is a colour attachment now.
+        unsafe { device.cmd_begin_rendering(cmd, &info) };
+        let drawn = self
+            .painter
+            .cmd_draw(cmd, extent, output.pixels_per_point, &primitives)
+            .map_err(ui_error);
+        // SAFETY: rendering began above.
+        unsafe { device.cmd_end_rendering(cmd) };
+        drawn?;
+        self.to_free = std::mem::take(&mut output.textures_delta.free)
+            .into_iter()
+            .collect();
+        Ok(changes)
+    }
+
+    /// Frees the textures egui let go of; call once the frame has completed.
+    pub fn after_frame(&mut self) -> Result<()> {
+        for id in std::mem::take(&mut self.to_free) {
+            self.painter.free_texture(id).map_err(ui_error)?;
+        }
+        Ok(())
+    }
+}
+
+const PLANAR: [ReflectTechnique; 3] = [
+    ReflectTechnique::Stencil,
+    ReflectTechnique::StencilErase,
+    ReflectTechnique::Texture,
+];
+
+fn panel(
+    c: &egui::Context,
+    scene: &Scene,
+    renderer: &Renderer,
+    frame_ms: f32,
+    error: Option<&str>,
+    changes: &mut Vec<Change>,
+) {
+    egui::Window::new("mirage").default_pos([8.0, 8.0]).resizable(false).show(c, |ui| {
+        if let Some(e) = error {
+            ui.colored_label(egui::Color32::from_rgb(255, 90, 80), format!("scene not reloaded: {e}"));
+            ui.separator();
+        }
+        ui.label(format!("frame {frame_ms:.1} ms ({:.0} fps)", 1000.0 / frame_ms.max(0.001)));
+        if let Some(times) = renderer.last_pass_times() {
+            for (name, ms) in PASSES.iter().zip(times) {
+                ui.label(format!("  {name}: {ms:.2} ms"));
+            }
+        }
+        let stats = renderer.last_frame_stats();
+        ui.label(format!("mirror paths per depth {:?}, {} draws", stats.paths, stats.draws));
+        ui.separator();
+        let mut bounces = renderer.bounces();
+        if ui.add(egui::Slider::new(&mut bounces, 0..=8).text("bounces")).changed() {
+            changes.push(Change::Bounces(bounces));
+        }
+        for (object, technique, resolution) in renderer.mirrors() {
+            let name = scene.objects.get(object).map_or("mirror", |o| o.name.as_str());
+            ui.horizontal(|ui| {
+                ui.label(name);
+                let mut chosen = technique;
+                egui::ComboBox::from_id_salt(("technique", object)).selected_text(chosen.to_string()).show_ui(ui, |ui| {
+                    for t in PLANAR {
+                        ui.selectable_value(&mut chosen, t, t.to_string());
+                    }
+                });
+                let mut res = resolution.unwrap_or(0);
+                let mut new_res = resolution;
+                if chosen == ReflectTechnique::Texture
+                    && ui.add(egui::Slider::new(&mut res, 0..=2048).text("resolution (0: frame)")).changed()
+                {
+                    new_res = (res >= 16).then_some(res);
+                }
+                if chosen != technique || new_res != resolution {
+                    changes.push(Change::Mirror(object, chosen, new_res));
+                }
+            });
+        }
+        for o in scene.optical_objects().filter(|o| o.refract.is_some() || o.reflect.is_some_and(|r| !r.technique.is_planar())) {
+            let technique = o.refract.map(|r| r.technique.to_string()).or(o.reflect.map(|r| r.technique.to_string()));
+            ui.label(format!("{}: {} — not implemented yet (local colour)", o.name, technique.unwrap_or_default()));
+        }
+        ui.separator();
+        ui.small("drag: orbit · right-drag: look · WASD QE: fly · wheel: zoom\nR: reset · C: print camera · F12: screenshot · Tab: panel · Esc: quit");
+    });
+}
