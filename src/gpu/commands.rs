@@ -117,6 +117,52 @@ pub struct Transition {
     pub dst_access: vk::AccessFlags2,
 }
 
+impl Transition {
+    /// Discard a depth-stencil image's contents and make it a writable attachment.
+    pub const DEPTH_STENCIL_ATTACHMENT: Transition = Transition {
+        old: vk::ImageLayout::UNDEFINED,
+        new: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+        src_access: vk::AccessFlags2::NONE,
+        dst_stage: vk::PipelineStageFlags2::from_raw(
+            vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
+                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
+        ),
+        dst_access: vk::AccessFlags2::from_raw(
+            vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE.as_raw()
+                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ.as_raw(),
+        ),
+    };
+
+    /// A rendered colour attachment becomes an image fragment shaders sample.
+    pub const COLOR_ATTACHMENT_TO_SAMPLED: Transition = Transition {
+        old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        new: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+        dst_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
+        dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
+    };
+
+    /// Discard a colour image's contents and make it a writable attachment,
+    /// after earlier reads of it (sampling, copies, blits) have finished.
+    pub const COLOR_ATTACHMENT: Transition = Transition {
+        old: vk::ImageLayout::UNDEFINED,
+        new: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::from_raw(
+            vk::PipelineStageFlags2::FRAGMENT_SHADER.as_raw()
+                | vk::PipelineStageFlags2::COPY.as_raw()
+                | vk::PipelineStageFlags2::BLIT.as_raw(),
+        ),
+        src_access: vk::AccessFlags2::NONE,
+        dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        dst_access: vk::AccessFlags2::from_raw(
+            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw()
+                | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw(),
+        ),
+    };
+}
+
 /// Records `transition` for `range` of `image`.
 pub fn transition(
     device: &ash::Device,

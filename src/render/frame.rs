@@ -122,19 +122,13 @@ impl Renderer {
             t.end_of(cmd, 1);
         }
         // 6. Linear HDR to exact 8-bit sRGB, then back to the host.
+        let hdr = (targets.hdr.handle(), targets.hdr.desc().full_range());
         transition(
             device,
             cmd,
-            targets.hdr.handle(),
-            targets.hdr.desc().full_range(),
-            Transition {
-                old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                new: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                dst_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
-                dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
-            },
+            hdr.0,
+            hdr.1,
+            Transition::COLOR_ATTACHMENT_TO_SAMPLED,
         );
         self.encoder
             .record(cmd, &targets.encode_set, &targets.output);
@@ -167,47 +161,22 @@ impl Renderer {
 
 /// The main pass's attachments, from "don't care" to writable.
 fn attachments_writable(device: &ash::Device, cmd: vk::CommandBuffer, targets: &FrameTargets) {
-    let color_write = Transition {
-        old: vk::ImageLayout::UNDEFINED,
-        new: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        // Waits for the previous frame's reads of the image (encode pass, copy).
-        src_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER
-            | vk::PipelineStageFlags2::COPY
-            | vk::PipelineStageFlags2::BLIT,
-        src_access: vk::AccessFlags2::NONE,
-        dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE
-            | vk::AccessFlags2::COLOR_ATTACHMENT_READ,
-    };
+    for image in [&targets.hdr, &targets.output] {
+        transition(
+            device,
+            cmd,
+            image.handle(),
+            image.desc().full_range(),
+            Transition::COLOR_ATTACHMENT,
+        );
+    }
+    let depth = &targets.depth;
     transition(
         device,
         cmd,
-        targets.hdr.handle(),
-        targets.hdr.desc().full_range(),
-        color_write,
-    );
-    transition(
-        device,
-        cmd,
-        targets.output.handle(),
-        targets.output.desc().full_range(),
-        color_write,
-    );
-    transition(
-        device,
-        cmd,
-        targets.depth.handle(),
-        targets.depth.desc().full_range(),
-        Transition {
-            old: vk::ImageLayout::UNDEFINED,
-            new: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            src_access: vk::AccessFlags2::NONE,
-            dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
-                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
-        },
+        depth.handle(),
+        depth.desc().full_range(),
+        Transition::DEPTH_STENCIL_ATTACHMENT,
     );
 }
 

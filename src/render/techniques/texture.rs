@@ -71,35 +71,15 @@ pub fn record_virtual(
     remaining: u32,
 ) {
     let (device, cmd) = (rec.device, rec.cmd);
+    let color = (target.color.handle(), target.color.desc().full_range());
+    transition(device, cmd, color.0, color.1, Transition::COLOR_ATTACHMENT);
+    let depth = (target.depth.handle(), target.depth.desc().full_range());
     transition(
         device,
         cmd,
-        target.color.handle(),
-        target.color.desc().full_range(),
-        Transition {
-            old: vk::ImageLayout::UNDEFINED,
-            new: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
-            src_access: vk::AccessFlags2::NONE,
-            dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-        },
-    );
-    transition(
-        device,
-        cmd,
-        target.depth.handle(),
-        target.depth.desc().full_range(),
-        Transition {
-            old: vk::ImageLayout::UNDEFINED,
-            new: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            src_access: vk::AccessFlags2::NONE,
-            dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
-                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
-        },
+        depth.0,
+        depth.1,
+        Transition::DEPTH_STENCIL_ATTACHMENT,
     );
     crate::render::begin_rendering(device, cmd, &target.color, &target.depth, paths.background);
     paths.draw_region(
@@ -116,16 +96,9 @@ pub fn record_virtual(
     transition(
         device,
         cmd,
-        target.color.handle(),
-        target.color.desc().full_range(),
-        Transition {
-            old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            new: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-            dst_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
-            dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
-        },
+        color.0,
+        color.1,
+        Transition::COLOR_ATTACHMENT_TO_SAMPLED,
     );
 }
 
