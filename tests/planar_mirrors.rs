@@ -205,3 +205,40 @@ fn the_showcase_mirror_matches_the_reference_where_refraction_is_not_involved() 
         assert!(within_bounds(&m), "showcase {technique}: {m}");
     }
 }
+
+/// What the viewer's panel does: change a mirror's technique and texture
+/// resolution between frames. The next frame shows it; changing back restores
+/// the same bytes. A 64² reflection image is visibly blurrier than the frame-
+/// sized one (the figures are printed).
+#[test]
+fn mirror_changes_take_effect_in_the_next_frame() {
+    let scene = scene("floor_mirror");
+    let reference = mirage::reference::render(&scene, false);
+    let Some(ctx) = gpu() else { return };
+    let counts = ctx.validation();
+    let mut renderer = Renderer::with_context(ctx, &scene).unwrap();
+    renderer.set_frames_in_flight(2);
+    let (mirror, ..) = renderer.mirrors()[0];
+    let stencil = renderer.render().unwrap();
+    renderer.set_mirror(mirror, ReflectTechnique::Texture, Some(64));
+    let low = renderer.render().unwrap();
+    renderer.set_mirror(mirror, ReflectTechnique::Texture, None);
+    let full = renderer.render().unwrap();
+    renderer.set_mirror(mirror, ReflectTechnique::Stencil, None);
+    let back = renderer.render().unwrap();
+    drop(renderer);
+    assert_eq!(counts.total(), 0);
+    let (m_low, m_full) = (
+        compare(&reference, &low).unwrap(),
+        compare(&reference, &full).unwrap(),
+    );
+    eprintln!("texture 64x64: {m_low}\ntexture frame-sized: {m_full}");
+    assert!(
+        m_low.flip_mean > 2.0 * m_full.flip_mean,
+        "a 64² image should resample visibly"
+    );
+    assert!(
+        stencil.as_raw() == back.as_raw(),
+        "switching back did not restore the image"
+    );
+}

@@ -69,7 +69,8 @@ impl Renderer {
         };
         let textured =
             |o: usize| targets.mirror(o).is_some() && top.iter().any(|(m, _)| m.object == o);
-        let timer = self.timer.as_ref();
+        let timer = targets.timer.as_ref();
+        targets.timed.set(timer.is_some());
         if let Some(t) = timer {
             t.start(cmd);
         }

@@ -67,7 +67,9 @@ pub struct Renderer {
     resources: SceneResources,
     pipelines: Pipelines,
     encoder: Encoder,
-    targets: Option<FrameTargets>,
+    /// Per frame in flight: its targets, and whether they must be remade
+    /// before use (set while another frame may still be using them).
+    slots: Vec<Slot>,
     camera: Camera,
     background: Vec3,
     bounces: u32,
@@ -75,9 +77,12 @@ pub struct Renderer {
     corrections: MirrorCorrections,
     size: (u32, u32),
     stats: FrameStats,
-    timer: Option<timing::PassTimer>,
-    /// Whether the timer's queries hold a completed frame.
-    timed: bool,
+}
+
+#[derive(Default)]
+struct Slot {
+    targets: Option<FrameTargets>,
+    stale: bool,
 }
 
 impl Renderer {
@@ -97,7 +102,6 @@ impl Renderer {
         check_bounces(scene.render.bounces, mirrors.len())
             .map_err(|e| Error::input(&scene.source, "render.bounces", e.to_string()))?;
         let resources = SceneResources::new(&ctx, scene)?;
-        let timer = timing::PassTimer::new(&ctx)?;
         let pipelines = Pipelines::new(&ctx, &resources)?;
         let encoder = Encoder::new(&ctx, ImageDesc::output_target(1, 1).format)?;
         techniques::announce_fallbacks(scene);
@@ -106,7 +110,7 @@ impl Renderer {
             resources,
             pipelines,
             encoder,
-            targets: None,
+            slots: vec![Slot::default()],
             camera: scene.camera,
             background: scene.render.background,
             bounces: scene.render.bounces,
@@ -114,8 +118,6 @@ impl Renderer {
             corrections: MirrorCorrections::default(),
             size: (scene.render.width, scene.render.height),
             stats: FrameStats::default(),
-            timer,
-            timed: false,
         })
     }
 
@@ -151,13 +153,21 @@ impl Renderer {
         self.corrections = corrections;
     }
 
-    /// GPU milliseconds of each pass of [`timing::PASSES`] in the last completed
-    /// frame (call only once that frame's work has finished).
-    pub fn last_pass_times(&self) -> Option<Vec<f64>> {
-        self.timer
+    /// GPU milliseconds of each pass of [`timing::PASSES`] in the last frame
+    /// recorded in `slot` (call only once that frame's work has finished).
+    pub fn pass_times(&self, slot: usize) -> Option<Vec<f64>> {
+        let targets = self.slots.get(slot)?.targets.as_ref()?;
+        targets
+            .timer
             .as_ref()
-            .filter(|_| self.timed)
+            .filter(|_| targets.timed.get())
             .and_then(|t| t.read())
+    }
+
+    /// How many frames may be in flight at once (each gets its own targets).
+    /// Call only while no frame is in flight.
+    pub fn set_frames_in_flight(&mut self, frames: usize) {
+        self.slots.resize_with(frames.max(1), Slot::default);
     }
 
     /// The planar mirrors: (object index, technique, `reflect.resolution`).
@@ -175,11 +185,13 @@ impl Renderer {
         technique: ReflectTechnique,
         resolution: Option<u32>,
     ) {
+        let mut changed = false;
         for m in self.mirrors.iter_mut().filter(|m| m.object == object) {
-            if (m.technique, m.resolution) != (technique, resolution) {
-                (m.technique, m.resolution) = (technique, resolution);
-                self.targets = None; // texture mirrors need (or no longer need) their images
-            }
+            changed |= (m.technique, m.resolution) != (technique, resolution);
+            (m.technique, m.resolution) = (technique, resolution);
+        }
+        if changed {
+            self.remake_targets(); // texture mirrors need (or no longer need) their images
         }
     }
 
@@ -203,22 +215,21 @@ impl Renderer {
         for mirror in &mut self.mirrors {
             mirror.technique = technique;
         }
-        self.targets = None; // texture mirrors need (or no longer need) their images
+        self.remake_targets(); // texture mirrors need (or no longer need) their images
     }
 
     /// Renders one frame without reading it back and returns how long it took,
     /// from the start of recording to the GPU's fence (for `mirage bench`).
     pub fn time_frame(&mut self) -> Result<std::time::Duration> {
-        let targets = self.take_targets()?;
+        let targets = self.take_targets(0)?;
         let start = std::time::Instant::now();
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
             self.record_frame(cmd, &targets, true)
         });
         let elapsed = start.elapsed();
-        self.targets = Some(targets);
+        self.slots[0].targets = Some(targets);
         result.map(|stats| {
             self.stats = stats;
-            self.timed = true;
             elapsed
         })
     }
@@ -230,14 +241,14 @@ impl Renderer {
     pub fn record_for_present(
         &mut self,
         cmd: vk::CommandBuffer,
+        slot: usize,
     ) -> Result<(vk::Image, vk::Extent2D)> {
-        let targets = self.take_targets()?;
+        let targets = self.take_targets(slot)?;
         let result = self.record_frame(cmd, &targets, false);
         let output = (targets.output.handle(), targets.extent());
-        self.targets = Some(targets);
+        self.slots[slot].targets = Some(targets);
         result.map(|stats| {
             self.stats = stats;
-            self.timed = true;
             output
         })
     }
@@ -247,8 +258,17 @@ impl Renderer {
         self.camera
     }
 
-    /// The targets for the current size, made or remade as needed.
-    fn take_targets(&mut self) -> Result<FrameTargets> {
+    /// Marks every slot's targets for remaking at its next use (another
+    /// frame may still be using them now).
+    fn remake_targets(&mut self) {
+        for slot in &mut self.slots {
+            slot.stale = true;
+        }
+    }
+
+    /// The targets of `slot` for the current size, made or remade as needed.
+    /// The slot's previous frame must have completed.
+    fn take_targets(&mut self, slot: usize) -> Result<FrameTargets> {
         let (width, height) = self.size;
         let max = self.ctx.limits().max_image_dimension2_d;
         if width == 0 || height == 0 || width > max || height > max {
@@ -256,14 +276,19 @@ impl Renderer {
                 "{width}x{height}: width and height must be between 1 and this device's maximum image size {max}"
             )));
         }
-        if self
+        let slot = self
+            .slots
+            .get_mut(slot)
+            .ok_or(Error::Usage(format!("no frame slot {slot}")))?;
+        let fits = slot
             .targets
             .as_ref()
-            .is_some_and(|t| t.extent() != vk::Extent2D { width, height })
-        {
-            self.targets = None; // free the old size before allocating the new one
+            .is_some_and(|t| t.extent() == vk::Extent2D { width, height });
+        if slot.stale || !fits {
+            slot.targets = None; // free the old ones before allocating the new
+            slot.stale = false;
         }
-        match self.targets.take() {
+        match slot.targets.take() {
             Some(t) => Ok(t),
             None => FrameTargets::new(
                 &self.ctx,
@@ -279,7 +304,7 @@ impl Renderer {
     /// Renders one frame and reads it back as 8-bit sRGB.
     pub fn render(&mut self) -> Result<RgbImage> {
         let (width, height) = self.size;
-        let targets = self.take_targets()?;
+        let targets = self.take_targets(0)?;
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
             self.record_frame(cmd, &targets, true)
         })
@@ -290,10 +315,9 @@ impl Renderer {
                 stats.draws
             );
             self.stats = stats;
-            self.timed = true;
             read_rgb(&targets, width, height)
         });
-        self.targets = Some(targets);
+        self.slots[0].targets = Some(targets);
         result
     }
 }

@@ -4,10 +4,13 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use std::cell::Cell;
+
 use super::encode::Encoder;
 use super::pipelines::Pipelines;
 use super::techniques::texture::MirrorTarget;
 use super::techniques::Mirror;
+use super::timing::PassTimer;
 use crate::error::Result;
 use crate::gpu::descriptors::DescriptorSet;
 use crate::gpu::{readback, Buffer, Context, Image, ImageDesc};
@@ -29,6 +32,10 @@ pub struct FrameTargets {
     pub encode_set: DescriptorSet,
     /// One image per texture mirror, in `mirrors` order.
     pub mirrors: Vec<MirrorTarget>,
+    /// GPU timestamps of the passes (when the queue supports them).
+    pub timer: Option<PassTimer>,
+    /// Whether `timer` holds a recorded frame.
+    pub timed: Cell<bool>,
 }
 
 impl FrameTargets {
@@ -63,6 +70,7 @@ impl FrameTargets {
                 MirrorTarget::new(ctx, pipelines, m.object, w, h)
             })
             .collect::<Result<Vec<_>>>()?;
+        let timer = PassTimer::new(ctx)?;
         Ok(FrameTargets {
             hdr,
             depth,
@@ -70,6 +78,8 @@ impl FrameTargets {
             readback,
             encode_set,
             mirrors,
+            timer,
+            timed: Cell::new(false),
         })
     }
 

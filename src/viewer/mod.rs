@@ -51,6 +51,9 @@ pub struct ViewerOptions {
     pub resize: bool,
 }
 
+/// Frames the CPU may record ahead of the GPU.
+pub const FRAMES_IN_FLIGHT: usize = 2;
+
 /// The screenshot key.
 pub const SCREENSHOT_KEY: KeyCode = KeyCode::F12;
 
@@ -106,7 +109,9 @@ struct App {
 /// the window the surface belongs to.
 struct View {
     ui: Option<Ui>,
-    sync: FrameSync,
+    /// One per frame in flight; `slot` is the one the next frame uses.
+    syncs: Vec<FrameSync>,
+    slot: usize,
     swapchain: Option<Swapchain>,
     /// The swapchain no longer fits the window.
     stale: bool,
@@ -283,14 +288,18 @@ impl App {
             device: None,
             window: Some(handles),
         })?;
-        let renderer = Renderer::with_context(ctx.clone(), &self.scene)?;
+        let mut renderer = Renderer::with_context(ctx.clone(), &self.scene)?;
+        renderer.set_frames_in_flight(FRAMES_IN_FLIGHT);
         let watched = self.options.scene.clone().map(|p| {
             let t = modified(&p);
             (p, t, Instant::now())
         });
         Ok(View {
             ui: None,
-            sync: FrameSync::new(&ctx)?,
+            syncs: (0..FRAMES_IN_FLIGHT)
+                .map(|_| FrameSync::new(&ctx))
+                .collect::<Result<_>>()?,
+            slot: 0,
             swapchain: None,
             stale: false,
             swapchains: 0,
@@ -313,9 +322,10 @@ impl View {
         if size.width == 0 || size.height == 0 {
             return Ok(());
         }
-        self.sync.wait()?;
+        let slot = self.slot;
+        self.syncs[slot].wait()?;
         if let Some(ui) = &mut self.ui {
-            ui.after_frame()?;
+            ui.after_frame(slot)?;
         }
         let now = Instant::now();
         let frame_s = now.duration_since(self.last_frame).as_secs_f32();
@@ -350,17 +360,16 @@ impl View {
         let Some(swapchain) = self.swapchain.as_ref() else {
             return Ok(());
         };
-        let Some(index) = swapchain.acquire(self.sync.acquired)? else {
+        let sync = &self.syncs[slot];
+        let Some(index) = swapchain.acquire(sync.acquired)? else {
             self.stale = true;
             return Ok(());
         };
         let device = self.ctx.device();
-        let cmd = self.sync.cmd;
+        let cmd = sync.cmd;
         // SAFETY: the fence says the command buffer is no longer in use.
         unsafe {
-            device
-                .reset_fences(&[self.sync.done])
-                .ctx("resetting a fence")?;
+            device.reset_fences(&[sync.done]).ctx("resetting a fence")?;
             device
                 .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
                 .ctx("resetting commands")?;
@@ -375,7 +384,7 @@ impl View {
         self.renderer
             .set_size(swapchain.extent.width, swapchain.extent.height);
         self.renderer.set_camera(self.controls.camera);
-        let output = self.renderer.record_for_present(cmd)?;
+        let output = self.renderer.record_for_present(cmd, slot)?;
         let image = swapchain.images[index as usize];
         record_blit(device, cmd, output, image, swapchain.extent);
         let mut changes = Vec::new();
@@ -388,8 +397,7 @@ impl View {
             changes = ui.record(
                 &self.ctx,
                 &self.window,
-                cmd,
-                self.sync.pool,
+                (cmd, sync.pool, slot),
                 target,
                 scene,
                 &self.renderer,
@@ -398,7 +406,7 @@ impl View {
         }
         record_present(device, cmd, image);
         let waits = [vk::SemaphoreSubmitInfo::default()
-            .semaphore(self.sync.acquired)
+            .semaphore(sync.acquired)
             .stage_mask(vk::PipelineStageFlags2::BLIT)];
         let signals = [vk::SemaphoreSubmitInfo::default()
             .semaphore(swapchain.rendered[index as usize])
@@ -414,7 +422,7 @@ impl View {
             unsafe {
                 device.end_command_buffer(cmd).ctx("ending commands")?;
                 device
-                    .queue_submit2(*queue, &submit, self.sync.done)
+                    .queue_submit2(*queue, &submit, sync.done)
                     .ctx("submitting a frame")?;
             }
             swapchain.present(*queue, index)?
@@ -423,6 +431,7 @@ impl View {
             self.stale = true;
         }
         self.frames += 1;
+        self.slot = (slot + 1) % FRAMES_IN_FLIGHT;
         for change in changes {
             match change {
                 Change::Bounces(b) => self.renderer.set_bounces(b)?,
@@ -442,6 +451,12 @@ impl View {
                 .request_inner_size(PhysicalSize::new(w.max(16), h.max(16)));
         }
         Ok(())
+    }
+
+    /// Waits until no frame is in flight.
+    fn idle(&self) -> Result<()> {
+        // SAFETY: plain wait; nothing is recorded meanwhile.
+        unsafe { self.ctx.device().device_wait_idle() }.ctx("waiting for the GPU")
     }
 
     fn step_camera(&mut self, options: &ViewerOptions, dt: f32) {
@@ -484,7 +499,7 @@ impl View {
 
     /// The frame as `mirage render` writes it: same renderer, camera and size.
     fn screenshot(&mut self, path: &Path) -> Result<()> {
-        self.sync.wait()?;
+        self.idle()?;
         let image = self.renderer.render()?;
         write_png(&image, path)
     }
@@ -536,8 +551,9 @@ impl View {
         *stamp = now;
         let path = path.clone();
         match Scene::load(&path).and_then(|s| {
-            self.sync.wait()?;
-            let renderer = Renderer::with_context(self.ctx.clone(), &s)?;
+            self.idle()?;
+            let mut renderer = Renderer::with_context(self.ctx.clone(), &s)?;
+            renderer.set_frames_in_flight(FRAMES_IN_FLIGHT);
             Ok((s, renderer))
         }) {
             Ok((new, renderer)) => {

@@ -20,7 +20,8 @@ pub struct Ui {
     state: egui_winit::State,
     painter: egui_ash_renderer::Renderer<egui_ash_renderer::allocator::DefaultAllocator>,
     format: vk::Format,
-    to_free: Vec<egui::TextureId>,
+    /// Per frame slot: textures egui released, freed once that frame is done.
+    to_free: Vec<Vec<egui::TextureId>>,
     /// Smoothed frame time, milliseconds.
     frame_ms: f32,
     /// Whether the panel is shown (Tab toggles).
@@ -65,7 +66,7 @@ impl Ui {
             }),
             // UNORM swapchain: egui's shader encodes its colours to sRGB itself.
             Options {
-                in_flight_frames: 1,
+                in_flight_frames: super::FRAMES_IN_FLIGHT,
                 srgb_framebuffer: false,
                 ..Default::default()
             },
@@ -76,7 +77,7 @@ impl Ui {
             state,
             painter,
             format,
-            to_free: Vec::new(),
+            to_free: vec![Vec::new(); super::FRAMES_IN_FLIGHT],
             frame_ms: 0.0,
             visible: true,
             error: None,
@@ -95,8 +96,7 @@ impl Ui {
         &mut self,
         ctx: &Context,
         window: &Window,
-        cmd: vk::CommandBuffer,
-        pool: vk::CommandPool,
+        (cmd, pool, slot): (vk::CommandBuffer, vk::CommandPool, usize),
         (view, extent, format): (vk::ImageView, vk::Extent2D, vk::Format),
         scene: &Scene,
         renderer: &Renderer,
@@ -120,11 +120,15 @@ impl Ui {
         let mut changes = Vec::new();
         let input = self.state.take_egui_input(window);
         let visible = self.visible;
-        let frame_ms = self.frame_ms;
-        let error = self.error.as_deref();
+        // The slot's previous frame is done, so its timestamps can be read.
+        let status = Status {
+            frame_ms: self.frame_ms,
+            error: self.error.as_deref(),
+            pass_times: renderer.pass_times(slot),
+        };
         let mut output = self.egui.run_ui(input, |ui| {
             if visible {
-                panel(ui.ctx(), scene, renderer, frame_ms, error, &mut changes);
+                panel(ui.ctx(), scene, renderer, &status, &mut changes);
             }
         });
         self.state
@@ -162,15 +166,15 @@ impl Ui {
         // SAFETY: rendering began above.
         unsafe { device.cmd_end_rendering(cmd) };
         drawn?;
-        self.to_free = std::mem::take(&mut output.textures_delta.free)
+        self.to_free[slot] = std::mem::take(&mut output.textures_delta.free)
             .into_iter()
             .collect();
         Ok(changes)
     }
 
     /// Frees the textures egui let go of; call once the frame has completed.
-    pub fn after_frame(&mut self) -> Result<()> {
-        for id in std::mem::take(&mut self.to_free) {
+    pub fn after_frame(&mut self, slot: usize) -> Result<()> {
+        for id in std::mem::take(&mut self.to_free[slot]) {
             self.painter.free_texture(id).map_err(ui_error)?;
         }
         Ok(())
@@ -183,21 +187,28 @@ const PLANAR: [ReflectTechnique; 3] = [
     ReflectTechnique::Texture,
 ];
 
+/// What the panel reports besides the renderer's own state.
+struct Status<'a> {
+    frame_ms: f32,
+    error: Option<&'a str>,
+    pass_times: Option<Vec<f64>>,
+}
+
 fn panel(
     c: &egui::Context,
     scene: &Scene,
     renderer: &Renderer,
-    frame_ms: f32,
-    error: Option<&str>,
+    status: &Status,
     changes: &mut Vec<Change>,
 ) {
+    let frame_ms = status.frame_ms;
     egui::Window::new("mirage").default_pos([8.0, 8.0]).resizable(false).show(c, |ui| {
-        if let Some(e) = error {
+        if let Some(e) = status.error {
             ui.colored_label(egui::Color32::from_rgb(255, 90, 80), format!("scene not reloaded: {e}"));
             ui.separator();
         }
         ui.label(format!("frame {frame_ms:.1} ms ({:.0} fps)", 1000.0 / frame_ms.max(0.001)));
-        if let Some(times) = renderer.last_pass_times() {
+        if let Some(times) = &status.pass_times {
             for (name, ms) in PASSES.iter().zip(times) {
                 ui.label(format!("  {name}: {ms:.2} ms"));
             }
