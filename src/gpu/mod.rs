@@ -5,6 +5,7 @@ pub mod buffer;
 pub mod commands;
 pub mod context;
 pub mod descriptors;
+mod device;
 pub mod image;
 pub mod pipeline;
 pub mod readback;

@@ -253,11 +253,6 @@ impl Renderer {
         })
     }
 
-    /// The camera of later frames.
-    pub fn camera(&self) -> Camera {
-        self.camera
-    }
-
     /// Marks every slot's targets for remaking at its next use (another
     /// frame may still be using them now).
     fn remake_targets(&mut self) {

@@ -105,9 +105,6 @@ impl Stencil {
         pass: vk::StencilOp::REPLACE,
     };
 
-    /// Only inside the marked mirror region (stencil = 1); stencil untouched.
-    pub const IN_MIRROR: Stencil = Stencil::equal(1);
-
     /// Inside the marked mirror region, turning it into a finished region.
     pub const FINISH_MIRROR: Stencil = Stencil {
         test: true,

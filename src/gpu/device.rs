@@ -1,0 +1,229 @@
+//! Creating the instance and the device: layers and extensions, device
+//! choice, features, and the formats mirage renders in.
+
+use std::ffi::{c_char, CStr};
+use std::sync::Arc;
+
+use ash::{ext, khr, vk};
+
+use super::context::DRIVER_HINT;
+use super::validation::{messenger_info, ValidationCounts};
+use crate::error::{Error, Result, VkContext};
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+pub(super) fn create_instance(
+    entry: &ash::Entry,
+    validation: bool,
+    counts: &Arc<ValidationCounts>,
+    window_extensions: &[*const c_char],
+) -> Result<ash::Instance> {
+    // SAFETY: plain query.
+    let version =
+        unsafe { entry.try_enumerate_instance_version() }.ctx("querying the Vulkan version")?;
+    let version = version.unwrap_or(vk::API_VERSION_1_0);
+    if version < vk::API_VERSION_1_3 {
+        return Err(Error::NoVulkan(format!(
+            "the Vulkan loader supports {}.{}, mirage needs 1.3; {DRIVER_HINT}",
+            vk::api_version_major(version),
+            vk::api_version_minor(version)
+        )));
+    }
+    let app = vk::ApplicationInfo::default()
+        .application_name(c"mirage")
+        .engine_name(c"mirage")
+        .api_version(vk::API_VERSION_1_3);
+    let mut layers: Vec<*const c_char> = Vec::new();
+    let mut extensions: Vec<*const c_char> = window_extensions.to_vec();
+    if validation {
+        // SAFETY: plain query.
+        let available = unsafe { entry.enumerate_instance_layer_properties() }
+            .ctx("listing instance layers")?;
+        let present = available.iter().any(|l| {
+            l.layer_name_as_c_str()
+                .map(|n| n == VALIDATION_LAYER)
+                .unwrap_or(false)
+        });
+        if !present {
+            return Err(Error::NoVulkan(
+                "validation was requested but VK_LAYER_KHRONOS_validation is not installed; \
+                 on Debian/Ubuntu: sudo apt-get install vulkan-validationlayers"
+                    .into(),
+            ));
+        }
+        layers.push(VALIDATION_LAYER.as_ptr());
+        extensions.push(ext::debug_utils::NAME.as_ptr());
+        extensions.push(ext::validation_features::NAME.as_ptr());
+    }
+    let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+    let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
+    // Chained so that instance creation and destruction are validated too.
+    let mut messenger = messenger_info(counts);
+    let mut info = vk::InstanceCreateInfo::default()
+        .application_info(&app)
+        .enabled_layer_names(&layers)
+        .enabled_extension_names(&extensions);
+    if validation {
+        info = info.push_next(&mut features).push_next(&mut messenger);
+    }
+    // SAFETY: every pointer in info lives until the call returns.
+    unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
+        vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
+            Error::NoVulkan(format!("no Vulkan 1.3 driver is installed; {DRIVER_HINT}"))
+        }
+        result => Error::Vulkan {
+            context: "creating the Vulkan instance",
+            result,
+        },
+    })
+}
+
+pub(super) fn device_name(instance: &ash::Instance, physical: vk::PhysicalDevice) -> String {
+    // SAFETY: plain query on a valid handle.
+    let props = unsafe { instance.get_physical_device_properties(physical) };
+    props
+        .device_name_as_c_str()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// Picks a device: the `selector` (index or name substring) when given, else a
+/// discrete GPU, else the first Vulkan 1.3 device with a graphics queue.
+pub(super) fn pick_device(
+    instance: &ash::Instance,
+    selector: Option<&str>,
+) -> Result<(vk::PhysicalDevice, u32)> {
+    // SAFETY: plain query.
+    let devices = unsafe { instance.enumerate_physical_devices() }.ctx("listing Vulkan devices")?;
+    let usable: Vec<(vk::PhysicalDevice, u32)> = devices
+        .iter()
+        .filter_map(|&pd| {
+            // SAFETY: plain queries on valid handles.
+            let props = unsafe { instance.get_physical_device_properties(pd) };
+            if props.api_version < vk::API_VERSION_1_3 {
+                return None;
+            }
+            let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+            let family = families
+                .iter()
+                .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))?;
+            Some((pd, family as u32))
+        })
+        .collect();
+    if usable.is_empty() {
+        return Err(Error::NoVulkan(format!(
+            "no Vulkan 1.3 device with a graphics queue was found ({} device(s) listed); {DRIVER_HINT}",
+            devices.len()
+        )));
+    }
+    let names: Vec<String> = usable
+        .iter()
+        .map(|(pd, _)| device_name(instance, *pd))
+        .collect();
+    if let Some(sel) = selector.filter(|s| !s.is_empty()) {
+        let found = match sel.parse::<usize>() {
+            Ok(i) => usable.get(i).copied(),
+            Err(_) => {
+                let lower = sel.to_lowercase();
+                names
+                    .iter()
+                    .position(|n| n.to_lowercase().contains(&lower))
+                    .map(|i| usable[i])
+            }
+        };
+        return found.ok_or_else(|| {
+            let list: Vec<String> = names
+                .iter()
+                .enumerate()
+                .map(|(i, n)| format!("{i}: {n}"))
+                .collect();
+            Error::Usage(format!(
+                "MIRAGE_DEVICE={sel} matches no device; available: {}",
+                list.join(", ")
+            ))
+        });
+    }
+    let discrete = usable.iter().position(|(pd, _)| {
+        // SAFETY: plain query.
+        let props = unsafe { instance.get_physical_device_properties(*pd) };
+        props.device_type == vk::PhysicalDeviceType::DISCRETE_GPU
+    });
+    Ok(usable[discrete.unwrap_or(0)])
+}
+
+pub(super) fn create_device(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+    family: u32,
+    swapchain: bool,
+) -> Result<ash::Device> {
+    // SAFETY: plain query.
+    let supported = unsafe { instance.get_physical_device_features(physical) };
+    if supported.shader_clip_distance == vk::FALSE {
+        return Err(Error::NoVulkan(format!(
+            "{} lacks shaderClipDistance, which mirror clip planes need",
+            device_name(instance, physical)
+        )));
+    }
+    let priorities = [1.0f32];
+    let queues = [vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(family)
+        .queue_priorities(&priorities)];
+    let features = vk::PhysicalDeviceFeatures::default()
+        .shader_clip_distance(true)
+        .shader_sampled_image_array_dynamic_indexing(
+            supported.shader_sampled_image_array_dynamic_indexing == vk::TRUE,
+        );
+    let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
+        .dynamic_rendering(true)
+        .synchronization2(true);
+    let extensions: Vec<*const c_char> = if swapchain {
+        vec![khr::swapchain::NAME.as_ptr()]
+    } else {
+        Vec::new()
+    };
+    let info = vk::DeviceCreateInfo::default()
+        .enabled_extension_names(&extensions)
+        .queue_create_infos(&queues)
+        .enabled_features(&features)
+        .push_next(&mut features13);
+    // SAFETY: every pointer in info lives until the call returns.
+    unsafe { instance.create_device(physical, &info, None) }.ctx("creating the Vulkan device")
+}
+
+pub(super) fn pick_depth_format(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+) -> Option<vk::Format> {
+    [
+        vk::Format::D32_SFLOAT_S8_UINT,
+        vk::Format::D24_UNORM_S8_UINT,
+    ]
+    .into_iter()
+    .find(|&f| {
+        // SAFETY: plain query.
+        let props = unsafe { instance.get_physical_device_format_properties(physical, f) };
+        props
+            .optimal_tiling_features
+            .contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
+    })
+}
+
+pub(super) fn pick_hdr_format(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+) -> vk::Format {
+    let needed = vk::FormatFeatureFlags::COLOR_ATTACHMENT
+        | vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND
+        | vk::FormatFeatureFlags::SAMPLED_IMAGE;
+    // SAFETY: plain query.
+    let props = unsafe {
+        instance.get_physical_device_format_properties(physical, vk::Format::R32G32B32A32_SFLOAT)
+    };
+    if props.optimal_tiling_features.contains(needed) {
+        vk::Format::R32G32B32A32_SFLOAT
+    } else {
+        // Every Vulkan device supports this one for colour attachments with blending.
+        vk::Format::R16G16B16A16_SFLOAT
+    }
+}
