@@ -1,7 +1,20 @@
 //! The quick-start command: `mirage` with no arguments renders the built-in
 //! showcase to showcase.png from any directory and says where it went.
 
-use std::process::Command;
+use std::process::{Command, Output};
+
+/// True (and says so) when a GPU command failed only for want of Vulkan on a
+/// machine outside CI; under `CI` the test goes on and fails.
+fn no_vulkan_here(out: &Output) -> bool {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let skip = out.status.code() == Some(1)
+        && std::env::var_os("CI").is_none()
+        && stderr.contains("Vulkan");
+    if skip {
+        eprintln!("SKIPPED (no Vulkan here; under CI this fails): {stderr}");
+    }
+    skip
+}
 
 #[test]
 fn no_arguments_renders_the_showcase_from_any_directory() {
@@ -13,9 +26,7 @@ fn no_arguments_renders_the_showcase_from_any_directory() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    if out.status.code() == Some(1) && std::env::var_os("CI").is_none() && stderr.contains("Vulkan")
-    {
-        eprintln!("SKIPPED (no Vulkan here; under CI this fails): {stderr}");
+    if no_vulkan_here(&out) {
         return;
     }
     assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");
@@ -52,9 +63,7 @@ fn render_writes_the_named_output_at_the_requested_size() {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    if out.status.code() == Some(1) && std::env::var_os("CI").is_none() && stderr.contains("Vulkan")
-    {
-        eprintln!("SKIPPED (no Vulkan here; under CI this fails): {stderr}");
+    if no_vulkan_here(&out) {
         return;
     }
     assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");
@@ -84,11 +93,7 @@ fn reflect_overrides_the_technique_of_every_planar_mirror() {
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
-        if out.status.code() == Some(1)
-            && std::env::var_os("CI").is_none()
-            && stderr.contains("Vulkan")
-        {
-            eprintln!("SKIPPED (no Vulkan here; under CI this fails): {stderr}");
+        if no_vulkan_here(&out) {
             return;
         }
         assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");
@@ -112,9 +117,7 @@ fn bench_prints_a_table_with_ratios_to_off() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    if out.status.code() == Some(1) && std::env::var_os("CI").is_none() && stderr.contains("Vulkan")
-    {
-        eprintln!("SKIPPED (no Vulkan here; under CI this fails): {stderr}");
+    if no_vulkan_here(&out) {
         return;
     }
     assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");

@@ -59,20 +59,13 @@ impl Encoder {
     pub fn record(&self, cmd: vk::CommandBuffer, set: &DescriptorSet, output: &Image) {
         let device = self.ctx.device();
         let extent = output.desc().extent;
-        let color = [vk::RenderingAttachmentInfo::default()
-            .image_view(output.view())
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::DONT_CARE)
-            .store_op(vk::AttachmentStoreOp::STORE)];
-        let info = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D::default(),
-                extent,
-            })
-            .layer_count(1)
-            .color_attachments(&color);
-        // SAFETY: cmd is recording; output is a colour attachment in the named layout.
-        unsafe { device.cmd_begin_rendering(cmd, &info) };
+        super::begin_color_rendering(
+            device,
+            cmd,
+            output.view(),
+            extent,
+            vk::AttachmentLoadOp::DONT_CARE,
+        );
         state::record(
             device,
             cmd,

@@ -181,6 +181,32 @@ fn attachments_writable(device: &ash::Device, cmd: vk::CommandBuffer, targets: &
     );
 }
 
+/// Begins dynamic rendering into one colour attachment `view` (in
+/// COLOR_ATTACHMENT_OPTIMAL) of `extent`, without depth: full-screen passes
+/// and overlays.
+pub fn begin_color_rendering(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    view: vk::ImageView,
+    extent: vk::Extent2D,
+    load: vk::AttachmentLoadOp,
+) {
+    let color = [vk::RenderingAttachmentInfo::default()
+        .image_view(view)
+        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+        .load_op(load)
+        .store_op(vk::AttachmentStoreOp::STORE)];
+    let info = vk::RenderingInfo::default()
+        .render_area(vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        })
+        .layer_count(1)
+        .color_attachments(&color);
+    // SAFETY: cmd is recording; the caller has the view's image in the named layout.
+    unsafe { device.cmd_begin_rendering(cmd, &info) };
+}
+
 /// Begins dynamic rendering into `color` and `depth` (depth + stencil), cleared
 /// to the linear `background`, far depth and stencil 0.
 pub fn begin_rendering(

@@ -19,7 +19,7 @@ use glam::Vec3;
 use image::RgbImage;
 
 use encode::Encoder;
-pub use frame::begin_rendering;
+pub use frame::{begin_color_rendering, begin_rendering};
 pub use gpu_data::{Push, NO_CLIP};
 use pipelines::Pipelines;
 use resources::SceneResources;

@@ -145,20 +145,7 @@ impl Ui {
             }
         }
         let device = ctx.device();
-        let color = [vk::RenderingAttachmentInfo::default()
-            .image_view(view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::LOAD)
-            .store_op(vk::AttachmentStoreOp::STORE)];
-        let info = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D::default(),
-                extent,
-            })
-            .layer_count(1)
-            .color_attachments(&color);
-        // SAFETY: cmd is recording; the view's image is a colour attachment now.
-        unsafe { device.cmd_begin_rendering(cmd, &info) };
+        crate::render::begin_color_rendering(device, cmd, view, extent, vk::AttachmentLoadOp::LOAD);
         let drawn = self
             .painter
             .cmd_draw(cmd, extent, output.pixels_per_point, &primitives)
