@@ -10,6 +10,16 @@ use gpu_allocator::MemoryLocation;
 use super::Context;
 use crate::error::{Result, VkContext};
 
+/// The one mip level and layer of a colour image (swapchain images, which
+/// have no [`ImageDesc`], use it directly).
+pub const COLOR_RANGE: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
+    aspect_mask: vk::ImageAspectFlags::COLOR,
+    base_mip_level: 0,
+    level_count: 1,
+    base_array_layer: 0,
+    layer_count: 1,
+};
+
 /// What an image is, before it exists.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ImageDesc {

@@ -31,7 +31,7 @@ use crate::error::{Error, Result};
 use crate::gpu::commands::submit_once;
 use crate::gpu::validation::validation_requested_by_env;
 use crate::gpu::{Context, ContextOptions, ImageDesc, ValidationCounts};
-use crate::scene::{Camera, ReflectTechnique, Scene};
+use crate::scene::{self, Camera, ReflectTechnique, Scene};
 
 /// How to create a [`Renderer`].
 #[derive(Debug, Clone, Default)]
@@ -99,8 +99,8 @@ impl Renderer {
     /// Uploads `scene` to an existing context.
     pub fn with_context(ctx: Arc<Context>, scene: &Scene) -> Result<Renderer> {
         let mirrors = techniques::planar_mirrors(scene);
-        check_bounces(scene.render.bounces, mirrors.len())
-            .map_err(|e| Error::input(&scene.source, "render.bounces", e.to_string()))?;
+        scene::check_bounces(scene.render.bounces, mirrors.len())
+            .map_err(|m| Error::input(&scene.source, "render.bounces", m))?;
         let resources = SceneResources::new(&ctx, scene)?;
         let pipelines = Pipelines::new(&ctx, &resources)?;
         let encoder = Encoder::new(&ctx, ImageDesc::output_target(1, 1).format)?;
@@ -143,7 +143,8 @@ impl Renderer {
 
     /// Changes the most mirror reflections per path for later frames.
     pub fn set_bounces(&mut self, bounces: u32) -> Result<()> {
-        check_bounces(bounces, self.mirrors.len())?;
+        scene::check_bounces(bounces, self.mirrors.len())
+            .map_err(|m| Error::Usage(format!("bounces = {m}")))?;
         self.bounces = bounces;
         Ok(())
     }
@@ -315,19 +316,6 @@ impl Renderer {
         self.slots[0].targets = Some(targets);
         result
     }
-}
-
-/// Refuses reflection depths the stencil cannot count. One mirror never sees
-/// itself, so with fewer than two mirrors any `bounces` is fine.
-fn check_bounces(bounces: u32, mirrors: usize) -> Result<()> {
-    let max = techniques::interreflection::MAX_DEPTH;
-    if mirrors >= 2 && bounces > max {
-        return Err(Error::Usage(format!(
-            "bounces = {bounces}: interreflection counts reflections in the stencil buffer's 7 low bits, \
-             so at most {max} reflections per path are possible"
-        )));
-    }
-    Ok(())
 }
 
 /// The frame just rendered into `targets`, without its alpha channel.

@@ -47,16 +47,7 @@ pub(super) fn build(text: &str, source: &Path, files: &Files) -> Result<Scene> {
         .iter()
         .filter(|o| o.reflect.is_some_and(|r| r.plane.is_some()))
         .count();
-    if planar >= 2 && render.bounces > MAX_BOUNCES {
-        return Err(b.err(
-            "render.bounces",
-            format!(
-                "{}: with {planar} planar mirrors, interreflection counts reflections in the stencil buffer's \
-                 7 low bits, so at most {MAX_BOUNCES} are possible",
-                render.bounces
-            ),
-        ));
-    }
+    super::check_bounces(render.bounces, planar).map_err(|m| b.err("render.bounces", m))?;
     Ok(Scene {
         source: source.to_path_buf(),
         render,

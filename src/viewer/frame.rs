@@ -7,6 +7,7 @@ use ash::vk;
 
 use crate::error::{Error, Result, VkContext};
 use crate::gpu::commands::{transition, Transition};
+use crate::gpu::image::COLOR_RANGE;
 use crate::gpu::Context;
 
 /// How long to wait for the previous frame before calling the GPU stuck.
@@ -110,15 +111,11 @@ pub fn record_blit(
     dst: vk::Image,
     dst_extent: vk::Extent2D,
 ) {
-    let range = vk::ImageSubresourceRange::default()
-        .aspect_mask(vk::ImageAspectFlags::COLOR)
-        .level_count(1)
-        .layer_count(1);
     transition(
         device,
         cmd,
         dst,
-        range,
+        COLOR_RANGE,
         Transition {
             old: vk::ImageLayout::UNDEFINED,
             new: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
@@ -159,7 +156,7 @@ pub fn record_blit(
         device,
         cmd,
         dst,
-        range,
+        COLOR_RANGE,
         Transition {
             old: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
             new: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
@@ -174,15 +171,11 @@ pub fn record_blit(
 
 /// Records the swapchain image's move from the UI pass to presentation.
 pub fn record_present(device: &ash::Device, cmd: vk::CommandBuffer, image: vk::Image) {
-    let range = vk::ImageSubresourceRange::default()
-        .aspect_mask(vk::ImageAspectFlags::COLOR)
-        .level_count(1)
-        .layer_count(1);
     transition(
         device,
         cmd,
         image,
-        range,
+        COLOR_RANGE,
         Transition {
             old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
             new: vk::ImageLayout::PRESENT_SRC_KHR,

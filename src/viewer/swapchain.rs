@@ -6,6 +6,7 @@ use std::sync::Arc;
 use ash::{khr, vk};
 
 use crate::error::{Error, Result, VkContext};
+use crate::gpu::image::COLOR_RANGE;
 use crate::gpu::Context;
 
 /// A swapchain and what presenting to it needs.
@@ -113,12 +114,7 @@ impl Swapchain {
                 .image(image)
                 .view_type(vk::ImageViewType::TYPE_2D)
                 .format(format.format)
-                .subresource_range(
-                    vk::ImageSubresourceRange::default()
-                        .aspect_mask(vk::ImageAspectFlags::COLOR)
-                        .level_count(1)
-                        .layer_count(1),
-                );
+                .subresource_range(COLOR_RANGE);
             // SAFETY: the image belongs to the swapchain; the view is destroyed in Drop.
             this.views.push(
                 unsafe { ctx.device().create_image_view(&info, None) }

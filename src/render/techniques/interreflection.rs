@@ -22,10 +22,6 @@ use crate::render::draw::{Recorder, View};
 use crate::render::state::{Depth, Stencil};
 use crate::render::MirrorCorrections;
 
-/// Most reflections per path: the stencil's low 7 bits hold the depth of the
-/// region (bit 7 marks the regions of finished `stencil-erase` mirrors).
-pub const MAX_DEPTH: u32 = crate::scene::MAX_BOUNCES;
-
 /// Most mirror paths one frame may draw. The number of paths grows
 /// exponentially with `bounces` when three or more mirrors see each other; past
 /// this a frame would take minutes, so it is refused with an explanation.
