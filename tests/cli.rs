@@ -73,39 +73,56 @@ fn render_writes_the_named_output_at_the_requested_size() {
 
 #[test]
 fn reflect_overrides_the_technique_of_every_planar_mirror() {
+    // Both mirrors of two_mirrors.toml say `stencil`; give them a 24² texture
+    // resolution, which only the `texture` technique uses. So `--reflect texture`
+    // must blur the reflections, and `--reflect stencil` must change nothing.
     let dir = tempfile::tempdir().unwrap();
-    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/two_mirrors.toml");
+    let original = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/two_mirrors.toml");
+    let text = std::fs::read_to_string(original).unwrap().replace(
+        "technique = \"stencil\"",
+        "technique = \"stencil\"\nresolution = 24",
+    );
+    let scene = std::path::Path::new(original)
+        .with_file_name(format!(".reflect-test-{}.toml", std::process::id()));
+    std::fs::write(&scene, text).unwrap();
     let mut images = Vec::new();
-    for tech in ["stencil", "texture"] {
-        let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
-            .current_dir(dir.path())
-            .args([
-                "render",
-                scene,
-                "--size",
-                "160x90",
-                "--validate",
-                "--reflect",
-                tech,
-                "-o",
-            ])
-            .arg(format!("{tech}.png"))
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
+    for tech in [None, Some("stencil"), Some("texture")] {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_mirage"));
+        cmd.current_dir(dir.path()).args([
+            "render",
+            scene.to_str().unwrap(),
+            "--size",
+            "160x90",
+            "--validate",
+            "-o",
+            "out.png",
+        ]);
+        if let Some(t) = tech {
+            cmd.args(["--reflect", t]);
+        }
+        let out = cmd.output().unwrap();
         if no_vulkan_here(&out) {
+            std::fs::remove_file(&scene).unwrap();
             return;
         }
-        assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");
-        images.push(
-            image::open(dir.path().join(format!("{tech}.png")))
-                .unwrap()
-                .to_rgb8(),
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "stderr: {}",
+            String::from_utf8_lossy(&out.stderr)
         );
+        images.push(image::open(dir.path().join("out.png")).unwrap().to_rgb8());
     }
-    // Both draw the same reflections, up to texture-sampling rounding...
-    let m = mirage::compare::compare(&images[0], &images[1]).unwrap();
-    assert!(m.max_delta <= 2, "{m}");
+    std::fs::remove_file(&scene).unwrap();
+    assert!(
+        images[0].as_raw() == images[1].as_raw(),
+        "--reflect stencil changed a stencil scene"
+    );
+    let m = mirage::compare::compare(&images[0], &images[2]).unwrap();
+    assert!(
+        m.over[1] > 0.005,
+        "--reflect texture left the mirrors as they were: {m}"
+    );
 }
 
 #[test]

@@ -163,27 +163,32 @@ fn mirrors_behind_or_outside_the_view_show_nothing() {
     let mut behind = scene("wall_mirror");
     behind.camera.eye = glam::Vec3::new(0.5, 1.4, -4.5);
     behind.camera.target = glam::Vec3::new(0.0, 0.8, 0.0);
-    let mut no_reflection = behind.clone();
-    no_reflection.render.bounces = 0;
-    let (Some(a), Some(b)) = (render_validated(&behind), render_validated(&no_reflection)) else {
-        return;
-    };
-    assert!(
-        a.as_raw() == b.as_raw(),
-        "a mirror seen from behind changed the image"
-    );
-    let reference = mirage::reference::render(&behind, false);
-    assert!(within_bounds(&compare(&reference, &a).unwrap()));
-
     let mut away = scene("floor_mirror");
-    away.camera.target = glam::Vec3::new(0.0, 6.0, 4.5); // looking up, away from the floor
-    let mut away_off = away.clone();
-    away_off.render.bounces = 0;
-    let (a, b) = (
-        render_validated(&away).unwrap(),
-        render_validated(&away_off).unwrap(),
-    );
-    assert!(a.as_raw() == b.as_raw());
+    away.camera.target = glam::Vec3::new(0.0, 6.0, 3.0); // looking 68° up, away from the floor
+    for (name, seen) in [("seen from behind", &behind), ("outside the view", &away)] {
+        let Some(ctx) = gpu() else { return };
+        let counts = ctx.validation();
+        let mut renderer = Renderer::with_context(ctx, seen).unwrap();
+        let with = renderer.render().unwrap();
+        // Costs nothing: no mirror path is drawn at all...
+        assert!(
+            renderer.last_frame_stats().paths.is_empty(),
+            "{name}: {:?}",
+            renderer.last_frame_stats()
+        );
+        // ...and shows nothing: the same image as with reflections off.
+        renderer.set_bounces(0).unwrap();
+        let without = renderer.render().unwrap();
+        drop(renderer);
+        assert_eq!(counts.total(), 0);
+        assert!(
+            with.as_raw() == without.as_raw(),
+            "{name}: the mirror changed the image"
+        );
+    }
+    let reference = mirage::reference::render(&behind, false);
+    let image = render_validated(&behind).unwrap();
+    assert!(within_bounds(&compare(&reference, &image).unwrap()));
 }
 
 #[test]
