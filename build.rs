@@ -12,6 +12,11 @@ use glslang::{
     SourceLanguage, SpirvVersion, Target, VulkanVersion,
 };
 
+// The GPU block layouts, defined once in Rust; their GLSL is generated here.
+#[path = "src/render/layouts.rs"]
+#[allow(dead_code)] // build.rs uses only the GLSL half
+mod layouts;
+
 const STAGES: &[(&str, ShaderStage)] = &[
     ("vert", ShaderStage::Vertex),
     ("frag", ShaderStage::Fragment),
@@ -25,6 +30,11 @@ fn main() {
     let shader_dir = root.join("shaders");
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     println!("cargo:rerun-if-changed=shaders");
+    println!("cargo:rerun-if-changed=src/render/layouts.rs");
+    let generated = out_dir.join("include");
+    std::fs::create_dir_all(&generated).expect("cannot create OUT_DIR/include");
+    std::fs::write(generated.join("layouts.glsl"), layouts::glsl_header())
+        .expect("cannot write layouts.glsl to OUT_DIR");
 
     let mut files = Vec::new();
     collect(&shader_dir, &mut files);
@@ -39,7 +49,7 @@ fn main() {
             continue;
         };
         let rel = file.strip_prefix(&root).unwrap_or(file);
-        match compile(compiler, file, rel, stage, &shader_dir) {
+        match compile(compiler, file, rel, stage, &shader_dir, &generated) {
             Ok(words) => {
                 let name = const_name(file.strip_prefix(&shader_dir).unwrap_or(file));
                 let spv = out_dir.join(format!("{}.spv", name.to_lowercase()));
@@ -99,10 +109,11 @@ fn const_name(rel: &Path) -> String {
         .collect()
 }
 
-/// Resolves `#include "x.glsl"` against `shaders/include/` and remembers what it
-/// opened so that errors inside an include name the right file.
+/// Resolves `#include "x.glsl"` against `shaders/include/`, then against the
+/// generated headers in `OUT_DIR/include` (`layouts.glsl`).
 struct Includes {
     include_dir: PathBuf,
+    generated_dir: PathBuf,
 }
 
 impl IncludeHandler for Includes {
@@ -114,7 +125,12 @@ impl IncludeHandler for Includes {
         _depth: usize,
     ) -> Option<IncludeResult> {
         let path = self.include_dir.join(header);
-        println!("cargo:rerun-if-changed={}", path.display());
+        let path = if path.exists() {
+            println!("cargo:rerun-if-changed={}", path.display());
+            path
+        } else {
+            self.generated_dir.join(header)
+        };
         let data = std::fs::read_to_string(&path).ok()?;
         Some(IncludeResult {
             name: header.to_string(),
@@ -129,6 +145,7 @@ fn compile(
     rel: &Path,
     stage: ShaderStage,
     shader_dir: &Path,
+    generated_dir: &Path,
 ) -> Result<Vec<u32>, String> {
     let text = std::fs::read_to_string(file)
         .map_err(|e| format!("{}: cannot read: {e}", rel.display()))?;
@@ -144,6 +161,7 @@ fn compile(
     };
     let mut includes = Includes {
         include_dir: shader_dir.join("include"),
+        generated_dir: generated_dir.to_path_buf(),
     };
     let located = |log: &str| locate_errors(log, rel, Path::new("shaders/include"));
     let input = ShaderInput::new(

@@ -81,7 +81,7 @@ fn cases() -> Vec<Case> {
         case(
             "bounces beyond the stencil depth",
             "[render]\nbounces = 200\n[[object]]\nprimitive = \"plane\"\n[object.reflect]\n[[object]]\nprimitive = \"plane\"\nrotate = [90.0, 0.0, 0.0]\n[object.reflect]\n",
-            &["render.bounces", "127"],
+            &["render.bounces", "63"],
         ),
         case("unknown light type", "[[light]]\ntype = \"spot\"\n", &["light[0].type", "spot"]),
         case("negative ior", "[materials.glass]\nior = -1.0\n", &["materials.glass.ior"]),

@@ -1,18 +1,14 @@
-// Resources shared by every pass that draws the scene. Layouts match
-// `src/render/scene_data.rs` (std430) and `src/render/push.rs`.
+// Resources shared by every pass that draws the scene. `Material` and
+// `ViewData` are generated from src/render/layouts.rs; the `Frame` buffer is
+// written by `frame_bytes` in src/render/gpu_data.rs.
+
+#include "layouts.glsl"
 
 #define MAX_TEXTURES 16
 
 struct Light {
     vec4 position;   // xyz: position (point) or travel direction (directional); w: 1 point, 0 directional
     vec4 radiance;   // rgb: color * intensity
-};
-
-struct Material {
-    vec4 diffuse;    // rgb, a: texture index or -1
-    vec4 specular;   // rgb, a: shininess
-    vec4 emissive;   // rgb
-    vec4 reflectance; // rgb
 };
 
 layout(std430, set = 0, binding = 0) readonly buffer Frame {
@@ -27,9 +23,11 @@ layout(std430, set = 0, binding = 1) readonly buffer Materials {
 
 layout(set = 0, binding = 2) uniform sampler2D textures[MAX_TEXTURES];
 
+// The view this draw sees the scene through, at the draw's dynamic offset.
+layout(std140, set = 1, binding = 0) uniform Views {
+    ViewData view;
+};
+
 layout(push_constant) uniform Push {
-    mat4 clip_from_world;  // projection * view (* reflection, for virtual scenes)
-    vec4 clip_plane;       // world-space plane; geometry with dot(p, 1) < 0 is clipped
-    vec4 eye;              // xyz: eye position the shading sees
     uvec4 ids;             // x: material index
 } pc;

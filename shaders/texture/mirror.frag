@@ -3,7 +3,7 @@
 #include "scene_data.glsl"
 #include "shading.glsl"
 
-layout(set = 1, binding = 0) uniform sampler2D reflection;
+layout(set = 2, binding = 0) uniform sampler2D reflection;
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
@@ -14,7 +14,7 @@ layout(location = 0) out vec4 out_color;
 
 void main() {
     Material m = materials[pc.ids.x];
-    vec3 local = local_color(m, in_position, in_normal, in_uv, pc.eye.xyz);
+    vec3 local = local_color(m, in_position, in_normal, in_uv, view.eye.xyz);
     // The per-fragment divide: the mirror's outline clips the reflection.
     vec3 reflected = texture(reflection, in_projective.xy / in_projective.w).rgb;
     out_color = vec4(local + m.reflectance.rgb * reflected, 1.0);

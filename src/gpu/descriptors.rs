@@ -112,6 +112,23 @@ impl DescriptorSet {
         unsafe { self.ctx.device().update_descriptor_sets(&[write], &[]) };
     }
 
+    /// Points dynamic uniform-buffer `binding` at `range` bytes of `buffer`
+    /// from its start; each bind adds its own dynamic offset.
+    pub fn write_dynamic_uniform_buffer(&self, binding: u32, buffer: vk::Buffer, range: u64) {
+        let info = [vk::DescriptorBufferInfo {
+            buffer,
+            offset: 0,
+            range,
+        }];
+        let write = vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(binding)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC)
+            .buffer_info(&info);
+        // SAFETY: the set is not in use by pending GPU work (written before recording).
+        unsafe { self.ctx.device().update_descriptor_sets(&[write], &[]) };
+    }
+
     /// Fills the combined-image-sampler array at `binding`, element `i` = `views[i]`.
     pub fn write_textures(&self, binding: u32, sampler: vk::Sampler, views: &[vk::ImageView]) {
         let infos: Vec<vk::DescriptorImageInfo> = views

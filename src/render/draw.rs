@@ -1,61 +1,20 @@
-//! The one primitive every technique shares: draw the scene as seen through a
-//! transform, with a clip plane, a stencil state and a front face.
+//! The one primitive every technique shares: draw the scene as seen from a
+//! node of the path tree (its view: a vertex program and its parameters,
+//! with a clip plane and a front face), with a stencil state.
 
 use ash::vk;
-use glam::{Mat4, Vec3, Vec4};
+use glam::Vec3;
 
-use super::gpu_data::{Push, NO_CLIP};
+use super::gpu_data::Push;
+use super::paths::PathNode;
 use super::pipelines::Pipelines;
-use super::resources::SceneResources;
+use super::resources::{Piece, SceneResources};
 use super::state::{self, Depth, Stencil};
+use crate::gpu::descriptors::DescriptorSet;
 use crate::gpu::pipeline::{Pipeline, PipelineLayout};
-use crate::optics::{plane_equation, reflection_matrix};
-use crate::scene::Camera;
-
-/// How the scene is seen in one pass.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct View {
-    /// World (real positions) to clip space.
-    pub clip_from_world: Mat4,
-    /// The eye the shading sees from.
-    pub eye: Vec3,
-    /// Real geometry with plane · (p, 1) < 0 is clipped away.
-    pub clip_plane: Vec4,
-    /// Which winding faces the viewer.
-    pub front_face: vk::FrontFace,
-}
-
-impl View {
-    /// The camera's own view.
-    pub fn camera(camera: &Camera, aspect: f32) -> View {
-        View {
-            clip_from_world: camera.projection(aspect) * camera.view(),
-            eye: camera.eye,
-            clip_plane: NO_CLIP,
-            front_face: vk::FrontFace::COUNTER_CLOCKWISE,
-        }
-    }
-
-    /// The virtual scene of a planar mirror through `point` with unit `normal`:
-    /// everything drawn through the reflection matrix R, lit as seen from the
-    /// reflected eye, real geometry behind the mirror clipped away, and the
-    /// front face flipped because det R = −1 turns counter-clockwise into
-    /// clockwise on screen.
-    pub fn reflected(&self, point: Vec3, normal: Vec3) -> View {
-        let r = reflection_matrix(point, normal);
-        View {
-            clip_from_world: self.clip_from_world * r,
-            eye: r.transform_point3(self.eye),
-            clip_plane: plane_equation(point, normal),
-            front_face: match self.front_face {
-                vk::FrontFace::COUNTER_CLOCKWISE => vk::FrontFace::CLOCKWISE,
-                _ => vk::FrontFace::COUNTER_CLOCKWISE,
-            },
-        }
-    }
-}
 
 /// Records draws into one command buffer for one render target.
+#[derive(Clone, Copy)]
 pub struct Recorder<'a> {
     /// The device.
     pub device: &'a ash::Device,
@@ -63,6 +22,12 @@ pub struct Recorder<'a> {
     pub cmd: vk::CommandBuffer,
     /// Scene geometry and descriptor set.
     pub resources: &'a SceneResources,
+    /// What can be drawn: every object, or its pieces where portals split it.
+    pub pieces: &'a [Piece],
+    /// Set 1: the frame's view buffer, read at a dynamic offset per view.
+    pub views: &'a DescriptorSet,
+    /// Bytes between two views in that buffer.
+    pub view_stride: u32,
     /// All pipelines.
     pub pipelines: &'a Pipelines,
     /// Size of the render target.
@@ -122,17 +87,25 @@ impl Recorder<'_> {
         }
     }
 
-    /// Draws scene object `object` as `view` sees it, with the bound pipeline of `layout`.
-    pub fn draw(&self, layout: &PipelineLayout, object: usize, view: &View) {
-        let draw = self.resources.draws[object];
+    /// Draws piece `piece` as `node`'s view sees it, with the bound pipeline
+    /// of `layout`.
+    pub fn draw(&self, layout: &PipelineLayout, piece: usize, node: &PathNode) {
+        let draw = self.pieces[piece];
         let push = Push {
-            clip_from_world: view.clip_from_world,
-            clip_plane: view.clip_plane,
-            eye: view.eye,
             material: draw.material,
         };
-        // SAFETY: a scene pipeline of `layout` is bound; the push block matches it.
+        // SAFETY: a scene pipeline of `layout` is bound; set 1 and the push
+        // block match it, and the offset lies inside the view buffer (the
+        // frame's targets were sized for every node of the path tree).
         unsafe {
+            self.device.cmd_bind_descriptor_sets(
+                self.cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                layout.handle(),
+                1,
+                &[self.views.handle()],
+                &[node.slot * self.view_stride],
+            );
             self.device.cmd_push_constants(
                 self.cmd,
                 layout.handle(),
@@ -152,12 +125,20 @@ impl Recorder<'_> {
         self.draws.set(self.draws.get() + 1);
     }
 
-    /// Draws every object for which `keep` is true, shaded, as `view` sees it.
-    pub fn draw_scene(&self, view: &View, keep: impl Fn(usize) -> bool) {
-        self.bind(&self.pipelines.shaded, &self.pipelines.scene_layout);
-        for object in (0..self.resources.draws.len()).filter(|&o| keep(o)) {
-            self.draw(&self.pipelines.scene_layout, object, view);
+    /// Draws every piece for which `keep` is true with the bound pipeline
+    /// of `layout`, as `node`'s view sees it.
+    pub fn draw_pieces(&self, layout: &PipelineLayout, node: &PathNode, keep: impl Fn(usize) -> bool) {
+        // A split can leave a piece empty; it costs no draw.
+        let drawable = |p: usize| self.pieces[p].index_count > 0 && keep(p);
+        for piece in (0..self.pieces.len()).filter(|&p| drawable(p)) {
+            self.draw(layout, piece, node);
         }
+    }
+
+    /// Draws every piece for which `keep` is true, shaded, as `node`'s view sees it.
+    pub fn draw_scene(&self, node: &PathNode, keep: impl Fn(usize) -> bool) {
+        self.bind(&self.pipelines.shaded, &self.pipelines.scene_layout);
+        self.draw_pieces(&self.pipelines.scene_layout, node, keep);
     }
 
     /// Covers the viewport at the far plane with `color` and far depth (as

@@ -1,122 +1,98 @@
-//! One frame, step by step: mirror images, mirror regions, the real scene,
-//! the sRGB encode and the copy back.
+//! One frame, step by step: every technique's offscreen passes, the main pass
+//! (techniques that finish their regions first, the real scene with its
+//! portal regions, techniques that draw after it), the sRGB encode and the
+//! copy back. This file names no technique.
 
 use std::cell::{Cell, RefCell};
 
 use ash::vk;
 use glam::Vec3;
 
-use super::draw::{Recorder, View};
-use super::state::{Depth, Stencil};
+use super::draw::Recorder;
+use super::paths::{PathNode, PathTree};
 use super::targets::FrameTargets;
-use super::techniques::interreflection::{Exclusions, FrameStats, Paths, MAX_PATHS};
-use super::techniques::{stencil_erase, texture};
+use super::techniques::interreflection::draw_region;
+use super::techniques::{decide_roles, Frame, FrameStats, Technique};
 use super::Renderer;
-use crate::error::{Error, Result};
 use crate::gpu::commands::{transition, Transition};
 use crate::gpu::{readback, Image};
-use crate::scene::ReflectTechnique;
 
 impl Renderer {
-    /// Records a whole frame; with `readback`, also the copy to the host buffer
+    /// Records the frame whose paths are `tree` (its views already written to
+    /// `targets.views`); with `readback`, also the copy to the host buffer
     /// (else the output is left in TRANSFER_SRC_OPTIMAL for a blit).
     pub(super) fn record_frame(
         &self,
         cmd: vk::CommandBuffer,
         targets: &FrameTargets,
+        tree: &PathTree,
         readback: bool,
-    ) -> Result<FrameStats> {
+    ) -> FrameStats {
         let device = self.ctx.device();
-        let extent = targets.extent();
-        let view = View::camera(&self.camera, extent.width as f32 / extent.height as f32);
         let stats = RefCell::new(FrameStats::default());
         let draws = Cell::new(0);
-        let paths = Paths {
-            mirrors: &self.mirrors,
+        let roles = decide_roles(
+            tree,
+            &self.portals,
+            &self.techniques,
+            self.pieces.len(),
+            self.bounces,
+        );
+        let frame = Frame {
+            rec: Recorder {
+                device,
+                cmd,
+                resources: &self.resources,
+                pieces: &self.pieces,
+                views: &targets.views.set,
+                view_stride: targets.views.stride,
+                pipelines: &self.pipelines,
+                extent: targets.extent(),
+                draws: &draws,
+            },
+            camera: &tree.root,
+            portals: &self.portals,
+            roles: &roles,
             background: self.background,
-            corrections: self.corrections,
             stats: &stats,
         };
-        let rec = Recorder {
-            device,
-            cmd,
-            resources: &self.resources,
-            pipelines: &self.pipelines,
-            extent,
-            draws: &draws,
+        // Each step visits the portals the camera sees, nearest first, with
+        // the technique that draws each and that technique's targets.
+        let each = |step: &dyn Fn(&dyn Technique, &PathNode, Option<&dyn std::any::Any>)| {
+            for node in &tree.root.children {
+                let Some(index) = node
+                    .portal
+                    .and_then(|p| self.techniques.index_of(self.portals[p].technique))
+                else {
+                    continue;
+                };
+                if let Some(t) = self.techniques.get(index) {
+                    let own = targets.techniques.get(index).and_then(|t| t.as_deref());
+                    step(t, node, own);
+                }
+            }
         };
-        let bounces = self.bounces;
-        let planned = paths.plan(&view, None, bounces, MAX_PATHS);
-        if planned > MAX_PATHS {
-            return Err(Error::Usage(format!(
-                "bounces = {bounces}: the mirrors in view make more than {MAX_PATHS} mirror paths per frame \
-                 (the count grows exponentially when three or more mirrors see each other); lower the bounces"
-            )));
-        }
-        // The mirrors the camera sees, nearest first; none at bounces = 0 (then
-        // mirrors show their local colour only).
-        let top = if bounces == 0 {
-            Vec::new()
-        } else {
-            paths.children(&view, None, |_| true)
-        };
-        // `stencil-erase` has one bounce; deeper, its mirrors recurse like `stencil` ones.
-        let erased = |o: usize| {
-            bounces == 1
-                && top
-                    .iter()
-                    .any(|(m, _)| m.object == o && m.technique == ReflectTechnique::StencilErase)
-        };
-        let textured =
-            |o: usize| targets.mirror(o).is_some() && top.iter().any(|(m, _)| m.object == o);
         let timer = targets.timer.as_ref();
         targets.timed.set(timer.is_some());
         if let Some(t) = timer {
             t.start(cmd);
         }
-        // 1. Each texture mirror's virtual scene, into its own image.
-        for (mirror, virtual_view) in &top {
-            if let Some(target) = targets.mirror(mirror.object) {
-                let offscreen = Recorder {
-                    extent: target.color.desc().extent,
-                    ..rec
-                };
-                texture::record_virtual(
-                    &offscreen,
-                    &paths,
-                    target,
-                    mirror,
-                    virtual_view,
-                    bounces - 1,
-                );
-            }
-        }
+        // 1. Offscreen passes (texture mirrors' images).
+        each(&|t, node, own| t.offscreen(&frame, node, own));
         if let Some(t) = timer {
             t.end_of(cmd, 0);
         }
         // 2. The main pass: clear to the background, far depth, stencil 0.
         attachments_writable(device, cmd, targets);
         begin_rendering(device, cmd, &targets.hdr, &targets.depth, self.background);
-        // 3. `stencil-erase` mirrors, nearest first, each finishing its region
-        //    (they need the untouched image around them, so they go first).
-        for (mirror, virtual_view) in top.iter().filter(|(m, _)| erased(m.object)) {
-            paths.count_path(1);
-            stencil_erase::record(&rec, mirror, &view, virtual_view, self.background);
-        }
-        // 4. The real scene through the main camera, with the reflections of the
-        //    `stencil` mirrors it contains, recursively.
-        let skip = Exclusions {
-            finished: &erased,
-            custom: &textured,
-        };
-        paths.draw_region(&rec, &view, None, 0, 0, bounces, skip);
-        // 5. Texture mirrors, each looking up its image.
-        rec.state(view.front_face, Depth::OPAQUE, Stencil::OFF);
-        for (mirror, _) in &top {
-            if let Some(target) = targets.mirror(mirror.object) {
-                texture::draw_surface(&rec, target, mirror, &view);
-            }
-        }
+        // 3. Portals finished before the real scene (they need the untouched
+        //    image around them).
+        each(&|t, node, own| t.before_scene(&frame, node, own));
+        // 4. The real scene through the main camera, with the portals whose
+        //    role is `Portal`, recursively.
+        draw_region(&frame, &tree.root, 0, Some(&roles));
+        // 5. Portals drawn over the real scene by their own techniques.
+        each(&|t, node, own| t.after_scene(&frame, node, own));
         // SAFETY: rendering began in begin_rendering.
         unsafe { device.cmd_end_rendering(cmd) };
         if let Some(t) = timer {
@@ -156,7 +132,7 @@ impl Renderer {
         }
         let mut stats = stats.into_inner();
         stats.draws = draws.get();
-        Ok(stats)
+        stats
     }
 }
 

@@ -1,10 +1,12 @@
-//! The byte layouts the shaders read (`shaders/include/scene_data.glsl`):
-//! std430 storage buffers and the push-constant block, written field by field
-//! so no `unsafe` casting is needed.
+//! The bytes the shaders read (`shaders/include/scene_data.glsl`): the std430
+//! storage buffers and the push-constant block, written field by field so no
+//! `unsafe` casting is needed. Materials follow `layouts::MATERIAL`.
 
-use glam::{Mat4, Vec3, Vec4};
+use glam::Vec4;
 
-use crate::scene::{LightKind, Scene};
+use super::layouts::{LayoutWriter, MATERIAL};
+
+use crate::scene::{LightKind, Material, Scene};
 
 /// Appends little-endian 32-bit values to a byte buffer.
 #[derive(Default)]
@@ -49,47 +51,68 @@ pub fn frame_bytes(scene: &Scene) -> Vec<u8> {
     w.0
 }
 
-/// The `Materials` buffer.
+/// The `Materials` buffer: one [`MATERIAL`] block per scene material.
 pub fn material_bytes(scene: &Scene) -> Vec<u8> {
-    let mut w = Std430::default();
+    let mut bytes = Vec::new();
     for m in &scene.materials {
-        let tex = m.texture.map_or(-1.0, |t| t as f32);
-        w.vec4(m.diffuse.extend(tex))
-            .vec4(m.specular.extend(m.shininess))
-            .vec4(m.emissive.extend(0.0))
-            .vec4(m.reflectance.extend(0.0));
+        write_material(m, &mut bytes);
     }
-    w.0
+    bytes
 }
 
-/// The push-constant block of every scene draw.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Appends one material's block; false if the writer does not follow
+/// [`MATERIAL`] (a programming error the unit test below catches).
+fn write_material(m: &Material, bytes: &mut Vec<u8>) -> bool {
+    let tex = m.texture.map_or(-1.0, |t| t as f32);
+    let mut w = LayoutWriter::new(MATERIAL, bytes);
+    w.vec4("diffuse", m.diffuse.extend(tex).to_array())
+        .vec4("specular", m.specular.extend(m.shininess).to_array())
+        .vec4("emissive", m.emissive.extend(0.0).to_array())
+        .vec4("reflectance", m.reflectance.extend(0.0).to_array())
+        .vec4("transmittance", m.transmittance.extend(m.ior).to_array())
+        .uvec4("flags", [u32::from(m.fresnel), 0, 0, 0]);
+    w.complete()
+}
+
+/// The push-constant block of every scene draw: what differs per piece
+/// (the view is in the frame's view buffer).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Push {
-    /// Projection · view (· reflection, for a virtual scene).
-    pub clip_from_world: Mat4,
-    /// World-space clip plane (a, b, c, d): kept where a·x + b·y + c·z + d ≥ 0.
-    pub clip_plane: Vec4,
-    /// The eye position the shading uses.
-    pub eye: Vec3,
     /// Material index.
     pub material: u32,
 }
 
-/// Size of the push-constant block in bytes (within the 128 every device has).
-pub const PUSH_SIZE: u32 = 112;
-
-/// A clip plane that keeps everything.
-pub const NO_CLIP: Vec4 = Vec4::new(0.0, 0.0, 0.0, 1.0);
+/// Size of the push-constant block in bytes.
+pub const PUSH_SIZE: u32 = 16;
 
 impl Push {
     /// The block's bytes.
-    pub fn bytes(&self) -> Vec<u8> {
-        let mut w = Std430::default();
-        w.f32s(&self.clip_from_world.to_cols_array())
-            .vec4(self.clip_plane)
-            .vec4(self.eye.extend(0.0))
-            .u32s(&[self.material, 0, 0, 0]);
-        debug_assert_eq!(w.0.len(), PUSH_SIZE as usize);
-        w.0
+    pub fn bytes(&self) -> [u8; PUSH_SIZE as usize] {
+        let mut out = [0; PUSH_SIZE as usize];
+        out[..4].copy_from_slice(&self.material.to_le_bytes());
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::layouts::block_size;
+
+    #[test]
+    fn material_block_follows_the_layout_table() {
+        let m = Material {
+            ior: 1.33,
+            fresnel: true,
+            texture: Some(2),
+            ..Material::default()
+        };
+        let mut bytes = Vec::new();
+        assert!(write_material(&m, &mut bytes));
+        assert_eq!(bytes.len(), block_size(MATERIAL));
+        let word = |i: usize| f32::from_le_bytes(bytes[4 * i..4 * i + 4].try_into().unwrap());
+        assert_eq!(word(3), 2.0, "texture index in diffuse.a");
+        assert_eq!(word(19), 1.33, "ior in transmittance.a");
+        assert_eq!(u32::from_le_bytes(bytes[80..84].try_into().unwrap()), 1);
     }
 }

@@ -1,16 +1,22 @@
-//! The renderer: GPU resources built once per scene, then per frame each pass
-//! records "draw the scene as seen through this transform".
+//! The renderer: GPU resources built once per scene; per frame, the path
+//! tree of portals is built, then every technique's offscreen passes, the
+//! main pass with its stencil regions, and the encode and readback are
+//! recorded (see `docs/architecture.md`).
 
 pub mod draw;
 mod encode;
 mod frame;
 mod gpu_data;
+pub mod layouts;
+pub mod paths;
 pub mod pipelines;
-mod resources;
+pub mod portal;
+pub mod resources;
 pub mod state;
 mod targets;
 pub mod techniques;
 pub mod timing;
+pub mod view;
 
 use std::sync::Arc;
 
@@ -20,12 +26,15 @@ use image::RgbImage;
 
 use encode::Encoder;
 pub use frame::{begin_color_rendering, begin_rendering};
-pub use gpu_data::{Push, NO_CLIP};
+pub use gpu_data::Push;
+use paths::{PathTree, TooManyPaths, MAX_PATHS};
 use pipelines::Pipelines;
-use resources::SceneResources;
+use portal::Portal;
+use resources::{Piece, SceneResources};
 use targets::FrameTargets;
-pub use techniques::interreflection::FrameStats;
-use techniques::Mirror;
+pub use techniques::FrameStats;
+use techniques::Techniques;
+pub use view::{View, NO_CLIP};
 
 use crate::error::{Error, Result};
 use crate::gpu::commands::submit_once;
@@ -66,6 +75,7 @@ pub struct Renderer {
     ctx: Arc<Context>,
     resources: SceneResources,
     pipelines: Pipelines,
+    techniques: Techniques,
     encoder: Encoder,
     /// Per frame in flight: its targets, and whether they must be remade
     /// before use (set while another frame may still be using them).
@@ -73,7 +83,10 @@ pub struct Renderer {
     camera: Camera,
     background: Vec3,
     bounces: u32,
-    mirrors: Vec<Mirror>,
+    /// What can be drawn: one piece per object, plus the pieces that
+    /// triangle-range portals split off.
+    pieces: Vec<Piece>,
+    portals: Vec<Portal>,
     corrections: MirrorCorrections,
     size: (u32, u32),
     stats: FrameStats,
@@ -98,23 +111,26 @@ impl Renderer {
 
     /// Uploads `scene` to an existing context.
     pub fn with_context(ctx: Arc<Context>, scene: &Scene) -> Result<Renderer> {
-        let mirrors = techniques::planar_mirrors(scene);
-        scene::check_bounces(scene.render.bounces, mirrors.len())
+        let portals = portal::planar_mirrors(scene);
+        scene::check_bounces(scene.render.bounces, portals.len())
             .map_err(|m| Error::input(&scene.source, "render.bounces", m))?;
         let resources = SceneResources::new(&ctx, scene)?;
         let pipelines = Pipelines::new(&ctx, &resources)?;
+        let techniques = Techniques::new(&ctx, &resources, &pipelines)?;
         let encoder = Encoder::new(&ctx, ImageDesc::output_target(1, 1).format)?;
         techniques::announce_fallbacks(scene);
         Ok(Renderer {
             ctx,
+            pieces: resources.objects.clone(),
             resources,
             pipelines,
+            techniques,
             encoder,
             slots: vec![Slot::default()],
             camera: scene.camera,
             background: scene.render.background,
             bounces: scene.render.bounces,
-            mirrors,
+            portals,
             corrections: MirrorCorrections::default(),
             size: (scene.render.width, scene.render.height),
             stats: FrameStats::default(),
@@ -143,7 +159,7 @@ impl Renderer {
 
     /// Changes the most mirror reflections per path for later frames.
     pub fn set_bounces(&mut self, bounces: u32) -> Result<()> {
-        scene::check_bounces(bounces, self.mirrors.len())
+        scene::check_bounces(bounces, self.portals.len())
             .map_err(|m| Error::Usage(format!("bounces = {m}")))?;
         self.bounces = bounces;
         Ok(())
@@ -173,7 +189,7 @@ impl Renderer {
 
     /// The planar mirrors: (object index, technique, `reflect.resolution`).
     pub fn mirrors(&self) -> Vec<(usize, ReflectTechnique, Option<u32>)> {
-        self.mirrors
+        self.portals
             .iter()
             .map(|m| (m.object, m.technique, m.resolution))
             .collect()
@@ -187,7 +203,7 @@ impl Renderer {
         resolution: Option<u32>,
     ) {
         let mut changed = false;
-        for m in self.mirrors.iter_mut().filter(|m| m.object == object) {
+        for m in self.portals.iter_mut().filter(|m| m.object == object) {
             changed |= (m.technique, m.resolution) != (technique, resolution);
             (m.technique, m.resolution) = (technique, resolution);
         }
@@ -208,12 +224,38 @@ impl Renderer {
 
     /// Whether the scene has planar mirrors.
     pub fn has_planar_mirrors(&self) -> bool {
-        !self.mirrors.is_empty()
+        !self.portals.is_empty()
+    }
+
+    /// Makes triangles `triangles` of object `object` a planar mirror of
+    /// their own, drawn with `technique` and weighted by the object's
+    /// material `reflectance`; the rest of the object stays ordinary
+    /// geometry. The triangles must lie in one plane.
+    pub fn add_triangle_mirror(
+        &mut self,
+        scene: &Scene,
+        object: usize,
+        triangles: std::ops::Range<usize>,
+        technique: ReflectTechnique,
+    ) -> Result<()> {
+        let mut mirror = portal::triangle_mirror(scene, object, triangles.clone(), technique)?;
+        scene::check_bounces(self.bounces, self.portals.len() + 1)
+            .map_err(|m| Error::Usage(format!("bounces = {m}")))?;
+        let whole = self.resources.objects[object];
+        mirror.piece = portal::split_piece(&mut self.pieces, whole, triangles.clone())
+            .ok_or_else(|| {
+                Error::Usage(format!(
+                    "object {object}: triangles {triangles:?} already belong to another portal"
+                ))
+            })?;
+        self.portals.push(mirror);
+        self.remake_targets();
+        Ok(())
     }
 
     /// Draws every planar mirror with `technique` in later frames.
     pub fn set_planar_technique(&mut self, technique: ReflectTechnique) {
-        for mirror in &mut self.mirrors {
+        for mirror in &mut self.portals {
             mirror.technique = technique;
         }
         self.remake_targets(); // texture mirrors need (or no longer need) their images
@@ -222,10 +264,10 @@ impl Renderer {
     /// Renders one frame without reading it back and returns how long it took,
     /// from the start of recording to the GPU's fence (for `mirage bench`).
     pub fn time_frame(&mut self) -> Result<std::time::Duration> {
-        let targets = self.take_targets(0)?;
         let start = std::time::Instant::now();
+        let (tree, targets) = self.prepare(0)?;
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
-            self.record_frame(cmd, &targets, true)
+            Ok(self.record_frame(cmd, &targets, &tree, true))
         });
         let elapsed = start.elapsed();
         self.slots[0].targets = Some(targets);
@@ -244,14 +286,41 @@ impl Renderer {
         cmd: vk::CommandBuffer,
         slot: usize,
     ) -> Result<(vk::Image, vk::Extent2D)> {
-        let targets = self.take_targets(slot)?;
-        let result = self.record_frame(cmd, &targets, false);
+        let (tree, targets) = self.prepare(slot)?;
+        self.stats = self.record_frame(cmd, &targets, &tree, false);
         let output = (targets.output.handle(), targets.extent());
         self.slots[slot].targets = Some(targets);
-        result.map(|stats| {
-            self.stats = stats;
-            output
-        })
+        Ok(output)
+    }
+
+    /// The path tree of the next frame, and the targets of `slot` with its
+    /// views written. The slot's previous frame must have completed.
+    fn prepare(&mut self, slot: usize) -> Result<(PathTree, FrameTargets)> {
+        let tree = self.plan()?;
+        let mut targets = self.take_targets(slot, tree.views.len())?;
+        let written = targets.views.write(&tree.views);
+        match written {
+            Ok(()) => Ok((tree, targets)),
+            Err(e) => {
+                self.slots[slot].targets = Some(targets);
+                Err(e)
+            }
+        }
+    }
+
+    /// Every portal path the camera's view leads to, up to the bounces.
+    fn plan(&self) -> Result<PathTree> {
+        let (width, height) = self.size;
+        let camera = View::camera(&self.camera, width as f32 / height.max(1) as f32);
+        let bounces = self.bounces;
+        PathTree::build(&self.portals, camera, bounces, self.corrections, MAX_PATHS).map_err(
+            |TooManyPaths(_)| {
+                Error::Usage(format!(
+                    "bounces = {bounces}: the mirrors in view make more than {MAX_PATHS} mirror paths per frame \
+                     (the count grows exponentially when three or more mirrors see each other); lower the bounces"
+                ))
+            },
+        )
     }
 
     /// Marks every slot's targets for remaking at its next use (another
@@ -262,9 +331,10 @@ impl Renderer {
         }
     }
 
-    /// The targets of `slot` for the current size, made or remade as needed.
-    /// The slot's previous frame must have completed.
-    fn take_targets(&mut self, slot: usize) -> Result<FrameTargets> {
+    /// The targets of `slot` for the current size with room for `views`
+    /// views, made or remade as needed. The slot's previous frame must have
+    /// completed.
+    fn take_targets(&mut self, slot: usize, views: usize) -> Result<FrameTargets> {
         let (width, height) = self.size;
         let max = self.ctx.limits().max_image_dimension2_d;
         if width == 0 || height == 0 || width > max || height > max {
@@ -285,14 +355,20 @@ impl Renderer {
             slot.stale = false;
         }
         match slot.targets.take() {
-            Some(t) => Ok(t),
+            Some(mut t) => {
+                if !t.views.fits(views) {
+                    t.views = targets::ViewBuffer::new(&self.ctx, &self.pipelines, views)?;
+                }
+                Ok(t)
+            }
             None => FrameTargets::new(
                 &self.ctx,
                 &self.encoder,
                 &self.pipelines,
-                &self.mirrors,
-                width,
-                height,
+                &self.techniques,
+                &self.portals,
+                (width, height),
+                views,
             ),
         }
     }
@@ -300,9 +376,9 @@ impl Renderer {
     /// Renders one frame and reads it back as 8-bit sRGB.
     pub fn render(&mut self) -> Result<RgbImage> {
         let (width, height) = self.size;
-        let targets = self.take_targets(0)?;
+        let (tree, targets) = self.prepare(0)?;
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
-            self.record_frame(cmd, &targets, true)
+            Ok(self.record_frame(cmd, &targets, &tree, true))
         })
         .and_then(|stats| {
             log::info!(

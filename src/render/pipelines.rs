@@ -1,6 +1,7 @@
-//! Every pipeline a frame may use, built once per renderer. Each is the plain
-//! scene shader (or the full-screen triangle) with a different output state;
-//! depth, stencil, culling and winding are dynamic and set per step.
+//! The pipelines every technique shares, built once per renderer. Each is the
+//! plain scene shader (or the full-screen triangle) with a different output
+//! state; depth, stencil, culling and winding are dynamic and set per step.
+//! Pipelines of one technique only live in that technique's file.
 
 use std::sync::Arc;
 
@@ -12,11 +13,14 @@ use crate::error::Result;
 use crate::gpu::descriptors::SetLayout;
 use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
 use crate::gpu::shaders::spirv;
-use crate::gpu::{Context, Sampler};
+use crate::gpu::Context;
 
 /// The pipelines and layouts of one renderer.
 pub struct Pipelines {
-    /// Layout of every scene draw: set 0 = scene data, push = [`super::Push`].
+    /// Set 1 of every scene draw: the frame's views, at a dynamic offset.
+    pub view_set_layout: SetLayout,
+    /// Layout of every scene draw: set 0 = scene data, set 1 = the view,
+    /// push = [`super::Push`].
     pub scene_layout: PipelineLayout,
     /// Shaded, opaque.
     pub shaded: Pipeline,
@@ -31,29 +35,19 @@ pub struct Pipelines {
     pub fill: Pipeline,
     /// The same without colour writes: resets depth only.
     pub fill_depth: Pipeline,
-    /// Set 1 of texture mirrors: the image of their virtual scene.
-    pub reflection_set_layout: SetLayout,
-    /// Layout of texture mirrors: set 0 scene data, set 1 reflection.
-    pub mirror_layout: PipelineLayout,
-    /// A mirror that looks up its reflection by projective texture coordinates.
-    pub mirror: Pipeline,
-    /// Bilinear, clamped: how texture mirrors sample their reflection.
-    pub reflection_sampler: Sampler,
 }
 
 impl Pipelines {
     /// Builds them for the context's HDR and depth formats.
     pub fn new(ctx: &Arc<Context>, resources: &SceneResources) -> Result<Pipelines> {
-        let scene_layout = PipelineLayout::new(ctx, &[&resources.set_layout], PUSH_SIZE)?;
-        let scene = |fragment: &'static [u8], color_write: bool, blend: Blend| GraphicsDesc {
-            vertex: spirv::BASE_SCENE_VERT,
-            fragment,
-            vertices: Some(SCENE_VERTEX),
-            color_format: ctx.hdr_format(),
-            depth_format: Some(ctx.depth_format()),
-            color_write,
-            blend,
-        };
+        let view_set_layout =
+            SetLayout::new(ctx, &[(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, 1)])?;
+        let scene_layout = PipelineLayout::new(
+            ctx,
+            &[&resources.set_layout, &view_set_layout],
+            PUSH_SIZE,
+        )?;
+        let scene = |fragment, color_write, blend| scene_desc(ctx, fragment, color_write, blend);
         let shaded = Pipeline::graphics(
             ctx,
             &scene_layout,
@@ -81,23 +75,8 @@ impl Pipelines {
         };
         let fill = Pipeline::graphics(ctx, &fill_layout, &fill_desc(true))?;
         let fill_depth = Pipeline::graphics(ctx, &fill_layout, &fill_desc(false))?;
-        let reflection_set_layout =
-            SetLayout::new(ctx, &[(vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1)])?;
-        let mirror_layout = PipelineLayout::new(
-            ctx,
-            &[&resources.set_layout, &reflection_set_layout],
-            PUSH_SIZE,
-        )?;
-        let mirror = Pipeline::graphics(
-            ctx,
-            &mirror_layout,
-            &GraphicsDesc {
-                vertex: spirv::TEXTURE_MIRROR_VERT,
-                fragment: spirv::TEXTURE_MIRROR_FRAG,
-                ..scene(spirv::TEXTURE_MIRROR_FRAG, true, Blend::Off)
-            },
-        )?;
         Ok(Pipelines {
+            view_set_layout,
             scene_layout,
             shaded,
             mark,
@@ -105,10 +84,26 @@ impl Pipelines {
             fill_layout,
             fill,
             fill_depth,
-            reflection_set_layout,
-            mirror_layout,
-            mirror,
-            reflection_sampler: Sampler::bilinear_clamp(ctx)?,
         })
+    }
+}
+
+/// A pipeline that draws scene geometry into the HDR colour and depth-stencil
+/// targets with the base vertex shader and `fragment` (a technique replaces
+/// what it needs, such as the vertex shader).
+pub fn scene_desc(
+    ctx: &Context,
+    fragment: &'static [u8],
+    color_write: bool,
+    blend: Blend,
+) -> GraphicsDesc<'static> {
+    GraphicsDesc {
+        vertex: spirv::BASE_SCENE_VERT,
+        fragment,
+        vertices: Some(SCENE_VERTEX),
+        color_format: ctx.hdr_format(),
+        depth_format: Some(ctx.depth_format()),
+        color_write,
+        blend,
     }
 }

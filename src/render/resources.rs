@@ -26,9 +26,12 @@ pub const SCENE_VERTEX: VertexLayout = VertexLayout {
     ],
 };
 
-/// One object's slice of the shared index buffer.
-#[derive(Debug, Clone, Copy)]
-pub struct Draw {
+/// A drawable piece of the scene: one object's slice of the shared index
+/// buffer (the whole object, or a range of its triangles that a portal took).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Piece {
+    /// The object it belongs to (`Scene::objects` index).
+    pub object: usize,
     /// First index in the index buffer.
     pub first_index: u32,
     /// Number of indices.
@@ -45,8 +48,8 @@ pub struct SceneResources {
     pub vertices: Buffer,
     /// All objects' indices.
     pub indices: Buffer,
-    /// One draw per scene object, in scene order.
-    pub draws: Vec<Draw>,
+    /// One piece per scene object, in scene order (whole objects).
+    pub objects: Vec<Piece>,
     /// Set 0 of every scene pipeline.
     pub set: DescriptorSet,
     /// Its layout.
@@ -62,7 +65,7 @@ impl SceneResources {
     /// Uploads `scene`.
     pub fn new(ctx: &Arc<Context>, scene: &Scene) -> Result<SceneResources> {
         check_textures(ctx, scene)?;
-        let (vertices, indices, draws) = geometry(ctx, scene)?;
+        let (vertices, indices, objects) = geometry(ctx, scene)?;
         let frame = Buffer::with_data(
             ctx,
             "frame",
@@ -110,7 +113,7 @@ impl SceneResources {
         Ok(SceneResources {
             vertices,
             indices,
-            draws,
+            objects,
             set,
             set_layout,
             _frame: frame,
@@ -149,17 +152,18 @@ fn check_textures(ctx: &Context, scene: &Scene) -> Result<()> {
     Ok(())
 }
 
-fn geometry(ctx: &Arc<Context>, scene: &Scene) -> Result<(Buffer, Buffer, Vec<Draw>)> {
+fn geometry(ctx: &Arc<Context>, scene: &Scene) -> Result<(Buffer, Buffer, Vec<Piece>)> {
     let (mut vertex_bytes, mut index_bytes) = (Std430::default(), Std430::default());
     let mut draws = Vec::with_capacity(scene.objects.len());
     let (mut base_vertex, mut first_index) = (0u32, 0u32);
-    for object in &scene.objects {
+    for (index, object) in scene.objects.iter().enumerate() {
         for v in object.mesh.vertices() {
             vertex_bytes.f32s(&v.position).f32s(&v.normal).f32s(&v.uv);
         }
         index_bytes.u32s(&object.mesh.indices);
         let index_count = object.mesh.indices.len() as u32;
-        draws.push(Draw {
+        draws.push(Piece {
+            object: index,
             first_index,
             index_count,
             vertex_offset: base_vertex as i32,

@@ -50,11 +50,8 @@ impl Depth {
 
 /// Stencil test and update, for both faces. The test passes where
 /// `(reference & compare_mask) op (stencil & compare_mask)`; passing fragments
-/// apply `pass`, writing `reference & write_mask` for REPLACE.
-///
-/// Planar mirrors use two parts of the 8 bits: bit 7 marks a finished mirror
-/// region that no later mirror may draw over, and the low bits mark the region
-/// of the mirror being drawn.
+/// apply `pass`, writing `reference & write_mask` for REPLACE. What the bits
+/// mean is [`layout`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Stencil {
     /// Whether the stencil test runs.
@@ -71,8 +68,31 @@ pub struct Stencil {
     pub pass: vk::StencilOp,
 }
 
-/// Bit 7: a finished mirror region.
-pub const FINISHED: u32 = 0x80;
+/// The one definition of the 8-bit stencil value.
+///
+/// | bits | meaning |
+/// |---|---|
+/// | 0–5 ([`layout::LEVEL`]) | portal level: the length of the portal path whose region the pixel is in (0: the camera's own view) |
+/// | 6 ([`layout::REFRACTOR`]) | reserved for refractor regions, beside the mirror levels (a region that also keeps a second layer, such as water that reflects and refracts) |
+/// | 7 ([`layout::FINISHED`]) | a finished region (`stencil-erase`): no later pass draws over it |
+///
+/// Level tests compare all eight bits, so a pixel with bit 6 or 7 set is in
+/// no level's region.
+pub mod layout {
+    /// Portal levels: up to [`MAX_LEVEL`].
+    pub const LEVEL: u32 = 0x3f;
+    /// Reserved for refractor regions.
+    pub const REFRACTOR: u32 = 0x40;
+    /// A finished region.
+    pub const FINISHED: u32 = 0x80;
+    /// The deepest portal level, and so the most `render.bounces` there can be.
+    pub const MAX_LEVEL: u32 = LEVEL;
+}
+
+use layout::FINISHED;
+
+// The scene's bounce limit is the stencil's level range.
+const _: () = assert!(crate::scene::MAX_BOUNCES == layout::MAX_LEVEL);
 
 impl Stencil {
     /// No stencil test, stencil untouched.

@@ -1,24 +1,27 @@
-//! The images one frame renders into, and the buffer it is read back through.
+//! The images one frame renders into, the buffer it is read back through, the
+//! frame's view buffer, and each technique's own targets.
 
+use std::any::Any;
+use std::cell::Cell;
 use std::sync::Arc;
 
 use ash::vk;
-
-use std::cell::Cell;
+use gpu_allocator::MemoryLocation;
 
 use super::encode::Encoder;
+use super::layouts::{block_size, VIEW};
 use super::pipelines::Pipelines;
-use super::techniques::texture::MirrorTarget;
-use super::techniques::Mirror;
+use super::portal::Portal;
+use super::techniques::Techniques;
 use super::timing::PassTimer;
+use super::view::View;
 use crate::error::Result;
 use crate::gpu::descriptors::DescriptorSet;
 use crate::gpu::{readback, Buffer, Context, Image, ImageDesc};
-use crate::scene::ReflectTechnique;
 
 /// Attachments of one size: linear HDR colour and depth-stencil for the passes,
-/// the 8-bit output the encode pass writes, a readback buffer, and the images
-/// of texture mirrors.
+/// the 8-bit output the encode pass writes, a readback buffer, the views of
+/// the frame, and what each technique renders offscreen.
 pub struct FrameTargets {
     /// Linear colour every pass draws and blends into.
     pub hdr: Image,
@@ -30,8 +33,10 @@ pub struct FrameTargets {
     pub readback: Buffer,
     /// The encode pass's view of `hdr`.
     pub encode_set: DescriptorSet,
-    /// One image per texture mirror, in `mirrors` order.
-    pub mirrors: Vec<MirrorTarget>,
+    /// One `ViewData` block per node of the frame's path tree.
+    pub views: ViewBuffer,
+    /// Each registered technique's targets, in registration order.
+    pub techniques: Vec<Option<Box<dyn Any>>>,
     /// GPU timestamps of the passes (when the queue supports them).
     pub timer: Option<PassTimer>,
     /// Whether `timer` holds a recorded frame.
@@ -39,15 +44,16 @@ pub struct FrameTargets {
 }
 
 impl FrameTargets {
-    /// Targets of `width` × `height`. Texture mirrors get an image of
-    /// `reflect.resolution` squared, else of the frame size.
+    /// Targets of `width` × `height` with room for `views` views.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         ctx: &Arc<Context>,
         encoder: &Encoder,
         pipelines: &Pipelines,
-        mirrors: &[Mirror],
-        width: u32,
-        height: u32,
+        techniques: &Techniques,
+        portals: &[Portal],
+        (width, height): (u32, u32),
+        views: usize,
     ) -> Result<FrameTargets> {
         let hdr = Image::new(
             ctx,
@@ -62,34 +68,91 @@ impl FrameTargets {
         let output = Image::new(ctx, "frame output", ImageDesc::output_target(width, height))?;
         let readback = readback::readback_buffer(ctx, &output)?;
         let encode_set = encoder.bind(&hdr)?;
-        let mirrors = mirrors
+        let extent = vk::Extent2D { width, height };
+        let techniques = techniques
             .iter()
-            .filter(|m| m.technique == ReflectTechnique::Texture)
-            .map(|m| {
-                let (w, h) = m.resolution.map_or((width, height), |r| (r, r));
-                MirrorTarget::new(ctx, pipelines, m.object, w, h)
+            .map(|t| {
+                let mine: Vec<(usize, &Portal)> = portals
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, p)| p.technique == t.kind())
+                    .collect();
+                if mine.is_empty() {
+                    Ok(None)
+                } else {
+                    t.targets(ctx, &mine, extent)
+                }
             })
             .collect::<Result<Vec<_>>>()?;
-        let timer = PassTimer::new(ctx)?;
         Ok(FrameTargets {
             hdr,
             depth,
             output,
             readback,
             encode_set,
-            mirrors,
-            timer,
+            views: ViewBuffer::new(ctx, pipelines, views)?,
+            techniques,
+            timer: PassTimer::new(ctx)?,
             timed: Cell::new(false),
         })
-    }
-
-    /// The image of texture mirror `object`, if it is one.
-    pub fn mirror(&self, object: usize) -> Option<&MirrorTarget> {
-        self.mirrors.iter().find(|t| t.object == object)
     }
 
     /// Their size.
     pub fn extent(&self) -> vk::Extent2D {
         self.hdr.desc().extent
+    }
+}
+
+/// A host-visible uniform buffer of `ViewData` blocks, one every `stride`
+/// bytes, and the set that reads one of them at a dynamic offset.
+pub struct ViewBuffer {
+    buffer: Buffer,
+    /// Set 1 of every scene pipeline.
+    pub set: DescriptorSet,
+    /// Bytes between two views (the block rounded up to the device's
+    /// uniform-offset alignment).
+    pub stride: u32,
+    capacity: usize,
+}
+
+impl ViewBuffer {
+    /// Room for at least `views` views (rounded up, so that small changes in
+    /// the path count do not remake it).
+    pub fn new(ctx: &Arc<Context>, pipelines: &Pipelines, views: usize) -> Result<ViewBuffer> {
+        let align = ctx.limits().min_uniform_buffer_offset_alignment.max(1);
+        let block = block_size(VIEW) as u64;
+        let stride = block.div_ceil(align) * align;
+        let capacity = views.max(1).next_power_of_two().max(16);
+        let buffer = Buffer::new(
+            ctx,
+            "views",
+            stride * capacity as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let set = DescriptorSet::new(ctx, &pipelines.view_set_layout)?;
+        set.write_dynamic_uniform_buffer(0, buffer.handle(), block);
+        Ok(ViewBuffer {
+            buffer,
+            set,
+            stride: stride as u32,
+            capacity,
+        })
+    }
+
+    /// Whether `views` views fit.
+    pub fn fits(&self, views: usize) -> bool {
+        views <= self.capacity
+    }
+
+    /// Writes `views` in order, one per stride. The slot's previous frame
+    /// must have completed.
+    pub fn write(&mut self, views: &[View]) -> Result<()> {
+        let mut bytes = Vec::with_capacity(views.len() * self.stride as usize);
+        for view in views.iter().take(self.capacity) {
+            view.write(&mut bytes);
+            bytes.resize(bytes.len().next_multiple_of(self.stride as usize), 0);
+        }
+        self.buffer.write(&bytes)
     }
 }

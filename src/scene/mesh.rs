@@ -32,6 +32,28 @@ impl Mesh {
         ]
     }
 
+    /// Triangles `range` alone, with only the vertices they use.
+    pub fn triangle_range(&self, range: std::ops::Range<usize>) -> Mesh {
+        let mut remap = std::collections::HashMap::new();
+        let mut out = Mesh::default();
+        for &i in &self.indices[3 * range.start..3 * range.end] {
+            let next = remap.len() as u32;
+            let j = *remap.entry(i).or_insert_with(|| {
+                let v = i as usize;
+                out.positions.push(self.positions[v]);
+                if let Some(n) = self.normals.get(v) {
+                    out.normals.push(*n);
+                }
+                if let Some(uv) = self.uvs.get(v) {
+                    out.uvs.push(*uv);
+                }
+                next
+            });
+            out.indices.push(j);
+        }
+        out
+    }
+
     /// Applies `model` to positions and its inverse transpose to normals. A
     /// mirroring transform (negative determinant) would turn front faces into
     /// back faces, so the winding is reversed to keep them facing their normals.

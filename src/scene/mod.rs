@@ -193,14 +193,14 @@ impl Scene {
 }
 
 /// The one rule on `bounces`: with two or more planar mirrors, interreflection
-/// counts reflections in the stencil buffer's 7 low bits. (One mirror never
+/// counts reflections in the stencil value's 6 level bits. (One mirror never
 /// sees itself, so alone it allows any number.) Checked when a scene loads and
 /// again when a renderer is given another count.
 pub fn check_bounces(bounces: u32, planar_mirrors: usize) -> std::result::Result<(), String> {
     if planar_mirrors >= 2 && bounces > MAX_BOUNCES {
         return Err(format!(
             "{bounces}: with {planar_mirrors} planar mirrors, interreflection counts reflections in the \
-             stencil buffer's 7 low bits, so at most {MAX_BOUNCES} are possible"
+             stencil value's 6 level bits, so at most {MAX_BOUNCES} are possible"
         ));
     }
     Ok(())

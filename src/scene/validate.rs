@@ -12,8 +12,10 @@ use super::schema::{LightSection, LightType, MaterialSection, SceneFile};
 use super::{texture, Camera, Light, LightKind, Material, RenderSettings, Scene, MAX_IMAGE_SIDE};
 use crate::error::{Error, Result};
 
-/// Most mirror reflections per path between planar mirrors (the stencil depth).
-pub const MAX_BOUNCES: u32 = 127;
+/// Most mirror reflections per path between planar mirrors: the portal
+/// levels of the stencil value (`render::state::layout`, bits 0–5), which
+/// leaves bit 6 for refractor regions and bit 7 for finished regions.
+pub const MAX_BOUNCES: u32 = 63;
 
 pub(super) fn build(text: &str, source: &Path, files: &Files) -> Result<Scene> {
     let file = parse(text, source)?;

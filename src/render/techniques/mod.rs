@@ -1,97 +1,207 @@
-//! One file per reflection / refraction technique (DESIGN.md). Planar mirrors
-//! (`stencil`, `stencil-erase`, `texture`) are implemented; curved reflectors
-//! and refractors still render with their local colour, and the renderer says
-//! so once per scene.
+//! One file per reflection / refraction technique. Each implements
+//! [`Technique`]: it owns its pipelines and its per-frame targets, and
+//! records its steps at three points of a frame — offscreen passes before
+//! the main pass, then inside the main pass before and after the real scene.
+//! The stencil recursion through portal paths (`interreflection.rs`) is
+//! shared: every portal whose [`Role`] is `Portal` is drawn by it.
+//!
+//! Adding a technique: its file here, its shader folder, its variant in
+//! `scene/technique.rs`, and one line in [`Techniques::new`]
+//! (see `docs/adding-a-technique.md`).
+//!
+//! Planar mirrors (`stencil`, `stencil-erase`, `texture`) are implemented;
+//! curved reflectors and refractors still render with their local colour,
+//! and the renderer says so once per scene.
 
 pub mod interreflection;
 pub mod stencil;
 pub mod stencil_erase;
 pub mod texture;
 
-use glam::{Mat4, Vec3};
+use std::any::Any;
+use std::cell::RefCell;
+use std::sync::Arc;
 
-use super::draw::View;
+use ash::vk;
+use glam::Vec3;
+
+use super::draw::Recorder;
+use super::paths::{PathNode, PathTree};
+use super::pipelines::Pipelines;
+use super::portal::Portal;
+use super::resources::SceneResources;
+use crate::error::Result;
+use crate::gpu::Context;
 use crate::scene::{ReflectTechnique, Scene};
 
-/// A planar reflector, ready to draw.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Mirror {
-    /// Its index in `Scene::objects`.
-    pub object: usize,
-    /// A point on its plane.
-    pub point: Vec3,
-    /// Its unit normal (the side its front face looks to).
-    pub normal: Vec3,
-    /// Its material's `reflectance`.
-    pub reflectance: Vec3,
-    /// How it is drawn.
-    pub technique: ReflectTechnique,
-    /// World-space bounds, for culling.
-    pub bounds: (Vec3, Vec3),
-    /// `reflect.resolution`: the size of the image a texture mirror draws into.
-    pub resolution: Option<u32>,
+/// What a piece of the scene is in the camera's own region of a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// Ordinary geometry, shaded.
+    Real,
+    /// A portal the stencil recursion draws (mark, fill, recurse, surface).
+    Portal,
+    /// A portal whose region a technique finished before the real scene
+    /// (`stencil-erase`): neither its depth nor its colour is drawn again.
+    Finished,
+    /// A portal its technique draws itself after the real scene, with an
+    /// ordinary depth test (`texture`: its shader differs from the depth
+    /// pre-pass's, so equal depths could not be relied on).
+    Custom,
 }
 
-/// Every planar reflector of `scene`.
-pub fn planar_mirrors(scene: &Scene) -> Vec<Mirror> {
-    scene
-        .objects
-        .iter()
-        .enumerate()
-        .filter_map(|(object, o)| {
-            let reflect = o.reflect?;
-            let (point, normal) = reflect.plane?;
-            reflect.technique.is_planar().then(|| Mirror {
-                object,
-                point: Vec3::from_array(point),
-                normal: Vec3::from_array(normal),
-                reflectance: scene.materials[o.material].reflectance,
-                technique: reflect.technique,
-                bounds: o.mesh.bounds(),
-                resolution: reflect.resolution,
-            })
-        })
-        .collect()
+/// What every step of a frame may read.
+#[derive(Clone, Copy)]
+pub struct Frame<'a> {
+    /// Records into the current render target.
+    pub rec: Recorder<'a>,
+    /// The root of the path tree: the camera's own view.
+    pub camera: &'a PathNode,
+    /// Every portal of the scene.
+    pub portals: &'a [Portal],
+    /// The role of each piece in the camera's region (see [`decide_roles`]).
+    pub roles: &'a [Role],
+    /// Colour of rays that hit nothing.
+    pub background: Vec3,
+    /// What the frame drew, filled in as it is recorded.
+    pub stats: &'a RefCell<FrameStats>,
 }
 
-impl Mirror {
-    /// Whether drawing this mirror's reflection can change the image: the eye is
-    /// in front of it (from behind, the one-sided mirror is invisible) and part
-    /// of it is inside the view volume.
-    pub fn visible(&self, view: &View) -> bool {
-        (view.eye - self.point).dot(self.normal) > 0.0 && in_view(view.clip_from_world, self.bounds)
+impl Frame<'_> {
+    /// Counts one drawn portal path of length `depth` (0: the camera's own view).
+    pub fn count_path(&self, depth: u32) {
+        if depth == 0 {
+            return;
+        }
+        let mut stats = self.stats.borrow_mut();
+        if stats.paths.len() < depth as usize {
+            stats.paths.resize(depth as usize, 0);
+        }
+        stats.paths[depth as usize - 1] += 1;
+    }
+
+    /// The portal of a (non-root) node.
+    pub fn portal(&self, node: &PathNode) -> Option<&Portal> {
+        node.portal.map(|i| &self.portals[i])
     }
 }
 
-impl Mirror {
-    /// Whether part of the mirror lies on the kept side of a clip plane.
-    pub fn in_front_of(&self, plane: glam::Vec4) -> bool {
-        corners(self.bounds)
-            .iter()
-            .any(|c| plane.dot(c.extend(1.0)) > 0.0)
+/// What one frame drew: portal paths per depth, and draw calls.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct FrameStats {
+    /// `paths[k]` = portal paths of length k + 1 whose region was drawn.
+    pub paths: Vec<u32>,
+    /// Draw calls recorded (scene pieces and full-screen passes).
+    pub draws: u32,
+}
+
+impl FrameStats {
+    /// Paths of every length.
+    pub fn total_paths(&self) -> u32 {
+        self.paths.iter().sum()
     }
 }
 
-fn corners((lo, hi): (Vec3, Vec3)) -> [Vec3; 8] {
-    std::array::from_fn(|i| {
-        Vec3::new(
-            if i & 1 == 0 { lo.x } else { hi.x },
-            if i & 2 == 0 { lo.y } else { hi.y },
-            if i & 4 == 0 { lo.z } else { hi.z },
-        )
-    })
+/// One technique: its pipelines, its targets and its steps. Each step gets
+/// a node of the camera's level of the path tree whose portal it draws.
+pub trait Technique {
+    /// The scene-format technique it implements.
+    fn kind(&self) -> ReflectTechnique;
+
+    /// The role its portals take where the camera sees them.
+    fn role(&self, bounces: u32) -> Role;
+
+    /// Its targets for one frame slot of `extent`, for `portals` (the
+    /// portals it draws, as indices into the renderer's portals).
+    fn targets(
+        &self,
+        _ctx: &Arc<Context>,
+        _portals: &[(usize, &Portal)],
+        _extent: vk::Extent2D,
+    ) -> Result<Option<Box<dyn Any>>> {
+        Ok(None)
+    }
+
+    /// Passes before the main pass (offscreen images).
+    fn offscreen(&self, _frame: &Frame, _node: &PathNode, _targets: Option<&dyn Any>) {}
+
+    /// In the main pass, before the real scene.
+    fn before_scene(&self, _frame: &Frame, _node: &PathNode, _targets: Option<&dyn Any>) {}
+
+    /// In the main pass, after the real scene and its stencil regions.
+    fn after_scene(&self, _frame: &Frame, _node: &PathNode, _targets: Option<&dyn Any>) {}
 }
 
-/// False when all eight corners of `bounds` lie outside one plane of the view volume.
-fn in_view(clip_from_world: Mat4, bounds: (Vec3, Vec3)) -> bool {
-    let corners = corners(bounds).map(|c| clip_from_world * c.extend(1.0));
-    let outside = |f: &dyn Fn(&glam::Vec4) -> bool| corners.iter().all(f);
-    !(outside(&|c| c.x < -c.w)
-        || outside(&|c| c.x > c.w)
-        || outside(&|c| c.y < -c.w)
-        || outside(&|c| c.y > c.w)
-        || outside(&|c| c.z < 0.0)
-        || outside(&|c| c.z > c.w))
+/// The registered techniques.
+pub struct Techniques {
+    list: Vec<Box<dyn Technique>>,
+}
+
+impl Techniques {
+    /// Builds every technique's pipelines.
+    pub fn new(
+        ctx: &Arc<Context>,
+        resources: &SceneResources,
+        pipelines: &Pipelines,
+    ) -> Result<Techniques> {
+        // The registration lines: one per technique.
+        let list: Vec<Box<dyn Technique>> = vec![
+            Box::new(stencil::StencilMirror),
+            Box::new(stencil_erase::StencilErase),
+            Box::new(texture::Texture::new(ctx, resources, pipelines)?),
+        ];
+        Ok(Techniques { list })
+    }
+
+    /// The techniques, in registration order (the order of their steps
+    /// within each point of a frame).
+    pub fn iter(&self) -> impl Iterator<Item = &dyn Technique> {
+        self.list.iter().map(|t| t.as_ref())
+    }
+
+    /// The index of the technique that implements `kind`.
+    pub fn index_of(&self, kind: ReflectTechnique) -> Option<usize> {
+        self.list.iter().position(|t| t.kind() == kind)
+    }
+
+    /// The technique at `index`.
+    pub fn get(&self, index: usize) -> Option<&dyn Technique> {
+        self.list.get(index).map(|t| t.as_ref())
+    }
+
+    /// Number of techniques.
+    pub fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    /// Whether none is registered.
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+}
+
+/// The one place a frame decides what each piece is in the camera's region:
+/// a portal the camera sees takes its technique's role; every other piece
+/// (including portals the camera does not see) is real.
+pub fn decide_roles(
+    tree: &PathTree,
+    portals: &[Portal],
+    techniques: &Techniques,
+    pieces: usize,
+    bounces: u32,
+) -> Vec<Role> {
+    let mut roles = vec![Role::Real; pieces];
+    for node in &tree.root.children {
+        let Some(portal) = node.portal.map(|i| &portals[i]) else {
+            continue;
+        };
+        let role = techniques
+            .index_of(portal.technique)
+            .and_then(|t| techniques.get(t))
+            .map_or(Role::Portal, |t| t.role(bounces));
+        roles[portal.piece] = role;
+    }
+    roles
 }
 
 /// Logs, once, which objects show only their local colour because their

@@ -1,61 +1,79 @@
 //! `stencil`: the virtual scene clipped to the mirror by the stencil buffer.
 //! With `bounces` > 1 the same steps recurse through the mirrors the virtual
-//! scene contains (see `interreflection.rs`).
+//! scene contains (see `interreflection.rs`). Every portal that the stencil
+//! recursion draws goes through [`record_child`].
 
 use glam::Vec3;
 
-use super::interreflection::{Exclusions, Paths};
-use super::Mirror;
-use crate::render::draw::{Recorder, View};
+use super::interreflection::draw_region;
+use super::{Frame, Role, Technique};
+use crate::render::paths::PathNode;
 use crate::render::state::{Depth, Stencil};
+use crate::scene::ReflectTechnique;
 
-/// Records `mirror`, seen by `view` inside the region whose stencil is `level`
-/// (reached by a mirror path of length `depth`), after the region's depth has
-/// been laid down without the mirror.
-pub fn record_child(
-    rec: &Recorder,
-    paths: &Paths,
-    mirror: &Mirror,
-    view: &View,
-    virtual_view: &View,
-    (level, depth): (u32, u32),
-    remaining: u32,
-) {
+/// The `stencil` technique: its portals are drawn by the stencil recursion
+/// of the main pass, so it has no steps of its own.
+pub struct StencilMirror;
+
+impl Technique for StencilMirror {
+    fn kind(&self) -> ReflectTechnique {
+        ReflectTechnique::Stencil
+    }
+
+    fn role(&self, _bounces: u32) -> Role {
+        Role::Portal
+    }
+}
+
+/// Records the portal of `child`, seen by `parent`'s view inside the region
+/// whose stencil is `level`, after the region's depth has been laid down
+/// without the portal.
+pub fn record_child(frame: &Frame, parent: &PathNode, child: &PathNode, level: u32) {
+    let Some(portal) = frame.portal(child) else {
+        return;
+    };
+    let rec = &frame.rec;
     let p = rec.pipelines;
+    let front = parent.view.front_face;
     // 1. Draw the reflector into the stencil only (level -> level + 1 where it
     //    is visible); colour and depth writes off.
-    rec.state(view.front_face, Depth::TEST_ONLY, Stencil::increment(level));
+    rec.state(front, Depth::TEST_ONLY, Stencil::increment(level));
     rec.bind(&p.mark, &p.scene_layout);
-    rec.draw(&p.scene_layout, mirror.object, view);
+    rec.draw(&p.scene_layout, portal.piece, parent);
     // 2. Its region starts as the background at the far plane.
-    rec.state(view.front_face, Depth::OVERWRITE, Stencil::equal(level + 1));
-    rec.fill(paths.background);
+    rec.state(front, Depth::OVERWRITE, Stencil::equal(level + 1));
+    rec.fill(frame.background);
     // 3. The virtual scene — through R, clipped to the real side of the mirror
     //    plane, winding flipped — only where the stencil is set, with the
     //    mirrors it contains in turn. The mirror itself lies in its own plane
     //    and is not part of its reflection.
-    paths.draw_region(
-        rec,
-        virtual_view,
-        Some(mirror.object),
-        level + 1,
-        depth + 1,
-        remaining,
-        Exclusions::NONE,
-    );
+    draw_region(frame, child, level + 1, None);
     // 4. The reflector's own surface over it, and the stencil back to the
     //    parent's level for the mirrors that follow.
-    draw_surface(rec, mirror, view, Stencil::decrement(level + 1));
+    draw_surface(
+        frame,
+        portal.piece,
+        portal.reflectance,
+        parent,
+        Stencil::decrement(level + 1),
+    );
 }
 
-/// Draws the mirror's own surface over its reflection: local colour plus
-/// `reflectance` × what is behind it, by blending. Inside the region nothing
-/// nearer is drawn yet, so the mirror's depth simply overwrites.
-pub(super) fn draw_surface(rec: &Recorder, mirror: &Mirror, view: &View, stencil: Stencil) {
+/// Draws a portal's own surface over its virtual scene: local colour plus
+/// `weight` × what is behind it, by blending. Inside the region nothing
+/// nearer is drawn yet, so the surface's depth simply overwrites.
+pub(super) fn draw_surface(
+    frame: &Frame,
+    piece: usize,
+    weight: Vec3,
+    seen_from: &PathNode,
+    stencil: Stencil,
+) {
+    let rec = &frame.rec;
     let p = rec.pipelines;
-    rec.state(view.front_face, Depth::OVERWRITE, stencil);
-    rec.blend_constants(mirror.reflectance);
+    rec.state(seen_from.view.front_face, Depth::OVERWRITE, stencil);
+    rec.blend_constants(weight);
     rec.bind(&p.surface, &p.scene_layout);
-    rec.draw(&p.scene_layout, mirror.object, view);
+    rec.draw(&p.scene_layout, piece, seen_from);
     rec.blend_constants(Vec3::ZERO);
 }

@@ -2,37 +2,101 @@
 //! onto the mirror with projective texture coordinates, so the mirror's outline
 //! clips the reflection.
 
+use std::any::Any;
 use std::sync::Arc;
 
 use ash::vk;
 
-use super::interreflection::{Exclusions, Paths};
-use super::Mirror;
+use super::interreflection::draw_region;
+use super::{Frame, Role, Technique};
 use crate::error::Result;
 use crate::gpu::commands::{transition, Transition};
-use crate::gpu::descriptors::DescriptorSet;
-use crate::gpu::{Context, Image, ImageDesc};
-use crate::render::draw::{Recorder, View};
-use crate::render::pipelines::Pipelines;
+use crate::gpu::descriptors::{DescriptorSet, SetLayout};
+use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
+use crate::gpu::shaders::spirv;
+use crate::gpu::{Context, Image, ImageDesc, Sampler};
+use crate::render::draw::Recorder;
+use crate::render::gpu_data::PUSH_SIZE;
+use crate::render::paths::PathNode;
+use crate::render::pipelines::{scene_desc, Pipelines};
+use crate::render::portal::Portal;
+use crate::render::resources::SceneResources;
+use crate::render::state::{Depth, Stencil};
+use crate::scene::ReflectTechnique;
+
+/// The `texture` technique and its pipeline.
+pub struct Texture {
+    /// Set 2: the image of a mirror's virtual scene.
+    reflection_set_layout: SetLayout,
+    /// Set 0 scene data, set 1 the view, set 2 the reflection.
+    layout: PipelineLayout,
+    /// A mirror that looks up its reflection by projective texture coordinates.
+    pipeline: Pipeline,
+    /// Bilinear, clamped: how the mirror samples its reflection.
+    sampler: Sampler,
+}
 
 /// The offscreen image (and depth) one texture mirror's reflection is drawn into.
 pub struct MirrorTarget {
-    /// The mirror's object index.
-    pub object: usize,
+    /// The mirror's index among the renderer's portals.
+    pub portal: usize,
     /// Linear colour of the virtual scene.
     pub color: Image,
     /// Its depth.
     pub depth: Image,
-    /// Set 1 of the mirror pipeline: `color`, sampled bilinearly.
+    /// Set 2 of the mirror pipeline: `color`, sampled bilinearly.
     pub set: DescriptorSet,
 }
 
-impl MirrorTarget {
-    /// An image of `width` × `height` for mirror `object`.
+/// The images of one frame slot, one per texture mirror.
+struct MirrorTargets(Vec<MirrorTarget>);
+
+impl MirrorTargets {
+    fn of(targets: Option<&dyn Any>, portal: Option<usize>) -> Option<&MirrorTarget> {
+        let all = targets?.downcast_ref::<MirrorTargets>()?;
+        all.0.iter().find(|t| Some(t.portal) == portal)
+    }
+}
+
+impl Texture {
+    /// Builds the mirror pipeline.
     pub fn new(
         ctx: &Arc<Context>,
+        resources: &SceneResources,
         pipelines: &Pipelines,
-        object: usize,
+    ) -> Result<Texture> {
+        let reflection_set_layout =
+            SetLayout::new(ctx, &[(vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1)])?;
+        let layout = PipelineLayout::new(
+            ctx,
+            &[
+                &resources.set_layout,
+                &pipelines.view_set_layout,
+                &reflection_set_layout,
+            ],
+            PUSH_SIZE,
+        )?;
+        let pipeline = Pipeline::graphics(
+            ctx,
+            &layout,
+            &GraphicsDesc {
+                vertex: spirv::TEXTURE_MIRROR_VERT,
+                ..scene_desc(ctx, spirv::TEXTURE_MIRROR_FRAG, true, Blend::Off)
+            },
+        )?;
+        Ok(Texture {
+            reflection_set_layout,
+            layout,
+            pipeline,
+            sampler: Sampler::bilinear_clamp(ctx)?,
+        })
+    }
+
+    /// An image of `width` × `height` for the mirror that is portal `portal`.
+    fn target(
+        &self,
+        ctx: &Arc<Context>,
+        portal: usize,
         width: u32,
         height: u32,
     ) -> Result<MirrorTarget> {
@@ -46,10 +110,10 @@ impl MirrorTarget {
             "mirror depth",
             ImageDesc::depth_stencil(width, height, ctx.depth_format()),
         )?;
-        let set = DescriptorSet::new(ctx, &pipelines.reflection_set_layout)?;
-        set.write_textures(0, pipelines.reflection_sampler.handle(), &[color.view()]);
+        let set = DescriptorSet::new(ctx, &self.reflection_set_layout)?;
+        set.write_textures(0, self.sampler.handle(), &[color.view()]);
         Ok(MirrorTarget {
-            object,
+            portal,
             color,
             depth,
             set,
@@ -57,67 +121,101 @@ impl MirrorTarget {
     }
 }
 
-/// Step 1, before the main pass: render the virtual scene (through R, clipped
-/// to the real side of the mirror plane, winding flipped) into the mirror's
-/// image with the main camera's projection, so image and window coordinates
-/// correspond. Mirrors inside it reflect `remaining` more times by the
-/// stencil recursion. The image is left ready for sampling.
-pub fn record_virtual(
-    rec: &Recorder,
-    paths: &Paths,
-    target: &MirrorTarget,
-    mirror: &Mirror,
-    virtual_view: &View,
-    remaining: u32,
-) {
-    let (device, cmd) = (rec.device, rec.cmd);
-    let color = (target.color.handle(), target.color.desc().full_range());
-    transition(device, cmd, color.0, color.1, Transition::COLOR_ATTACHMENT);
-    let depth = (target.depth.handle(), target.depth.desc().full_range());
-    transition(
-        device,
-        cmd,
-        depth.0,
-        depth.1,
-        Transition::DEPTH_STENCIL_ATTACHMENT,
-    );
-    crate::render::begin_rendering(device, cmd, &target.color, &target.depth, paths.background);
-    paths.draw_region(
-        rec,
-        virtual_view,
-        Some(mirror.object),
-        0,
-        1,
-        remaining,
-        Exclusions::NONE,
-    );
-    // SAFETY: rendering began above.
-    unsafe { device.cmd_end_rendering(cmd) };
-    transition(
-        device,
-        cmd,
-        color.0,
-        color.1,
-        Transition::COLOR_ATTACHMENT_TO_SAMPLED,
-    );
-}
+impl Technique for Texture {
+    fn kind(&self) -> ReflectTechnique {
+        ReflectTechnique::Texture
+    }
 
-/// Step 2, in the main pass after the real scene's depth: draw the mirror,
-/// each fragment looking up its own window position in the image (local
-/// colour plus `reflectance` × the reflection).
-pub fn draw_surface(rec: &Recorder, target: &MirrorTarget, mirror: &Mirror, view: &View) {
-    let p = rec.pipelines;
-    rec.bind(&p.mirror, &p.mirror_layout);
-    // SAFETY: the mirror pipeline is bound; set 1 matches its layout.
-    unsafe {
-        rec.device.cmd_bind_descriptor_sets(
-            rec.cmd,
-            vk::PipelineBindPoint::GRAPHICS,
-            p.mirror_layout.handle(),
-            1,
-            &[target.set.handle()],
-            &[],
+    fn role(&self, _bounces: u32) -> Role {
+        Role::Custom
+    }
+
+    /// An image of `reflect.resolution` squared per mirror, else of the frame size.
+    fn targets(
+        &self,
+        ctx: &Arc<Context>,
+        portals: &[(usize, &Portal)],
+        extent: vk::Extent2D,
+    ) -> Result<Option<Box<dyn Any>>> {
+        let targets = portals
+            .iter()
+            .map(|&(i, p)| {
+                let (w, h) = p
+                    .resolution
+                    .map_or((extent.width, extent.height), |r| (r, r));
+                self.target(ctx, i, w, h)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Some(Box::new(MirrorTargets(targets))))
+    }
+
+    /// Step 1, before the main pass: render the virtual scene (through R,
+    /// clipped to the real side of the mirror plane, winding flipped) into
+    /// the mirror's image with the main camera's projection, so image and
+    /// window coordinates correspond. Mirrors inside it reflect further by
+    /// the stencil recursion. The image is left ready for sampling.
+    fn offscreen(&self, frame: &Frame, node: &PathNode, targets: Option<&dyn Any>) {
+        let Some(target) = MirrorTargets::of(targets, node.portal) else {
+            return;
+        };
+        let rec = Recorder {
+            extent: target.color.desc().extent,
+            ..frame.rec
+        };
+        let (device, cmd) = (rec.device, rec.cmd);
+        let color = (target.color.handle(), target.color.desc().full_range());
+        transition(device, cmd, color.0, color.1, Transition::COLOR_ATTACHMENT);
+        let depth = (target.depth.handle(), target.depth.desc().full_range());
+        transition(
+            device,
+            cmd,
+            depth.0,
+            depth.1,
+            Transition::DEPTH_STENCIL_ATTACHMENT,
+        );
+        crate::render::begin_rendering(
+            device,
+            cmd,
+            &target.color,
+            &target.depth,
+            frame.background,
+        );
+        draw_region(&Frame { rec, ..*frame }, node, 0, None);
+        // SAFETY: rendering began above.
+        unsafe { device.cmd_end_rendering(cmd) };
+        transition(
+            device,
+            cmd,
+            color.0,
+            color.1,
+            Transition::COLOR_ATTACHMENT_TO_SAMPLED,
         );
     }
-    rec.draw(&p.mirror_layout, mirror.object, view);
+
+    /// Step 2, in the main pass after the real scene's depth: draw the
+    /// mirror, each fragment looking up its own window position in the image
+    /// (local colour plus `reflectance` × the reflection).
+    fn after_scene(&self, frame: &Frame, node: &PathNode, targets: Option<&dyn Any>) {
+        let (Some(target), Some(mirror)) =
+            (MirrorTargets::of(targets, node.portal), frame.portal(node))
+        else {
+            return;
+        };
+        let rec = &frame.rec;
+        let camera = frame.camera;
+        rec.state(camera.view.front_face, Depth::OPAQUE, Stencil::OFF);
+        rec.bind(&self.pipeline, &self.layout);
+        // SAFETY: the mirror pipeline is bound; set 2 matches its layout.
+        unsafe {
+            rec.device.cmd_bind_descriptor_sets(
+                rec.cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout.handle(),
+                2,
+                &[target.set.handle()],
+                &[],
+            );
+        }
+        rec.draw(&self.layout, mirror.piece, camera);
+    }
 }
