@@ -127,7 +127,12 @@ impl Recorder<'_> {
 
     /// Draws every piece for which `keep` is true with the bound pipeline
     /// of `layout`, as `node`'s view sees it.
-    pub fn draw_pieces(&self, layout: &PipelineLayout, node: &PathNode, keep: impl Fn(usize) -> bool) {
+    pub fn draw_pieces(
+        &self,
+        layout: &PipelineLayout,
+        node: &PathNode,
+        keep: impl Fn(usize) -> bool,
+    ) {
         // A split can leave a piece empty; it costs no draw.
         let drawable = |p: usize| self.pieces[p].index_count > 0 && keep(p);
         for piece in (0..self.pieces.len()).filter(|&p| drawable(p)) {

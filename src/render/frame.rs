@@ -3,6 +3,7 @@
 //! portal regions, techniques that draw after it), the sRGB encode and the
 //! copy back. This file names no technique.
 
+use std::any::Any;
 use std::cell::{Cell, RefCell};
 
 use ash::vk;
@@ -16,6 +17,9 @@ use super::techniques::{decide_roles, Frame, FrameStats, Technique};
 use super::Renderer;
 use crate::gpu::commands::{transition, Transition};
 use crate::gpu::{readback, Image};
+
+/// One technique's step for one portal: (technique, portal node, its targets).
+type Step<'a> = dyn Fn(&dyn Technique, &PathNode, Option<&dyn Any>) + 'a;
 
 impl Renderer {
     /// Records the frame whose paths are `tree` (its views already written to
@@ -58,7 +62,7 @@ impl Renderer {
         };
         // Each step visits the portals the camera sees, nearest first, with
         // the technique that draws each and that technique's targets.
-        let each = |step: &dyn Fn(&dyn Technique, &PathNode, Option<&dyn std::any::Any>)| {
+        let each = |step: &Step| {
             for node in &tree.root.children {
                 let Some(index) = node
                     .portal

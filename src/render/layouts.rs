@@ -29,8 +29,16 @@ pub const MATERIAL: &[Field] = &[
     f("specular", "vec4", "rgb; a: shininess"),
     f("emissive", "vec4", "rgb"),
     f("reflectance", "vec4", "rgb: mirror strength"),
-    f("transmittance", "vec4", "rgb: transmission strength; a: ior"),
-    f("flags", "uvec4", "x: 1 when Fresnel weights reflection and transmission"),
+    f(
+        "transmittance",
+        "vec4",
+        "rgb: transmission strength; a: ior",
+    ),
+    f(
+        "flags",
+        "uvec4",
+        "x: 1 when Fresnel weights reflection and transmission",
+    ),
 ];
 
 /// `struct ViewData`, one per view of a frame, read at a dynamic offset of

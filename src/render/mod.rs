@@ -242,7 +242,8 @@ impl Renderer {
         scene::check_bounces(self.bounces, self.portals.len() + 1)
             .map_err(|m| Error::Usage(format!("bounces = {m}")))?;
         let whole = self.resources.objects[object];
-        mirror.piece = portal::split_piece(&mut self.pieces, whole, triangles.clone())
+        let taken: Vec<usize> = self.portals.iter().map(|p| p.piece).collect();
+        mirror.piece = portal::split_piece(&mut self.pieces, whole, triangles.clone(), &taken)
             .ok_or_else(|| {
                 Error::Usage(format!(
                     "object {object}: triangles {triangles:?} already belong to another portal"
@@ -361,15 +362,7 @@ impl Renderer {
                 }
                 Ok(t)
             }
-            None => FrameTargets::new(
-                &self.ctx,
-                &self.encoder,
-                &self.pipelines,
-                &self.techniques,
-                &self.portals,
-                (width, height),
-                views,
-            ),
+            None => self.new_targets((width, height), views),
         }
     }
 

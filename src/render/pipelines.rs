@@ -42,11 +42,8 @@ impl Pipelines {
     pub fn new(ctx: &Arc<Context>, resources: &SceneResources) -> Result<Pipelines> {
         let view_set_layout =
             SetLayout::new(ctx, &[(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, 1)])?;
-        let scene_layout = PipelineLayout::new(
-            ctx,
-            &[&resources.set_layout, &view_set_layout],
-            PUSH_SIZE,
-        )?;
+        let scene_layout =
+            PipelineLayout::new(ctx, &[&resources.set_layout, &view_set_layout], PUSH_SIZE)?;
         let scene = |fragment, color_write, blend| scene_desc(ctx, fragment, color_write, blend);
         let shaded = Pipeline::graphics(
             ctx,

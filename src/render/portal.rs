@@ -147,15 +147,25 @@ pub fn triangle_mirror(
     })
 }
 
-/// Takes triangles `triangles` (counted within `object`, whose whole piece
+/// Takes triangles `triangles` (counted within the object whose whole piece
 /// is `whole`) out of the piece that holds them, as a piece of their own,
 /// and returns its index; what remains of the holding piece stays in its
-/// place, with the part after the range as a new piece.
-pub fn split_piece(pieces: &mut Vec<Piece>, whole: Piece, triangles: Range<usize>) -> Option<usize> {
+/// place, with the part after the range as a new piece. Pieces in `taken`
+/// (other portals) are never split: `None` if no other piece holds them.
+pub fn split_piece(
+    pieces: &mut Vec<Piece>,
+    whole: Piece,
+    triangles: Range<usize>,
+    taken: &[usize],
+) -> Option<usize> {
     let start = whole.first_index + 3 * triangles.start as u32;
     let end = whole.first_index + 3 * triangles.end as u32;
-    let holder = pieces.iter().position(|p| {
-        p.object == whole.object && p.first_index <= start && end <= p.first_index + p.index_count
+    let holder = (0..pieces.len()).find(|i| {
+        let p = &pieces[*i];
+        !taken.contains(i)
+            && p.object == whole.object
+            && p.first_index <= start
+            && end <= p.first_index + p.index_count
     })?;
     let base = pieces[holder];
     pieces[holder] = Piece {

@@ -8,13 +8,12 @@ use std::sync::Arc;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use super::encode::Encoder;
 use super::layouts::{block_size, VIEW};
 use super::pipelines::Pipelines;
 use super::portal::Portal;
-use super::techniques::Techniques;
 use super::timing::PassTimer;
 use super::view::View;
+use super::Renderer;
 use crate::error::Result;
 use crate::gpu::descriptors::DescriptorSet;
 use crate::gpu::{readback, Buffer, Context, Image, ImageDesc};
@@ -43,18 +42,15 @@ pub struct FrameTargets {
     pub timed: Cell<bool>,
 }
 
-impl FrameTargets {
-    /// Targets of `width` × `height` with room for `views` views.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        ctx: &Arc<Context>,
-        encoder: &Encoder,
-        pipelines: &Pipelines,
-        techniques: &Techniques,
-        portals: &[Portal],
+impl Renderer {
+    /// Frame targets of `width` × `height` with room for `views` views, and
+    /// each technique's targets for its portals.
+    pub(super) fn new_targets(
+        &self,
         (width, height): (u32, u32),
         views: usize,
     ) -> Result<FrameTargets> {
+        let ctx = &self.ctx;
         let hdr = Image::new(
             ctx,
             "frame hdr",
@@ -67,12 +63,14 @@ impl FrameTargets {
         )?;
         let output = Image::new(ctx, "frame output", ImageDesc::output_target(width, height))?;
         let readback = readback::readback_buffer(ctx, &output)?;
-        let encode_set = encoder.bind(&hdr)?;
+        let encode_set = self.encoder.bind(&hdr)?;
         let extent = vk::Extent2D { width, height };
-        let techniques = techniques
+        let techniques = self
+            .techniques
             .iter()
             .map(|t| {
-                let mine: Vec<(usize, &Portal)> = portals
+                let mine: Vec<(usize, &Portal)> = self
+                    .portals
                     .iter()
                     .enumerate()
                     .filter(|(_, p)| p.technique == t.kind())
@@ -90,13 +88,15 @@ impl FrameTargets {
             output,
             readback,
             encode_set,
-            views: ViewBuffer::new(ctx, pipelines, views)?,
+            views: ViewBuffer::new(ctx, &self.pipelines, views)?,
             techniques,
             timer: PassTimer::new(ctx)?,
             timed: Cell::new(false),
         })
     }
+}
 
+impl FrameTargets {
     /// Their size.
     pub fn extent(&self) -> vk::Extent2D {
         self.hdr.desc().extent

@@ -109,7 +109,15 @@ mod tests {
     #[test]
     fn view_block_follows_the_layout_table() {
         let mut bytes = Vec::new();
-        let view = View::camera(&Camera::default(), 16.0 / 9.0);
+        let camera = Camera {
+            eye: Vec3::new(0.0, 1.5, 5.0),
+            target: Vec3::Y,
+            up: Vec3::Y,
+            fov_y: 45.0,
+            near: 0.05,
+            far: 200.0,
+        };
+        let view = View::camera(&camera, 16.0 / 9.0);
         assert!(view.write(&mut bytes));
         assert_eq!(bytes.len(), block_size(VIEW));
         // The matrix comes first, column-major, as GLSL reads a mat4.

@@ -44,10 +44,18 @@ impl Technique for StencilErase {
         rec.state(node.view.front_face, Depth::OPAQUE, Stencil::UNFINISHED);
         rec.draw_scene(node, |piece| piece != mirror.piece);
         // 2. Clear depth (the stencil outside finished regions is still 0).
-        rec.state(camera.view.front_face, Depth::OVERWRITE, Stencil::UNFINISHED);
+        rec.state(
+            camera.view.front_face,
+            Depth::OVERWRITE,
+            Stencil::UNFINISHED,
+        );
         rec.fill_depth();
         // 3. Draw the reflector with colour writes off, setting the stencil to 1.
-        rec.state(camera.view.front_face, Depth::TEST_ONLY, Stencil::MARK_MIRROR);
+        rec.state(
+            camera.view.front_face,
+            Depth::TEST_ONLY,
+            Stencil::MARK_MIRROR,
+        );
         rec.bind(&p.mark, &p.scene_layout);
         rec.draw(&p.scene_layout, mirror.piece, camera);
         // 4. Clear colour and depth to the background wherever the stencil is

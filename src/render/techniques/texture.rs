@@ -173,13 +173,7 @@ impl Technique for Texture {
             depth.1,
             Transition::DEPTH_STENCIL_ATTACHMENT,
         );
-        crate::render::begin_rendering(
-            device,
-            cmd,
-            &target.color,
-            &target.depth,
-            frame.background,
-        );
+        crate::render::begin_rendering(device, cmd, &target.color, &target.depth, frame.background);
         draw_region(&Frame { rec, ..*frame }, node, 0, None);
         // SAFETY: rendering began above.
         unsafe { device.cmd_end_rendering(cmd) };
