@@ -275,7 +275,7 @@ fn load_scene(
         scene.set_size(w, h)?;
     }
     if let Some(b) = bounces {
-        scene.render.bounces = b;
+        scene.set_bounces(b)?;
     }
     Ok(scene)
 }
@@ -415,12 +415,20 @@ fn bench(
     bounces: Option<BounceList>,
     frames: usize,
 ) -> Result<(), Error> {
-    let scene = load_scene(Some(scene_path), size, None)?;
+    let mut scene = load_scene(Some(scene_path), size, None)?;
     match bounces {
-        Some(BounceList(list)) => print!(
-            "{}",
-            mirage::bench::sweep_bounces(&scene, &RenderOptions::default(), &list, frames)?
-        ),
+        Some(BounceList(list)) => {
+            // Refuse a count the renderer would refuse before any GPU work, with
+            // the flag's name. The sweep sets each count itself, so the one left
+            // on the scene does not matter.
+            for &b in &list {
+                scene.set_bounces(b)?;
+            }
+            print!(
+                "{}",
+                mirage::bench::sweep_bounces(&scene, &RenderOptions::default(), &list, frames)?
+            )
+        }
         None => print!(
             "{}",
             mirage::bench::run(&scene, &RenderOptions::default(), frames)?

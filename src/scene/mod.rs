@@ -175,6 +175,15 @@ impl Scene {
         Ok(())
     }
 
+    /// Overrides the most mirror reflections per path (as `--bounces N` does),
+    /// under the same rule as `[render] bounces` ([`check_bounces`]).
+    pub fn set_bounces(&mut self, bounces: u32) -> Result<()> {
+        check_bounces(bounces, planar_mirror_count(&self.objects))
+            .map_err(|m| Error::Usage(format!("--bounces {m}")))?;
+        self.render.bounces = bounces;
+        Ok(())
+    }
+
     /// Draws every planar reflector with `technique` (as `--reflect` does).
     pub fn set_planar_technique(&mut self, technique: ReflectTechnique) {
         for reflect in self.objects.iter_mut().filter_map(|o| o.reflect.as_mut()) {
@@ -204,6 +213,15 @@ pub fn check_bounces(bounces: u32, planar_mirrors: usize) -> std::result::Result
         ));
     }
     Ok(())
+}
+
+/// The planar mirrors [`check_bounces`] counts: reflectors with a plane,
+/// whatever their technique, so loading and `--bounces` agree on one count.
+fn planar_mirror_count(objects: &[Object]) -> usize {
+    objects
+        .iter()
+        .filter(|o| o.reflect.is_some_and(|r| r.plane.is_some()))
+        .count()
 }
 
 /// Interleaved vertex as uploaded to the GPU.

@@ -43,11 +43,8 @@ pub(super) fn build(text: &str, source: &Path, files: &Files) -> Result<Scene> {
     for (i, o) in file.objects.iter().enumerate() {
         objects.extend(b.object(i, o)?);
     }
-    let planar = objects
-        .iter()
-        .filter(|o| o.reflect.is_some_and(|r| r.plane.is_some()))
-        .count();
-    super::check_bounces(render.bounces, planar).map_err(|m| b.err("render.bounces", m))?;
+    super::check_bounces(render.bounces, super::planar_mirror_count(&objects))
+        .map_err(|m| b.err("render.bounces", m))?;
     Ok(Scene {
         source: source.to_path_buf(),
         render,
@@ -368,6 +365,27 @@ mod tests {
         assert_eq!(
             s.objects[2].refract.unwrap().technique,
             RefractTechnique::EnvmapPixel
+        );
+    }
+
+    #[test]
+    fn the_bounces_flag_follows_the_loading_rule() {
+        let mirror = "[[object]]\nprimitive = \"plane\"\n[object.reflect]\n";
+        let mut one = scene(mirror).unwrap();
+        one.set_bounces(1000).unwrap();
+        assert_eq!(one.render.bounces, 1000, "one mirror never sees itself");
+        let mut two = scene(&mirror.repeat(2)).unwrap();
+        two.set_bounces(MAX_BOUNCES).unwrap();
+        let e = two.set_bounces(MAX_BOUNCES + 1).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(
+            e.to_string()
+                .starts_with("--bounces 128: with 2 planar mirrors"),
+            "{e}"
+        );
+        assert_eq!(
+            two.render.bounces, MAX_BOUNCES,
+            "a refused count is not kept"
         );
     }
 
