@@ -9,6 +9,7 @@ pub mod optics;
 pub mod output;
 pub mod reference;
 pub mod render;
+pub mod render_compare;
 pub mod scene;
 pub mod viewer;
 

@@ -6,7 +6,10 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand};
+use mirage::gpu::validation::validation_requested_by_env;
+use mirage::gpu::{Context, ContextOptions};
 use mirage::output::{check_png_path, write_png};
+use mirage::render_compare::{render_and_compare, ComparisonPaths};
 use mirage::scene::ReflectTechnique;
 use mirage::{Error, RenderOptions, Renderer, Scene};
 
@@ -29,25 +32,8 @@ enum Command {
     Render {
         /// The scene file (TOML, see docs/scene-format.md).
         scene: PathBuf,
-        /// Output PNG [default: the scene's name with .png, in the current directory].
-        #[arg(short, long)]
-        output: Option<PathBuf>,
-        /// Image size WxH, overriding [render] width and height.
-        #[arg(long, value_parser = parse_size)]
-        size: Option<(u32, u32)>,
-        /// Turn on the Vulkan validation layer (as MIRAGE_VALIDATION=1 does).
-        #[arg(long)]
-        validate: bool,
-        /// Most mirror reflections per path, overriding [render] bounces.
-        #[arg(long, value_name = "N")]
-        bounces: Option<u32>,
-        /// Draw every planar mirror with this technique: stencil, stencil-erase or texture.
-        #[arg(long, value_name = "TECH", value_parser = parse_planar)]
-        reflect: Option<ReflectTechnique>,
-        /// Also ray trace the reference, write it as OUT-reference.png with a FLIP
-        /// heatmap OUT-flip.png, and print how the two differ.
-        #[arg(long)]
-        compare: bool,
+        #[command(flatten)]
+        job: RenderJob,
     },
     /// Open a window and render the scene live (the showcase when no scene is
     /// given). Drag: orbit; right-drag: look around; W A S D Q E: fly; wheel:
@@ -181,27 +167,14 @@ fn main() -> ExitCode {
         .format_timestamp(None)
         .init();
     let result = match cli.command {
-        None => render(RenderJob {
-            output: Some(PathBuf::from("showcase.png")),
-            ..RenderJob::default()
-        }),
-        Some(Command::Render {
-            scene,
-            output,
-            size,
-            validate,
-            bounces,
-            reflect,
-            compare,
-        }) => render(RenderJob {
-            scene: Some(scene),
-            output,
-            size,
-            validate,
-            bounces,
-            reflect,
-            compare,
-        }),
+        None => render(
+            None,
+            RenderJob {
+                output: Some(PathBuf::from("showcase.png")),
+                ..RenderJob::default()
+            },
+        ),
+        Some(Command::Render { scene, job }) => render(Some(&scene), job),
         Some(Command::Bench {
             scene,
             size,
@@ -249,15 +222,27 @@ fn main() -> ExitCode {
     }
 }
 
-/// What `mirage render` (or plain `mirage`) was asked to do.
-#[derive(Default)]
+/// What `mirage render` (or plain `mirage`) was asked to do, besides the scene.
+#[derive(clap::Args, Default)]
 struct RenderJob {
-    scene: Option<PathBuf>,
+    /// Output PNG [default: the scene's name with .png, in the current directory].
+    #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Image size WxH, overriding [render] width and height.
+    #[arg(long, value_parser = parse_size)]
     size: Option<(u32, u32)>,
+    /// Turn on the Vulkan validation layer (as MIRAGE_VALIDATION=1 does).
+    #[arg(long)]
     validate: bool,
+    /// Most mirror reflections per path, overriding [render] bounces.
+    #[arg(long, value_name = "N")]
     bounces: Option<u32>,
+    /// Draw every planar mirror with this technique: stencil, stencil-erase or texture.
+    #[arg(long, value_name = "TECH", value_parser = parse_planar)]
     reflect: Option<ReflectTechnique>,
+    /// Also ray trace the reference, write it as OUT-reference.png with a FLIP
+    /// heatmap OUT-flip.png, and print how the two differ.
+    #[arg(long)]
     compare: bool,
 }
 
@@ -280,9 +265,8 @@ fn load_scene(
     Ok(scene)
 }
 
-fn render(job: RenderJob) -> Result<(), Error> {
+fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
     let start = Instant::now();
-    let scene_path = job.scene.as_deref();
     let mut scene = load_scene(scene_path, job.size, job.bounces)?;
     if let Some(technique) = job.reflect {
         scene.set_planar_technique(technique);
@@ -294,44 +278,37 @@ fn render(job: RenderJob) -> Result<(), Error> {
             .unwrap_or_else(|| "showcase".into());
         PathBuf::from(stem).with_extension("png")
     });
-    check_png_path(&output)?;
-    let mut renderer = Renderer::new(
-        &scene,
-        &RenderOptions {
-            validation: job.validate,
-            device: None,
-        },
-    )?;
-    let image = renderer.render()?;
-    let reference_image = job.compare.then(|| {
-        mirage::reference::render(&scene, std::io::IsTerminal::is_terminal(&std::io::stderr()))
-    });
-    let counts = renderer.validation();
-    drop(renderer);
-    write_png(&image, &output)?;
-    let shown = std::fs::canonicalize(&output).unwrap_or_else(|_| output.clone());
-    println!(
-        "wrote {} ({}x{}) in {:.2} s",
-        shown.display(),
-        image.width(),
-        image.height(),
-        start.elapsed().as_secs_f64()
-    );
-    if let Some(reference_image) = reference_image {
-        let stem = output.with_extension("");
-        let ref_path = PathBuf::from(format!("{}-reference.png", stem.display()));
-        let flip_path = PathBuf::from(format!("{}-flip.png", stem.display()));
-        write_png(&reference_image, &ref_path)?;
-        write_png(
-            &mirage::compare::heatmap(&reference_image, &image)?,
-            &flip_path,
-        )?;
+    let paths = ComparisonPaths::for_output(&output);
+    if job.compare {
+        paths.check()?;
+    } else {
+        check_png_path(&output)?;
+    }
+    let ctx = Context::new(&ContextOptions {
+        validation: job.validate || validation_requested_by_env(),
+        device: None,
+        window: None,
+    })?;
+    let counts = ctx.validation();
+    // Both branches drop the renderer and the context before they return, so
+    // `counts` then includes the leak reports made when the device is destroyed.
+    let metrics = if job.compare {
+        let comparison = render_and_compare(ctx, &scene, progress_bar())?;
+        comparison.write(&paths)?;
+        Some(comparison.metrics)
+    } else {
+        let image = Renderer::with_context(ctx, &scene)?.render()?;
+        write_png(&image, &output)?;
+        None
+    };
+    print_wrote(&output, &scene, start);
+    if let Some(metrics) = metrics {
         println!(
             "reference: {}, FLIP heatmap: {}",
-            ref_path.display(),
-            flip_path.display()
+            paths.reference.display(),
+            paths.heatmap.display()
         );
-        println!("{}", mirage::compare::compare(&reference_image, &image)?);
+        println!("{metrics}");
     }
     if counts.total() > 0 {
         eprintln!(
@@ -362,18 +339,28 @@ fn reference(
         PathBuf::from(format!("{stem}-reference.png"))
     });
     check_png_path(&output)?;
-    let image =
-        mirage::reference::render(&scene, std::io::IsTerminal::is_terminal(&std::io::stderr()));
+    let image = mirage::reference::render(&scene, progress_bar());
     write_png(&image, &output)?;
-    let shown = std::fs::canonicalize(&output).unwrap_or(output);
+    print_wrote(&output, &scene, start);
+    Ok(())
+}
+
+/// Says where the image went (absolute, so it can be found from anywhere),
+/// its size and how long the command took.
+fn print_wrote(output: &Path, scene: &Scene, start: Instant) {
+    let shown = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
     println!(
         "wrote {} ({}x{}) in {:.2} s",
         shown.display(),
-        image.width(),
-        image.height(),
+        scene.render.width,
+        scene.render.height,
         start.elapsed().as_secs_f64()
     );
-    Ok(())
+}
+
+/// Ray tracing shows a progress bar only where someone can watch it.
+fn progress_bar() -> bool {
+    std::io::IsTerminal::is_terminal(&std::io::stderr())
 }
 
 fn compare(

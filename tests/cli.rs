@@ -213,3 +213,41 @@ fn a_bounces_flag_over_the_stencil_limit_is_refused_naming_the_flag() {
         assert!(written.is_empty(), "{args:?} wrote {written:?}");
     }
 }
+
+#[test]
+fn render_compare_writes_the_image_reference_and_heatmap_and_prints_flip() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/floor_mirror.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .current_dir(dir.path())
+        .env("MIRAGE_VALIDATION", "1")
+        .args(["render", scene, "--size", "96x54", "--compare", "-o"])
+        .arg(dir.path().join("x.png"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if no_vulkan_here(&out) {
+        return;
+    }
+    assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");
+    for name in ["x.png", "x-reference.png", "x-flip.png"] {
+        let image = image::open(dir.path().join(name))
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+            .to_rgb8();
+        assert_eq!(image.dimensions(), (96, 54), "{name}");
+    }
+    let flip: f32 = stdout
+        .split("FLIP mean ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no FLIP figure in: {stdout}"));
+    // The stencil mirror agrees with the reference on this scene to FLIP
+    // about 0.0025 (at 320x180); a broken comparison or mirror is far above.
+    assert!(flip < 0.01, "FLIP {flip} against the reference: {stdout}");
+    assert!(
+        !stderr.contains("validation"),
+        "validation messages: {stderr}"
+    );
+}
