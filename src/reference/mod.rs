@@ -7,7 +7,7 @@
 //! [`MAX_SEGMENTS`] segments.
 
 mod accel;
-pub mod color;
+mod color;
 mod shade;
 
 use glam::{Vec2, Vec3};
@@ -17,7 +17,7 @@ use rayon::prelude::*;
 
 use crate::optics::{fresnel, reflect, refract};
 use crate::scene::{Object, Scene};
-pub use accel::{Accel, Faces, Hit};
+use accel::{Accel, Faces, Hit};
 use color::linear_to_srgb;
 use shade::{local, LinearTexture};
 
@@ -118,7 +118,7 @@ impl<'a> Reference<'a> {
     }
 
     /// The whole image as 8-bit sRGB, in parallel rows; `progress` shows a bar.
-    pub fn render(&self, progress: bool) -> RgbImage {
+    fn render(&self, progress: bool) -> RgbImage {
         let (w, h) = (self.scene.render.width, self.scene.render.height);
         let bar = if progress {
             ProgressBar::new(u64::from(h))

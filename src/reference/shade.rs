@@ -36,7 +36,7 @@ impl LinearTexture {
 
     /// Bilinear lookup at scene uv (v = 0 is the bottom row), repeat addressing,
     /// texel centres at half-integers, as Vulkan's LINEAR filter does.
-    pub fn sample(&self, uv: Vec2) -> Vec3 {
+    fn sample(&self, uv: Vec2) -> Vec3 {
         let (w, h) = (self.width as i64, self.height as i64);
         let x = uv.x * w as f32 - 0.5;
         let y = (1.0 - uv.y) * h as f32 - 0.5;

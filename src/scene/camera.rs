@@ -21,7 +21,7 @@ pub struct Camera {
 
 impl Camera {
     /// The camera's orthonormal basis: (right, up, forward).
-    pub fn basis(&self) -> (Vec3, Vec3, Vec3) {
+    fn basis(&self) -> (Vec3, Vec3, Vec3) {
         let forward = (self.target - self.eye).normalize();
         let right = forward.cross(self.up).normalize();
         (right, right.cross(forward), forward)

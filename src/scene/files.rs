@@ -41,7 +41,7 @@ pub enum Files {
 
 impl Files {
     /// The path to show in messages for `rel`.
-    pub fn display(&self, rel: &str) -> PathBuf {
+    pub(super) fn display(&self, rel: &str) -> PathBuf {
         match self {
             Files::Disk(dir) => dir.join(rel),
             Files::Embedded => Path::new("scenes").join(rel),
@@ -49,7 +49,7 @@ impl Files {
     }
 
     /// Reads `rel`.
-    pub fn read(&self, rel: &str) -> std::io::Result<Vec<u8>> {
+    pub(super) fn read(&self, rel: &str) -> std::io::Result<Vec<u8>> {
         match self {
             Files::Disk(dir) => std::fs::read(dir.join(rel)),
             Files::Embedded => {

@@ -35,7 +35,7 @@ impl Mesh {
     /// Applies `model` to positions and its inverse transpose to normals. A
     /// mirroring transform (negative determinant) would turn front faces into
     /// back faces, so the winding is reversed to keep them facing their normals.
-    pub fn transformed(&self, model: Mat4) -> Mesh {
+    pub(super) fn transformed(&self, model: Mat4) -> Mesh {
         let normal_matrix = Mat3::from_mat4(model).inverse().transpose();
         let mut out = Mesh {
             positions: self
@@ -62,7 +62,7 @@ impl Mesh {
     /// Smooth, area-weighted vertex normals from the triangles (for OBJ files
     /// that have none). Vertices that share a position but not an index are not
     /// merged: the OBJ's own vertex sharing decides where the surface is smooth.
-    pub fn compute_normals(&mut self) {
+    pub(super) fn compute_normals(&mut self) {
         let mut normals = vec![Vec3::ZERO; self.positions.len()];
         for t in 0..self.triangle_count() {
             let [a, b, c] = self.triangle(t);

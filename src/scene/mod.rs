@@ -4,7 +4,7 @@
 pub mod camera;
 pub mod files;
 pub mod mesh;
-pub mod obj;
+mod obj;
 mod objects;
 pub mod primitives;
 mod schema;

@@ -283,7 +283,7 @@ impl Builder<'_> {
 
 /// Rejects what would break a renderer: empty meshes, non-finite data, indices
 /// out of range and zero-area triangles.
-pub fn check_mesh(mesh: &Mesh) -> std::result::Result<(), String> {
+fn check_mesh(mesh: &Mesh) -> std::result::Result<(), String> {
     if mesh.indices.is_empty() || mesh.positions.is_empty() {
         return Err("the mesh is empty".into());
     }

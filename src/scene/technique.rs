@@ -77,7 +77,7 @@ fn fit_error(kind: &str, name: &str, planar: bool, table: &[(&str, impl Copy, bo
 
 impl ReflectTechnique {
     /// Parses `name` for an object that is `planar` (or not), or says why not.
-    pub fn for_object(name: Option<&str>, planar: bool) -> Result<ReflectTechnique, String> {
+    pub(super) fn for_object(name: Option<&str>, planar: bool) -> Result<ReflectTechnique, String> {
         let Some(name) = name else {
             return Ok(if planar {
                 ReflectTechnique::Stencil
@@ -105,7 +105,7 @@ impl ReflectTechnique {
 
 impl RefractTechnique {
     /// Parses `name` for an object that is `planar` (or not), or says why not.
-    pub fn for_object(name: Option<&str>, planar: bool) -> Result<RefractTechnique, String> {
+    pub(super) fn for_object(name: Option<&str>, planar: bool) -> Result<RefractTechnique, String> {
         let Some(name) = name else {
             return Ok(if planar {
                 RefractTechnique::VirtualEye

@@ -24,7 +24,7 @@ pub struct Texture {
 }
 
 /// Decodes PNG or JPEG bytes. The error is a message for the caller to place.
-pub fn decode(path: PathBuf, bytes: &[u8]) -> Result<Texture, String> {
+pub(super) fn decode(path: PathBuf, bytes: &[u8]) -> Result<Texture, String> {
     let mut limits = Limits::default();
     limits.max_image_width = Some(MAX_TEXTURE_SIDE);
     limits.max_image_height = Some(MAX_TEXTURE_SIDE);
