@@ -180,22 +180,22 @@ fn bench_prints_a_table_with_ratios_to_off() {
 
 #[test]
 fn a_bounces_flag_over_the_stencil_limit_is_refused_naming_the_flag() {
-    // Two planar mirrors: the one bounce rule allows at most 127. Refused while
+    // Two planar mirrors: the one bounce rule allows at most 63. Refused while
     // the scene is prepared, so this needs no Vulkan.
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/two_mirrors.toml");
     for args in [
-        vec!["render", scene, "--bounces", "128", "-o", "out.png"],
+        vec!["render", scene, "--bounces", "64", "-o", "out.png"],
         vec![
             "render",
             scene,
             "--bounces",
-            "128",
+            "64",
             "--compare",
             "-o",
             "out.png",
         ],
-        vec!["reference", scene, "--bounces", "128", "-o", "out.png"],
-        vec!["bench", scene, "--bounces", "0,128"],
+        vec!["reference", scene, "--bounces", "64", "-o", "out.png"],
+        vec!["bench", scene, "--bounces", "0,64"],
     ] {
         let dir = tempfile::tempdir().unwrap();
         let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
@@ -206,7 +206,7 @@ fn a_bounces_flag_over_the_stencil_limit_is_refused_naming_the_flag() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
         assert!(
-            stderr.contains("--bounces 128") && stderr.contains("at most 127"),
+            stderr.contains("--bounces 64") && stderr.contains("at most 63"),
             "{args:?}: the message names the flag and the limit: {stderr}"
         );
         let written: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();

@@ -381,8 +381,10 @@ mod tests {
         let e = two.set_bounces(MAX_BOUNCES + 1).unwrap_err();
         assert_eq!(e.exit_code(), 2);
         assert!(
-            e.to_string()
-                .starts_with("--bounces 128: with 2 planar mirrors"),
+            e.to_string().starts_with(&format!(
+                "--bounces {}: with 2 planar mirrors",
+                MAX_BOUNCES + 1
+            )),
             "{e}"
         );
         assert_eq!(
