@@ -30,20 +30,16 @@ pub struct Hit {
     pub front: bool,
 }
 
-/// Which faces a query may hit. Triangles are one-sided, except that a ray
-/// travelling inside a refractor meets that refractor's surface from behind.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Faces {
-    /// Object whose back faces count (the medium the ray is in), if any.
-    pub inside: Option<usize>,
-}
-
 /// A BVH over the scene's world-space triangles.
 pub struct Accel {
     bvh: CwBvh,
     triangles: Vec<[Vec3; 3]>,
     /// (object, triangle-in-object) per BVH primitive.
     owners: Vec<(usize, usize)>,
+    /// Per object: whether its back faces can be hit. Triangles are
+    /// one-sided, except a refractor's: they are interfaces, met from
+    /// either side.
+    two_sided: Vec<bool>,
 }
 
 impl Accel {
@@ -74,18 +70,12 @@ impl Accel {
             bvh,
             triangles,
             owners,
+            two_sided: scene.objects.iter().map(|o| o.refract.is_some()).collect(),
         }
     }
 
     /// The nearest hit along `origin + t·dir` with `t` in (t_min, t_max).
-    pub fn intersect(
-        &self,
-        origin: Vec3,
-        dir: Vec3,
-        t_min: f32,
-        t_max: f32,
-        faces: Faces,
-    ) -> Option<Hit> {
+    pub fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<Hit> {
         if self.triangles.is_empty() {
             return None;
         }
@@ -98,7 +88,7 @@ impl Accel {
             let Some(h) = ray_triangle(origin, dir, self.triangles[prim], t_min, r.tmax) else {
                 return f32::INFINITY;
             };
-            if !h.front && faces.inside != Some(object) {
+            if !h.front && !self.two_sided[object] {
                 return f32::INFINITY; // one-sided: back faces are invisible
             }
             best = Some(Hit {

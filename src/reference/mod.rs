@@ -17,7 +17,7 @@ use rayon::prelude::*;
 
 use crate::optics::{fresnel, reflect, refract};
 use crate::scene::{Object, Scene};
-use accel::{Accel, Faces, Hit};
+use accel::{Accel, Hit};
 use color::linear_to_srgb;
 use shade::{local, LinearTexture};
 
@@ -29,13 +29,11 @@ pub const MAX_SEGMENTS: u32 = 16;
 /// so that they do not hit the surface they leave.
 const EPSILON_SCALE: f32 = 1e-5;
 
-/// The state of one path: how many segments and mirror reflections it has
-/// used, and the refractor it is travelling inside, if any.
+/// The state of one path: how many segments and mirror reflections it has used.
 #[derive(Debug, Clone, Copy)]
 struct Path {
     segments: u32,
     reflections: u32,
-    inside: Option<usize>,
 }
 
 /// A scene prepared for ray tracing.
@@ -83,7 +81,6 @@ impl<'a> Reference<'a> {
             Path {
                 segments: 1,
                 reflections: 0,
-                inside: None,
             },
         )
     }
@@ -100,10 +97,7 @@ impl<'a> Reference<'a> {
         let (mut origin, mut t_min, mut t_max) = (cam.eye, cam.near / axis_cos, cam.far / axis_cos);
         let mut depth = 0;
         while depth < limit {
-            let Some(hit) = self
-                .accel
-                .intersect(origin, dir, t_min, t_max, Faces { inside: None })
-            else {
+            let Some(hit) = self.accel.intersect(origin, dir, t_min, t_max) else {
                 break;
             };
             let object = &self.scene.objects[hit.object];
@@ -144,21 +138,15 @@ impl<'a> Reference<'a> {
     }
 
     fn trace(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, path: Path) -> Vec3 {
-        let Some(hit) = self.accel.intersect(
-            origin,
-            dir,
-            t_min,
-            t_max,
-            Faces {
-                inside: path.inside,
-            },
-        ) else {
+        let Some(hit) = self.accel.intersect(origin, dir, t_min, t_max) else {
             return self.scene.render.background;
         };
         let object = &self.scene.objects[hit.object];
         let material = &self.scene.materials[object.material];
         let (p, shading_normal, uv) = surface(object, &hit, origin + dir * hit.t);
-        // At a back face (leaving a refractor) the surface faces away from the ray.
+        // At a refractor's back face (inside its medium) the surface faces
+        // away from the ray; seen from there it adds no local colour (its
+        // local colour is its front side's, lit as the scene format says).
         let n = if hit.front {
             shading_normal
         } else {
@@ -183,21 +171,29 @@ impl<'a> Reference<'a> {
             return own + material.reflectance * self.secondary(p, reflect(dir, n), next);
         }
         if object.refract.is_some() && can_continue {
-            return own + self.refraction(hit.object, p, dir, n, path);
+            return own + self.refraction(hit.object, p, dir, n, hit.front, path);
         }
         own
     }
 
-    /// The transmitted (and reflected) light at a refractor's surface.
-    fn refraction(&self, object: usize, p: Vec3, dir: Vec3, n: Vec3, path: Path) -> Vec3 {
+    /// The transmitted (and reflected) light at a refractor's surface, met
+    /// on its `front` (from air into the medium) or its back (from the
+    /// medium into air); `n` faces the ray.
+    fn refraction(
+        &self,
+        object: usize,
+        p: Vec3,
+        dir: Vec3,
+        n: Vec3,
+        front: bool,
+        path: Path,
+    ) -> Vec3 {
         let material = &self.scene.materials[self.scene.objects[object].material];
-        let entering = path.inside != Some(object);
-        let (n1, n2) = if entering {
+        let (n1, n2) = if front {
             (1.0, material.ior)
         } else {
             (material.ior, 1.0)
         };
-        let inside_after = if entering { Some(object) } else { None };
         let mirrored = reflect(dir, n);
         let cos_i = -dir.dot(n);
         let weight = if material.fresnel {
@@ -217,14 +213,7 @@ impl<'a> Reference<'a> {
         // Under total internal reflection the transmitted light is what the
         // internally reflected ray sees.
         let refracted = match refract(dir, n, n1, n2) {
-            Some(t) => self.secondary(
-                p,
-                t,
-                Path {
-                    inside: inside_after,
-                    ..step
-                },
-            ),
+            Some(t) => self.secondary(p, t, step),
             None => self.secondary(p, mirrored, step),
         };
         let mut c = material.transmittance * refracted_w * refracted;
