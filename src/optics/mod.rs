@@ -1,5 +1,12 @@
 //! Pure optics, on the CPU, unit-tested against the formulas they implement.
-//! Shared by the reference ray tracer and (later) the techniques.
+//! Shared by the reference ray tracer and the techniques.
+
+mod refraction;
+
+pub use refraction::{
+    exact_virtual_point, refract_exact, refract_simplified, simplified_error_deg, snell_crossing,
+    virtual_eye_map,
+};
 
 use glam::{Mat4, Vec3, Vec4};
 
