@@ -9,11 +9,13 @@ mod device;
 pub mod image;
 pub mod pipeline;
 pub mod readback;
+pub mod sampler;
 pub mod shaders;
 pub mod upload;
 pub mod validation;
 
 pub use buffer::Buffer;
 pub use context::{Context, ContextOptions};
-pub use image::{Image, ImageDesc, Sampler};
+pub use image::{Image, ImageDesc};
+pub use sampler::Sampler;
 pub use validation::ValidationCounts;
