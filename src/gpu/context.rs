@@ -56,6 +56,9 @@ pub struct Context {
     depth_format: vk::Format,
     hdr_format: vk::Format,
     device_name: String,
+    multiview_feature: bool,
+    multiview_trusted: bool,
+    multiview: bool,
 }
 
 impl Context {
@@ -124,7 +127,16 @@ impl Context {
                 )));
             }
         }
-        let device = create_device(&instance, physical, queue_family, partial.surface.is_some())?;
+        let created = create_device(&instance, physical, queue_family, partial.surface.is_some())?;
+        let device = created.device;
+        let multiview_trusted = created.multiview && !created.multiview_misrenders;
+        if created.multiview_misrenders {
+            log::info!(
+                "multiview is offered but known to render wrongly on this driver; \
+                 rendering one view per pass"
+            );
+        }
+        let multiview = multiview_trusted && !multiview_disabled_by_env();
         // SAFETY: the family was checked to exist; queue 0 was requested.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
         let allocator = Allocator::new(&AllocatorCreateDesc {
@@ -179,6 +191,9 @@ impl Context {
             depth_format,
             hdr_format,
             device_name,
+            multiview_feature: created.multiview,
+            multiview_trusted,
+            multiview,
         }))
     }
 
@@ -244,6 +259,29 @@ impl Context {
         self.hdr_format
     }
 
+    /// Whether techniques should render several views in one pass with
+    /// multiview (a non-zero view mask): the device has the feature, its
+    /// driver is not known to misrender it (see [`Context::multiview_trusted`])
+    /// and `MIRAGE_NO_MULTIVIEW` (`1`, `true`, `yes`, `on`) was not set when
+    /// the context was made. The variable lets the one-view-per-pass fallback
+    /// be tested on devices that have multiview.
+    pub fn has_multiview(&self) -> bool {
+        self.multiview
+    }
+
+    /// Whether the `multiview` feature is enabled on the device, whatever
+    /// `MIRAGE_NO_MULTIVIEW` says: view masks are valid exactly when this is true.
+    pub fn multiview_feature(&self) -> bool {
+        self.multiview_feature
+    }
+
+    /// Whether the feature is enabled and the driver is not known to
+    /// render it wrongly (lavapipe of Mesa 22 draws view 0 only), whatever
+    /// `MIRAGE_NO_MULTIVIEW` says.
+    pub fn multiview_trusted(&self) -> bool {
+        self.multiview_trusted
+    }
+
     /// Human-readable device name.
     pub fn device_name(&self) -> &str {
         &self.device_name
@@ -274,6 +312,15 @@ impl Drop for Context {
             destroy_instance(&self.instance, self.debug.take(), self.surface.take());
         }
     }
+}
+
+/// Environment switch that makes [`Context::has_multiview`] report false.
+pub const NO_MULTIVIEW_ENV: &str = "MIRAGE_NO_MULTIVIEW";
+
+fn multiview_disabled_by_env() -> bool {
+    std::env::var(NO_MULTIVIEW_ENV)
+        .map(|v| matches!(v.to_ascii_lowercase().as_str(), "1" | "true" | "yes" | "on"))
+        .unwrap_or(false)
 }
 
 /// Instance plus messenger created so far, destroyed if `Context::new` fails

@@ -151,14 +151,29 @@ pub(super) fn pick_device(
     Ok(usable[discrete.unwrap_or(0)])
 }
 
+/// The device and the optional features that were enabled on it.
+pub(super) struct CreatedDevice {
+    pub(super) device: ash::Device,
+    /// `multiview` (Vulkan 1.1) is on: rendering with a non-zero view mask.
+    pub(super) multiview: bool,
+    /// The driver offers multiview but is known to render it wrongly.
+    pub(super) multiview_misrenders: bool,
+}
+
 pub(super) fn create_device(
     instance: &ash::Instance,
     physical: vk::PhysicalDevice,
     family: u32,
     swapchain: bool,
-) -> Result<ash::Device> {
+) -> Result<CreatedDevice> {
     // SAFETY: plain query.
     let supported = unsafe { instance.get_physical_device_features(physical) };
+    let mut supported11 = vk::PhysicalDeviceVulkan11Features::default();
+    let mut query = vk::PhysicalDeviceFeatures2::default().push_next(&mut supported11);
+    // SAFETY: plain query into a chain that lives until it returns (the
+    // device is 1.3, so the core 1.1 structure is understood).
+    unsafe { instance.get_physical_device_features2(physical, &mut query) };
+    let multiview = supported11.multiview == vk::TRUE;
     if supported.shader_clip_distance == vk::FALSE {
         return Err(Error::NoVulkan(format!(
             "{} lacks shaderClipDistance, which mirror clip planes need",
@@ -174,6 +189,8 @@ pub(super) fn create_device(
         .shader_sampled_image_array_dynamic_indexing(
             supported.shader_sampled_image_array_dynamic_indexing == vk::TRUE,
         );
+    // Optional: cube maps in one pass where it is there, six passes where not.
+    let mut features11 = vk::PhysicalDeviceVulkan11Features::default().multiview(multiview);
     let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
         .dynamic_rendering(true)
         .synchronization2(true);
@@ -186,9 +203,31 @@ pub(super) fn create_device(
         .enabled_extension_names(&extensions)
         .queue_create_infos(&queues)
         .enabled_features(&features)
+        .push_next(&mut features11)
         .push_next(&mut features13);
     // SAFETY: every pointer in info lives until the call returns.
-    unsafe { instance.create_device(physical, &info, None) }.ctx("creating the Vulkan device")
+    let device = unsafe { instance.create_device(physical, &info, None) }
+        .ctx("creating the Vulkan device")?;
+    Ok(CreatedDevice {
+        device,
+        multiview,
+        multiview_misrenders: multiview && multiview_misrenders(instance, physical),
+    })
+}
+
+/// Whether the driver is known to misrender multiview although it offers
+/// the feature. Lavapipe of Mesa 22 (seen with 22.3.6) draws only view 0:
+/// the other layers of the attachment keep their clear colour, and
+/// fragment shaders read `gl_ViewIndex` as 0. Later Mesa versions are
+/// trusted until shown otherwise (tests/gpu_targets.rs checks it).
+pub(super) fn multiview_misrenders(instance: &ash::Instance, physical: vk::PhysicalDevice) -> bool {
+    let mut driver = vk::PhysicalDeviceDriverProperties::default();
+    let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+    // SAFETY: plain query into a chain that lives until it returns (core in 1.2).
+    unsafe { instance.get_physical_device_properties2(physical, &mut props) };
+    // Mesa encodes its own version as VK_MAKE_VERSION(major, minor, patch).
+    let mesa_major = vk::api_version_major(props.properties.driver_version);
+    driver.driver_id == vk::DriverId::MESA_LLVMPIPE && mesa_major <= 22
 }
 
 pub(super) fn pick_depth_format(
