@@ -9,7 +9,7 @@ use ash::vk;
 use super::descriptors::SetLayout;
 use super::shaders::ShaderModule;
 use super::Context;
-use crate::error::{Result, VkContext};
+use crate::error::{Error, Result, VkContext};
 
 /// The states every mirage pipeline leaves to the command buffer.
 pub const DYNAMIC_STATES: &[vk::DynamicState] = &[
@@ -96,14 +96,85 @@ pub struct GraphicsDesc<'a> {
     pub fragment: &'a [u8],
     /// Vertex input (None: the shader makes its own vertices).
     pub vertices: Option<VertexLayout>,
-    /// Colour attachment format.
-    pub color_format: vk::Format,
+    /// Colour attachment formats, one per fragment output location (may be
+    /// empty for depth-only passes).
+    pub color_formats: &'a [vk::Format],
     /// Depth-stencil attachment format; `None` for passes without one.
     pub depth_format: Option<vk::Format>,
-    /// Whether fragments write colour at all (false for stencil-marking passes).
+    /// Whether fragments write colour at all (false for stencil-marking
+    /// passes), for every colour attachment unless `per_attachment` says otherwise.
     pub color_write: bool,
-    /// Colour blending.
+    /// Colour blending of every colour attachment unless `per_attachment`
+    /// says otherwise.
     pub blend: Blend,
+    /// Write enable and blending per colour attachment, one per entry of
+    /// `color_formats`, replacing `color_write` and `blend`; empty: the same
+    /// for all. Integer targets (IDs) next to a blended one need this, as
+    /// integer formats cannot blend.
+    pub per_attachment: &'a [AttachmentOutput],
+    /// Views rendered at once with multiview (bit `i`: view `i`, the
+    /// shader's `gl_ViewIndex`); 0 without multiview. Must equal the view
+    /// mask of the rendering scope, and needs [`Context::multiview_feature`].
+    pub view_mask: u32,
+}
+
+/// How fragments reach one colour attachment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AttachmentOutput {
+    /// Whether colour is written at all.
+    pub write: bool,
+    /// How it combines with what is there.
+    pub blend: Blend,
+}
+
+impl AttachmentOutput {
+    /// Written, replacing what is there: what integer (ID) targets need.
+    pub const REPLACE: AttachmentOutput = AttachmentOutput {
+        write: true,
+        blend: Blend::Off,
+    };
+
+    fn state(self) -> vk::PipelineColorBlendAttachmentState {
+        let write_mask = if self.write {
+            vk::ColorComponentFlags::RGBA
+        } else {
+            vk::ColorComponentFlags::empty()
+        };
+        let attachment =
+            vk::PipelineColorBlendAttachmentState::default().color_write_mask(write_mask);
+        match self.blend {
+            Blend::Off => attachment,
+            Blend::AddScaledDestination => attachment
+                .blend_enable(true)
+                .src_color_blend_factor(vk::BlendFactor::ONE)
+                .dst_color_blend_factor(vk::BlendFactor::CONSTANT_COLOR)
+                .color_blend_op(vk::BlendOp::ADD)
+                .src_alpha_blend_factor(vk::BlendFactor::ONE)
+                .dst_alpha_blend_factor(vk::BlendFactor::ZERO)
+                .alpha_blend_op(vk::BlendOp::ADD),
+        }
+    }
+}
+
+impl GraphicsDesc<'_> {
+    /// The blend state of each colour attachment.
+    fn blend_states(&self) -> Result<Vec<vk::PipelineColorBlendAttachmentState>> {
+        if self.per_attachment.is_empty() {
+            let all = AttachmentOutput {
+                write: self.color_write,
+                blend: self.blend,
+            };
+            return Ok(vec![all.state(); self.color_formats.len()]);
+        }
+        if self.per_attachment.len() != self.color_formats.len() {
+            return Err(Error::Usage(format!(
+                "a pipeline with {} colour formats was given {} per-attachment outputs",
+                self.color_formats.len(),
+                self.per_attachment.len()
+            )));
+        }
+        Ok(self.per_attachment.iter().map(|a| a.state()).collect())
+    }
 }
 
 /// A graphics pipeline.
@@ -167,31 +238,13 @@ impl Pipeline {
         let multisample = vk::PipelineMultisampleStateCreateInfo::default()
             .rasterization_samples(vk::SampleCountFlags::TYPE_1);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default();
-        let write_mask = if desc.color_write {
-            vk::ColorComponentFlags::RGBA
-        } else {
-            vk::ColorComponentFlags::empty()
-        };
-        let attachment =
-            vk::PipelineColorBlendAttachmentState::default().color_write_mask(write_mask);
-        let attachment = match desc.blend {
-            Blend::Off => attachment,
-            Blend::AddScaledDestination => attachment
-                .blend_enable(true)
-                .src_color_blend_factor(vk::BlendFactor::ONE)
-                .dst_color_blend_factor(vk::BlendFactor::CONSTANT_COLOR)
-                .color_blend_op(vk::BlendOp::ADD)
-                .src_alpha_blend_factor(vk::BlendFactor::ONE)
-                .dst_alpha_blend_factor(vk::BlendFactor::ZERO)
-                .alpha_blend_op(vk::BlendOp::ADD),
-        };
-        let blend_attachments = [attachment];
+        let blend_attachments = desc.blend_states()?;
         let blend =
             vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(DYNAMIC_STATES);
-        let color_formats = [desc.color_format];
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
-            .color_attachment_formats(&color_formats)
+            .view_mask(desc.view_mask)
+            .color_attachment_formats(desc.color_formats)
             .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED))
             .stencil_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED));
         let info = vk::GraphicsPipelineCreateInfo::default()

@@ -33,10 +33,12 @@ impl Encoder {
                 vertex: spirv::BASE_FULLSCREEN_VERT,
                 fragment: spirv::BASE_ENCODE_FRAG,
                 vertices: None,
-                color_format: output_format,
+                color_formats: &[output_format],
                 depth_format: None,
                 color_write: true,
                 blend: Blend::Off,
+                per_attachment: &[],
+                view_mask: 0,
             },
         )?;
         Ok(Encoder {

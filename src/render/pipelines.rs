@@ -45,14 +45,17 @@ impl Pipelines {
     /// Builds them for the context's HDR and depth formats.
     pub fn new(ctx: &Arc<Context>, resources: &SceneResources) -> Result<Pipelines> {
         let scene_layout = PipelineLayout::new(ctx, &[&resources.set_layout], PUSH_SIZE)?;
+        let hdr = [ctx.hdr_format()];
         let scene = |fragment: &'static [u8], color_write: bool, blend: Blend| GraphicsDesc {
             vertex: spirv::BASE_SCENE_VERT,
             fragment,
             vertices: Some(SCENE_VERTEX),
-            color_format: ctx.hdr_format(),
+            color_formats: &hdr,
             depth_format: Some(ctx.depth_format()),
             color_write,
             blend,
+            per_attachment: &[],
+            view_mask: 0,
         };
         let shaded = Pipeline::graphics(
             ctx,
@@ -74,10 +77,12 @@ impl Pipelines {
             vertex: spirv::BASE_FULLSCREEN_VERT,
             fragment: spirv::BASE_FILL_FRAG,
             vertices: None,
-            color_format: ctx.hdr_format(),
+            color_formats: &hdr,
             depth_format: Some(ctx.depth_format()),
             color_write,
             blend: Blend::Off,
+            per_attachment: &[],
+            view_mask: 0,
         };
         let fill = Pipeline::graphics(ctx, &fill_layout, &fill_desc(true))?;
         let fill_depth = Pipeline::graphics(ctx, &fill_layout, &fill_desc(false))?;
