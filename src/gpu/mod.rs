@@ -9,6 +9,7 @@ mod device;
 pub mod image;
 pub mod pipeline;
 pub mod readback;
+pub mod rendering;
 pub mod sampler;
 pub mod shaders;
 pub mod upload;
