@@ -16,7 +16,9 @@ pub struct SetLayout {
 
 impl SetLayout {
     /// Creates a layout with `bindings[i] = (type, count)` at binding `i`, visible
-    /// to the vertex and fragment stages.
+    /// to the vertex and fragment stages. Any buffer or image type may be
+    /// used, the `_DYNAMIC` buffer types included (their offsets are given
+    /// when binding, see [`DescriptorSet::bind_graphics`]).
     pub fn new(ctx: &Arc<Context>, bindings: &[(vk::DescriptorType, u32)]) -> Result<SetLayout> {
         let raw: Vec<vk::DescriptorSetLayoutBinding> = bindings
             .iter()
@@ -55,6 +57,21 @@ impl Drop for SetLayout {
                 .destroy_descriptor_set_layout(self.layout, None)
         };
     }
+}
+
+/// The distance between consecutive elements of `size` bytes in a buffer read
+/// through a dynamic descriptor of type `ty`: `size` rounded up to the device's
+/// minimum offset alignment for that kind of buffer.
+pub fn dynamic_stride(ctx: &Context, ty: vk::DescriptorType, size: u64) -> u64 {
+    let limits = ctx.limits();
+    let align = match ty {
+        vk::DescriptorType::STORAGE_BUFFER | vk::DescriptorType::STORAGE_BUFFER_DYNAMIC => {
+            limits.min_storage_buffer_offset_alignment
+        }
+        _ => limits.min_uniform_buffer_offset_alignment,
+    }
+    .max(1);
+    size.div_ceil(align) * align
 }
 
 /// A pool holding exactly one set of a given layout.
@@ -98,18 +115,78 @@ impl DescriptorSet {
 
     /// Points storage-buffer `binding` at all of `buffer`.
     pub fn write_storage_buffer(&self, binding: u32, buffer: vk::Buffer) {
+        self.write_buffer(
+            binding,
+            vk::DescriptorType::STORAGE_BUFFER,
+            buffer,
+            0,
+            vk::WHOLE_SIZE,
+        );
+    }
+
+    /// Points buffer `binding`, of descriptor type `ty` (as in the layout:
+    /// UNIFORM_BUFFER, STORAGE_BUFFER or their _DYNAMIC forms), at `range`
+    /// bytes of `buffer` from `offset`. For the dynamic types the offset given
+    /// when binding the set is added to `offset`, so `range` is the size of
+    /// one element (one view's data), not of the whole buffer.
+    pub fn write_buffer(
+        &self,
+        binding: u32,
+        ty: vk::DescriptorType,
+        buffer: vk::Buffer,
+        offset: u64,
+        range: u64,
+    ) {
         let info = [vk::DescriptorBufferInfo {
             buffer,
-            offset: 0,
-            range: vk::WHOLE_SIZE,
+            offset,
+            range,
         }];
         let write = vk::WriteDescriptorSet::default()
             .dst_set(self.set)
             .dst_binding(binding)
-            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .descriptor_type(ty)
             .buffer_info(&info);
         // SAFETY: the set is not in use by pending GPU work (written before recording).
         unsafe { self.ctx.device().update_descriptor_sets(&[write], &[]) };
+    }
+
+    /// Points UNIFORM_BUFFER_DYNAMIC `binding` at elements of `range` bytes of
+    /// `buffer`; which element is read is the dynamic offset given at bind time.
+    pub fn write_uniform_dynamic(&self, binding: u32, buffer: vk::Buffer, range: u64) {
+        let ty = vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC;
+        self.write_buffer(binding, ty, buffer, 0, range);
+    }
+
+    /// Points STORAGE_BUFFER_DYNAMIC `binding` at elements of `range` bytes of
+    /// `buffer`, as [`DescriptorSet::write_uniform_dynamic`] does for uniforms.
+    pub fn write_storage_dynamic(&self, binding: u32, buffer: vk::Buffer, range: u64) {
+        let ty = vk::DescriptorType::STORAGE_BUFFER_DYNAMIC;
+        self.write_buffer(binding, ty, buffer, 0, range);
+    }
+
+    /// Binds the set as set `index` of `layout` for graphics, with one offset
+    /// per dynamic binding, in binding order (each a multiple of
+    /// [`dynamic_stride`]'s alignment).
+    pub fn bind_graphics(
+        &self,
+        cmd: vk::CommandBuffer,
+        layout: vk::PipelineLayout,
+        index: u32,
+        dynamic_offsets: &[u32],
+    ) {
+        // SAFETY: cmd is recording; the set matches `layout`'s set `index`
+        // (the caller's contract, checked by validation).
+        unsafe {
+            self.ctx.device().cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                layout,
+                index,
+                &[self.set],
+                dynamic_offsets,
+            )
+        };
     }
 
     /// Fills the combined-image-sampler array at `binding`, element `i` = `views[i]`.
