@@ -1,0 +1,122 @@
+//! Timestamp query pools, RAII.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::Context;
+use crate::error::{Error, Result, VkContext};
+
+/// A pool of `count` timestamp queries on the graphics queue.
+pub struct QueryPool {
+    ctx: Arc<Context>,
+    pool: vk::QueryPool,
+    count: u32,
+    nanos_per_tick: f64,
+}
+
+impl QueryPool {
+    /// `count` timestamp queries; `None` when the graphics queue cannot
+    /// write timestamps (no valid bits, or not on graphics and compute).
+    pub fn timestamps(ctx: &Arc<Context>, count: u32) -> Result<Option<QueryPool>> {
+        // SAFETY: plain query.
+        let families = unsafe {
+            ctx.instance()
+                .get_physical_device_queue_family_properties(ctx.physical_device())
+        };
+        let valid_bits = families
+            .get(ctx.queue_family() as usize)
+            .map_or(0, |f| f.timestamp_valid_bits);
+        if valid_bits == 0 || ctx.limits().timestamp_compute_and_graphics == vk::FALSE {
+            return Ok(None);
+        }
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(count);
+        // SAFETY: valid create info; destroyed in Drop.
+        let pool =
+            unsafe { ctx.device().create_query_pool(&info, None) }.ctx("creating a query pool")?;
+        Ok(Some(QueryPool {
+            ctx: ctx.clone(),
+            pool,
+            count,
+            nanos_per_tick: f64::from(ctx.limits().timestamp_period),
+        }))
+    }
+
+    /// Records the reset of every query (outside any rendering scope, before
+    /// they are written again).
+    pub fn reset(&self, cmd: vk::CommandBuffer) {
+        // SAFETY: cmd is recording, outside a rendering scope.
+        unsafe {
+            self.ctx
+                .device()
+                .cmd_reset_query_pool(cmd, self.pool, 0, self.count)
+        };
+    }
+
+    /// Records a timestamp into `query`, taken once all earlier commands
+    /// have passed `stage`. Out-of-range queries are ignored (and logged).
+    pub fn write_timestamp(
+        &self,
+        cmd: vk::CommandBuffer,
+        stage: vk::PipelineStageFlags2,
+        query: u32,
+    ) {
+        if query >= self.count {
+            log::error!("timestamp query {query} of a pool of {}", self.count);
+            return;
+        }
+        // SAFETY: cmd is recording; the query exists and was reset.
+        unsafe {
+            self.ctx
+                .device()
+                .cmd_write_timestamp2(cmd, stage, self.pool, query)
+        };
+    }
+
+    /// The raw ticks of every query, once the commands that wrote them have
+    /// completed; `None` while some are not available yet.
+    pub fn read(&self) -> Result<Option<Vec<u64>>> {
+        let mut ticks = vec![0u64; self.count as usize];
+        // SAFETY: the results are copied into `ticks`, which holds `count` u64s.
+        let result = unsafe {
+            self.ctx.device().get_query_pool_results(
+                self.pool,
+                0,
+                &mut ticks,
+                vk::QueryResultFlags::TYPE_64,
+            )
+        };
+        match result {
+            Ok(()) => Ok(Some(ticks)),
+            Err(vk::Result::NOT_READY) => Ok(None),
+            Err(result) => Err(Error::Vulkan {
+                context: "reading timestamps",
+                result,
+            }),
+        }
+    }
+
+    /// Nanoseconds per timestamp tick.
+    pub fn nanos_per_tick(&self) -> f64 {
+        self.nanos_per_tick
+    }
+
+    /// How many queries the pool has.
+    pub fn count(&self) -> u32 {
+        self.count
+    }
+
+    /// The raw handle, valid while `self` lives.
+    pub fn handle(&self) -> vk::QueryPool {
+        self.pool
+    }
+}
+
+impl Drop for QueryPool {
+    fn drop(&mut self) {
+        // SAFETY: the owner drops it only after the work writing it has completed.
+        unsafe { self.ctx.device().destroy_query_pool(self.pool, None) };
+    }
+}
