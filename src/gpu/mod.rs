@@ -13,6 +13,8 @@ pub mod readback;
 pub mod rendering;
 pub mod sampler;
 pub mod shaders;
+pub mod swapchain;
+pub mod sync;
 pub mod upload;
 pub mod validation;
 

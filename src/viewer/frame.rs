@@ -1,106 +1,10 @@
-//! The per-frame synchronisation of the viewer (one frame in flight: the
-//! renderer's targets are reused every frame) and the blit to the swapchain.
-
-use std::sync::Arc;
+//! The blit of a frame to the swapchain and the hand-over to presentation
+//! (the per-frame synchronisation is `gpu::sync::FrameSync`).
 
 use ash::vk;
 
-use crate::error::{Error, Result, VkContext};
 use crate::gpu::commands::{transition, Transition};
 use crate::gpu::image::COLOR_RANGE;
-use crate::gpu::Context;
-
-/// How long to wait for the previous frame before calling the GPU stuck.
-const FRAME_TIMEOUT_NS: u64 = 10_000_000_000;
-
-/// Command pool, buffer, fence and acquire semaphore of the frame in flight.
-pub struct FrameSync {
-    ctx: Arc<Context>,
-    /// The pool `cmd` comes from (the UI uploads its textures with it too).
-    pub pool: vk::CommandPool,
-    /// The frame's command buffer.
-    pub cmd: vk::CommandBuffer,
-    /// Signalled when the frame's commands finish.
-    pub done: vk::Fence,
-    /// Signalled when the acquired swapchain image is ready to be written.
-    pub acquired: vk::Semaphore,
-}
-
-impl FrameSync {
-    /// Creates them; the fence starts signalled (no frame pending).
-    pub fn new(ctx: &Arc<Context>) -> Result<FrameSync> {
-        let device = ctx.device();
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(ctx.queue_family())
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        // SAFETY: valid create infos; everything is destroyed in Drop (created
-        // in order, so a failure part-way leaks nothing that Drop would miss:
-        // null handles are skipped there).
-        let mut this = FrameSync {
-            ctx: ctx.clone(),
-            pool: unsafe { device.create_command_pool(&pool_info, None) }
-                .ctx("creating a command pool")?,
-            cmd: vk::CommandBuffer::null(),
-            done: vk::Fence::null(),
-            acquired: vk::Semaphore::null(),
-        };
-        let alloc = vk::CommandBufferAllocateInfo::default()
-            .command_pool(this.pool)
-            .command_buffer_count(1);
-        // SAFETY: as above.
-        unsafe {
-            this.cmd = device
-                .allocate_command_buffers(&alloc)
-                .ctx("allocating a command buffer")?[0];
-            this.done = device
-                .create_fence(
-                    &vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED),
-                    None,
-                )
-                .ctx("creating a fence")?;
-            this.acquired = device
-                .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
-                .ctx("creating a semaphore")?;
-        }
-        Ok(this)
-    }
-
-    /// Waits (bounded) for the previous frame to finish.
-    pub fn wait(&self) -> Result<()> {
-        // SAFETY: the fence is valid.
-        match unsafe {
-            self.ctx
-                .device()
-                .wait_for_fences(&[self.done], true, FRAME_TIMEOUT_NS)
-        } {
-            Ok(()) => Ok(()),
-            Err(vk::Result::TIMEOUT) => Err(Error::Timeout {
-                what: "the previous frame",
-                seconds: FRAME_TIMEOUT_NS / 1_000_000_000,
-            }),
-            Err(result) => Err(Error::Vulkan {
-                context: "waiting for the previous frame",
-                result,
-            }),
-        }
-    }
-}
-
-impl Drop for FrameSync {
-    fn drop(&mut self) {
-        // SAFETY: the owner waits for the device to be idle first.
-        unsafe {
-            let device = self.ctx.device();
-            if self.acquired != vk::Semaphore::null() {
-                device.destroy_semaphore(self.acquired, None);
-            }
-            if self.done != vk::Fence::null() {
-                device.destroy_fence(self.done, None);
-            }
-            device.destroy_command_pool(self.pool, None);
-        }
-    }
-}
 
 /// Records the blit of the frame's output (TRANSFER_SRC_OPTIMAL) into the
 /// swapchain image, leaving the latter in COLOR_ATTACHMENT_OPTIMAL for the UI.

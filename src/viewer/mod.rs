@@ -3,7 +3,6 @@
 
 mod camera;
 mod frame;
-mod swapchain;
 mod ui;
 mod view;
 
@@ -20,10 +19,10 @@ use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
 pub use camera::Controls;
-use frame::FrameSync;
 use view::{Input, View};
 
 use crate::error::{Error, Result};
+use crate::gpu::sync::FrameSync;
 use crate::gpu::{Context, ContextOptions};
 use crate::{Renderer, Scene};
 

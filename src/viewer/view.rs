@@ -12,11 +12,12 @@ use winit::event_loop::ActiveEventLoop;
 use winit::keyboard::KeyCode;
 use winit::window::Window;
 
-use super::frame::{record_blit, record_present, FrameSync};
-use super::swapchain::Swapchain;
+use super::frame::{record_blit, record_present};
 use super::ui::{Change, Ui};
 use super::{modified, Controls, ViewerOptions, FRAMES_IN_FLIGHT, SCREENSHOT_KEY};
 use crate::error::{Error, Result, VkContext};
+use crate::gpu::swapchain::Swapchain;
+use crate::gpu::sync::FrameSync;
 use crate::gpu::Context;
 use crate::output::write_png;
 use crate::{Renderer, Scene};
@@ -107,26 +108,13 @@ impl View {
             return Ok(());
         };
         let sync = &self.syncs[slot];
-        let Some(index) = swapchain.acquire(sync.acquired)? else {
+        let Some(index) = swapchain.acquire(sync.acquired())? else {
             self.stale = true;
             return Ok(());
         };
         let device = self.ctx.device();
-        let cmd = sync.cmd;
-        // SAFETY: the fence says the command buffer is no longer in use.
-        unsafe {
-            device.reset_fences(&[sync.done]).ctx("resetting a fence")?;
-            device
-                .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
-                .ctx("resetting commands")?;
-            device
-                .begin_command_buffer(
-                    cmd,
-                    &vk::CommandBufferBeginInfo::default()
-                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-                )
-                .ctx("beginning commands")?;
-        }
+        // The fence was waited for above, so the command buffer is free.
+        let cmd = sync.begin()?;
         self.renderer
             .set_size(swapchain.extent.width, swapchain.extent.height);
         self.renderer.set_camera(self.controls.camera);
@@ -143,7 +131,7 @@ impl View {
             changes = ui.record(
                 &self.ctx,
                 &self.window,
-                (cmd, sync.pool, slot),
+                (cmd, sync.pool(), slot),
                 target,
                 scene,
                 &self.renderer,
@@ -152,10 +140,10 @@ impl View {
         }
         record_present(device, cmd, image);
         let waits = [vk::SemaphoreSubmitInfo::default()
-            .semaphore(sync.acquired)
+            .semaphore(sync.acquired())
             .stage_mask(vk::PipelineStageFlags2::BLIT)];
         let signals = [vk::SemaphoreSubmitInfo::default()
-            .semaphore(swapchain.rendered[index as usize])
+            .semaphore(swapchain.rendered[index as usize].handle())
             .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)];
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
         let submit = [vk::SubmitInfo2::default()
@@ -168,7 +156,7 @@ impl View {
             unsafe {
                 device.end_command_buffer(cmd).ctx("ending commands")?;
                 device
-                    .queue_submit2(*queue, &submit, sync.done)
+                    .queue_submit2(*queue, &submit, sync.done())
                     .ctx("submitting a frame")?;
             }
             swapchain.present(*queue, index)?

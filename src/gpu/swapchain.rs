@@ -5,9 +5,10 @@ use std::sync::Arc;
 
 use ash::{khr, vk};
 
+use super::image::COLOR_RANGE;
+use super::sync::Semaphore;
+use super::Context;
 use crate::error::{Error, Result, VkContext};
-use crate::gpu::image::COLOR_RANGE;
-use crate::gpu::Context;
 
 /// A swapchain and what presenting to it needs.
 pub struct Swapchain {
@@ -19,7 +20,7 @@ pub struct Swapchain {
     /// A view of each image (the UI draws into it).
     pub views: Vec<vk::ImageView>,
     /// Signalled when rendering into image `i` is done; waited on by presentation.
-    pub rendered: Vec<vk::Semaphore>,
+    pub rendered: Vec<Semaphore>,
     /// Pixel format (an 8-bit UNORM one: frames arrive already sRGB-encoded).
     pub format: vk::Format,
     /// Pixel size.
@@ -120,13 +121,7 @@ impl Swapchain {
                 unsafe { ctx.device().create_image_view(&info, None) }
                     .ctx("creating a swapchain view")?,
             );
-            // SAFETY: valid create info; destroyed in Drop.
-            let s = unsafe {
-                ctx.device()
-                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
-            }
-            .ctx("creating a semaphore")?;
-            this.rendered.push(s);
+            this.rendered.push(Semaphore::new(ctx)?);
         }
         Ok(this)
     }
@@ -156,7 +151,7 @@ impl Swapchain {
     /// Presents image `index` after `rendered[index]`; false when the swapchain
     /// is out of date or suboptimal and should be remade.
     pub fn present(&self, queue: vk::Queue, index: u32) -> Result<bool> {
-        let waits = [self.rendered[index as usize]];
+        let waits = [self.rendered[index as usize].handle()];
         let swapchains = [self.swapchain];
         let indices = [index];
         let info = vk::PresentInfoKHR::default()
@@ -177,13 +172,11 @@ impl Swapchain {
 
 impl Drop for Swapchain {
     fn drop(&mut self) {
+        // The `rendered` semaphores free themselves after this.
         // SAFETY: the owner waits for the device to be idle before dropping it.
         unsafe {
             for &v in &self.views {
                 self.ctx.device().destroy_image_view(v, None);
-            }
-            for &s in &self.rendered {
-                self.ctx.device().destroy_semaphore(s, None);
             }
             self.loader.destroy_swapchain(self.swapchain, None);
         }
