@@ -166,7 +166,6 @@ impl<'a> Reference<'a> {
             let next = Path {
                 segments: path.segments + 1,
                 reflections: path.reflections + 1,
-                ..path
             };
             return own + material.reflectance * self.secondary(p, reflect(dir, n), next);
         }

@@ -44,7 +44,9 @@ impl Pipelines {
             SetLayout::new(ctx, &[(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, 1)])?;
         let scene_layout =
             PipelineLayout::new(ctx, &[&resources.set_layout, &view_set_layout], PUSH_SIZE)?;
-        let scene = |fragment, color_write, blend| scene_desc(ctx, fragment, color_write, blend);
+        let hdr = [ctx.hdr_format()];
+        let scene =
+            |fragment, color_write, blend| scene_desc(ctx, &hdr, fragment, color_write, blend);
         let shaded = Pipeline::graphics(
             ctx,
             &scene_layout,
@@ -65,10 +67,12 @@ impl Pipelines {
             vertex: spirv::BASE_FULLSCREEN_VERT,
             fragment: spirv::BASE_FILL_FRAG,
             vertices: None,
-            color_format: ctx.hdr_format(),
+            color_formats: &hdr,
             depth_format: Some(ctx.depth_format()),
             color_write,
             blend: Blend::Off,
+            per_attachment: &[],
+            view_mask: 0,
         };
         let fill = Pipeline::graphics(ctx, &fill_layout, &fill_desc(true))?;
         let fill_depth = Pipeline::graphics(ctx, &fill_layout, &fill_desc(false))?;
@@ -88,19 +92,22 @@ impl Pipelines {
 /// A pipeline that draws scene geometry into the HDR colour and depth-stencil
 /// targets with the base vertex shader and `fragment` (a technique replaces
 /// what it needs, such as the vertex shader).
-pub fn scene_desc(
+pub fn scene_desc<'a>(
     ctx: &Context,
+    hdr: &'a [vk::Format; 1],
     fragment: &'static [u8],
     color_write: bool,
     blend: Blend,
-) -> GraphicsDesc<'static> {
+) -> GraphicsDesc<'a> {
     GraphicsDesc {
         vertex: spirv::BASE_SCENE_VERT,
         fragment,
         vertices: Some(SCENE_VERTEX),
-        color_format: ctx.hdr_format(),
+        color_formats: hdr,
         depth_format: Some(ctx.depth_format()),
         color_write,
         blend,
+        per_attachment: &[],
+        view_mask: 0,
     }
 }

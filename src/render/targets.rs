@@ -15,7 +15,7 @@ use super::timing::PassTimer;
 use super::view::View;
 use super::Renderer;
 use crate::error::Result;
-use crate::gpu::descriptors::DescriptorSet;
+use crate::gpu::descriptors::{dynamic_stride, DescriptorSet};
 use crate::gpu::{readback, Buffer, Context, Image, ImageDesc};
 
 /// Attachments of one size: linear HDR colour and depth-stencil for the passes,
@@ -119,9 +119,8 @@ impl ViewBuffer {
     /// Room for at least `views` views (rounded up, so that small changes in
     /// the path count do not remake it).
     pub fn new(ctx: &Arc<Context>, pipelines: &Pipelines, views: usize) -> Result<ViewBuffer> {
-        let align = ctx.limits().min_uniform_buffer_offset_alignment.max(1);
         let block = block_size(VIEW) as u64;
-        let stride = block.div_ceil(align) * align;
+        let stride = dynamic_stride(ctx, vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, block);
         let capacity = views.max(1).next_power_of_two().max(16);
         let buffer = Buffer::new(
             ctx,
@@ -131,7 +130,7 @@ impl ViewBuffer {
             MemoryLocation::CpuToGpu,
         )?;
         let set = DescriptorSet::new(ctx, &pipelines.view_set_layout)?;
-        set.write_dynamic_uniform_buffer(0, buffer.handle(), block);
+        set.write_uniform_dynamic(0, buffer.handle(), block);
         Ok(ViewBuffer {
             buffer,
             set,

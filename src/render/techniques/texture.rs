@@ -76,12 +76,13 @@ impl Texture {
             ],
             PUSH_SIZE,
         )?;
+        let hdr = [ctx.hdr_format()];
         let pipeline = Pipeline::graphics(
             ctx,
             &layout,
             &GraphicsDesc {
                 vertex: spirv::TEXTURE_MIRROR_VERT,
-                ..scene_desc(ctx, spirv::TEXTURE_MIRROR_FRAG, true, Blend::Off)
+                ..scene_desc(ctx, &hdr, spirv::TEXTURE_MIRROR_FRAG, true, Blend::Off)
             },
         )?;
         Ok(Texture {
