@@ -9,6 +9,7 @@ use super::state::{self, Depth, Stencil};
 use crate::error::Result;
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
 use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
+use crate::gpu::rendering::{self, AttachmentSet, ColorAttachment, ColorLoad};
 use crate::gpu::shaders::spirv;
 use crate::gpu::{Context, Image, Sampler};
 
@@ -61,13 +62,8 @@ impl Encoder {
     pub fn record(&self, cmd: vk::CommandBuffer, set: &DescriptorSet, output: &Image) {
         let device = self.ctx.device();
         let extent = output.desc().extent;
-        super::begin_color_rendering(
-            device,
-            cmd,
-            output.view(),
-            extent,
-            vk::AttachmentLoadOp::DONT_CARE,
-        );
+        let colors = [ColorAttachment::new(output.view(), ColorLoad::Discard)];
+        rendering::begin_rendering(device, cmd, &AttachmentSet::new(extent, &colors));
         state::record(
             device,
             cmd,

@@ -16,6 +16,7 @@ use super::techniques::interreflection::draw_region;
 use super::techniques::{decide_roles, Frame, FrameStats, Technique};
 use super::Renderer;
 use crate::gpu::commands::{transition, Transition};
+use crate::gpu::rendering::{self, AttachmentSet, ColorAttachment, ColorLoad, DepthAttachment};
 use crate::gpu::{readback, Image};
 
 /// One technique's step for one portal: (technique, portal node, its targets).
@@ -161,34 +162,9 @@ fn attachments_writable(device: &ash::Device, cmd: vk::CommandBuffer, targets: &
     );
 }
 
-/// Begins dynamic rendering into one colour attachment `view` (in
-/// COLOR_ATTACHMENT_OPTIMAL) of `extent`, without depth: full-screen passes
-/// and overlays.
-pub fn begin_color_rendering(
-    device: &ash::Device,
-    cmd: vk::CommandBuffer,
-    view: vk::ImageView,
-    extent: vk::Extent2D,
-    load: vk::AttachmentLoadOp,
-) {
-    let color = [vk::RenderingAttachmentInfo::default()
-        .image_view(view)
-        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-        .load_op(load)
-        .store_op(vk::AttachmentStoreOp::STORE)];
-    let info = vk::RenderingInfo::default()
-        .render_area(vk::Rect2D {
-            offset: vk::Offset2D::default(),
-            extent,
-        })
-        .layer_count(1)
-        .color_attachments(&color);
-    // SAFETY: cmd is recording; the caller has the view's image in the named layout.
-    unsafe { device.cmd_begin_rendering(cmd, &info) };
-}
-
 /// Begins dynamic rendering into `color` and `depth` (depth + stencil), cleared
-/// to the linear `background`, far depth and stencil 0.
+/// to the linear `background`, far depth and stencil 0: how the main pass and
+/// every offscreen image of a virtual scene start.
 pub fn begin_rendering(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
@@ -196,37 +172,11 @@ pub fn begin_rendering(
     depth: &Image,
     background: Vec3,
 ) {
-    let bg = background;
-    let color_attachment = [vk::RenderingAttachmentInfo::default()
-        .image_view(color.view())
-        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::STORE)
-        .clear_value(vk::ClearValue {
-            color: vk::ClearColorValue {
-                float32: [bg.x, bg.y, bg.z, 1.0],
-            },
-        })];
-    let depth_attachment = vk::RenderingAttachmentInfo::default()
-        .image_view(depth.view())
-        .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .clear_value(vk::ClearValue {
-            depth_stencil: vk::ClearDepthStencilValue {
-                depth: 1.0,
-                stencil: 0,
-            },
-        });
-    let info = vk::RenderingInfo::default()
-        .render_area(vk::Rect2D {
-            offset: vk::Offset2D::default(),
-            extent: color.desc().extent,
-        })
-        .layer_count(1)
-        .color_attachments(&color_attachment)
-        .depth_attachment(&depth_attachment)
-        .stencil_attachment(&depth_attachment);
-    // SAFETY: cmd is recording; the attachments are in the layouts named above.
-    unsafe { device.cmd_begin_rendering(cmd, &info) };
+    let colors = [ColorAttachment::new(
+        color.view(),
+        ColorLoad::Clear(background.extend(1.0).to_array()),
+    )];
+    let set = AttachmentSet::new(color.desc().extent, &colors)
+        .with_depth(DepthAttachment::cleared(depth.view()));
+    rendering::begin_rendering(device, cmd, &set);
 }

@@ -9,6 +9,7 @@ use egui_ash_renderer::{DynamicRendering, Options, RenderMode};
 use winit::window::Window;
 
 use crate::error::{Error, Result};
+use crate::gpu::rendering::{self, AttachmentSet, ColorAttachment, ColorLoad};
 use crate::gpu::Context;
 use crate::render::timing::PASSES;
 use crate::scene::{ReflectTechnique, Scene};
@@ -145,7 +146,8 @@ impl Ui {
             }
         }
         let device = ctx.device();
-        crate::render::begin_color_rendering(device, cmd, view, extent, vk::AttachmentLoadOp::LOAD);
+        let colors = [ColorAttachment::new(view, ColorLoad::Keep)];
+        rendering::begin_rendering(device, cmd, &AttachmentSet::new(extent, &colors));
         let drawn = self
             .painter
             .cmd_draw(cmd, extent, output.pixels_per_point, &primitives)
