@@ -13,6 +13,17 @@ use super::state::{self, Depth, Stencil};
 use crate::gpu::descriptors::DescriptorSet;
 use crate::gpu::pipeline::{Pipeline, PipelineLayout};
 
+/// Which of a vertex program's scene pipelines to draw with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pass {
+    /// Shaded, opaque.
+    Shaded,
+    /// Stencil and depth only.
+    Mark,
+    /// Shaded, blended over what is there with the blend constants.
+    Surface,
+}
+
 /// Records draws into one command buffer for one render target.
 #[derive(Clone, Copy)]
 pub struct Recorder<'a> {
@@ -87,10 +98,48 @@ impl Recorder<'_> {
         }
     }
 
+    /// Binds the scene pipeline of `pass` for `node`'s vertex program, with
+    /// the geometry that program draws (the subdivided copy for non-linear
+    /// programs).
+    pub fn bind_scene(&self, node: &PathNode, pass: Pass) {
+        let set = self.pipelines.of(&node.view);
+        let pipeline = match pass {
+            Pass::Shaded => &set.shaded,
+            Pass::Mark => &set.mark,
+            Pass::Surface => &set.surface,
+        };
+        self.bind(pipeline, &self.pipelines.scene_layout);
+        if let (false, Some(fine)) = (node.view.is_linear(), &self.resources.fine) {
+            // SAFETY: cmd is recording; the buffers outlive the frame.
+            unsafe {
+                self.device
+                    .cmd_bind_vertex_buffers(self.cmd, 0, &[fine.vertices.handle()], &[0]);
+                self.device.cmd_bind_index_buffer(
+                    self.cmd,
+                    fine.indices.handle(),
+                    0,
+                    vk::IndexType::UINT32,
+                );
+            }
+        }
+    }
+
+    /// The range of the index buffer bound for `node` that draws `piece`:
+    /// through a non-linear view, the subdivided copy of the whole object
+    /// (pieces a triangle-range portal split off are not drawn there).
+    fn range(&self, piece: usize, node: &PathNode) -> Option<Piece> {
+        match (node.view.is_linear(), &self.resources.fine) {
+            (false, Some(fine)) => (piece < fine.objects.len()).then(|| fine.objects[piece]),
+            _ => Some(self.pieces[piece]),
+        }
+    }
+
     /// Draws piece `piece` as `node`'s view sees it, with the bound pipeline
     /// of `layout`.
     pub fn draw(&self, layout: &PipelineLayout, piece: usize, node: &PathNode) {
-        let draw = self.pieces[piece];
+        let Some(draw) = self.range(piece, node) else {
+            return;
+        };
         let push = Push {
             material: draw.material,
         };
@@ -142,8 +191,14 @@ impl Recorder<'_> {
 
     /// Draws every piece for which `keep` is true, shaded, as `node`'s view sees it.
     pub fn draw_scene(&self, node: &PathNode, keep: impl Fn(usize) -> bool) {
-        self.bind(&self.pipelines.shaded, &self.pipelines.scene_layout);
+        self.bind_scene(node, Pass::Shaded);
         self.draw_pieces(&self.pipelines.scene_layout, node, keep);
+    }
+
+    /// Sets the cull mode (after [`Recorder::state`], which culls back faces).
+    pub fn cull(&self, mode: vk::CullModeFlags) {
+        // SAFETY: cmd is recording; every pipeline declares the cull mode dynamic.
+        unsafe { self.device.cmd_set_cull_mode(self.cmd, mode) };
     }
 
     /// Covers the viewport at the far plane with `color` and far depth (as

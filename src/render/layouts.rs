@@ -50,6 +50,12 @@ pub const VIEW: &[Field] = &[
         "projection * view (* reflection, for a virtual scene)",
     ),
     f(
+        "pre",
+        "mat4",
+        "non-linear programs: applied to a vertex before the program (the mirrors seen inside a refraction)",
+    ),
+    f("pre_inverse", "mat4", "the inverse of pre"),
+    f(
         "clip_plane",
         "vec4",
         "world-space plane; geometry with dot(p, 1) < 0 is clipped",
@@ -58,17 +64,17 @@ pub const VIEW: &[Field] = &[
     f(
         "program",
         "uvec4",
-        "x: vertex program (0 = linear: clip_from_world * p)",
+        "x: vertex program (0 = linear: clip_from_world * p; 1 = exact planar refraction)",
     ),
     f(
         "params0",
         "vec4",
-        "parameters of per-vertex programs (unused by linear)",
+        "exact refraction: xyz a point of the interface, w: eta = n(eye side) / n(far side)",
     ),
     f(
         "params1",
         "vec4",
-        "parameters of per-vertex programs (unused by linear)",
+        "exact refraction: xyz the interface's unit normal on the eye's side",
     ),
 ];
 

@@ -29,7 +29,7 @@ pub use frame::begin_rendering;
 pub use gpu_data::Push;
 use paths::{PathTree, TooManyPaths, MAX_PATHS};
 use pipelines::Pipelines;
-use portal::Portal;
+use portal::{Kind, Portal, PortalTransform};
 use resources::{Piece, SceneResources};
 use targets::FrameTargets;
 pub use techniques::FrameStats;
@@ -40,7 +40,7 @@ use crate::error::{Error, Result};
 use crate::gpu::commands::submit_once;
 use crate::gpu::validation::validation_requested_by_env;
 use crate::gpu::{Context, ContextOptions, ImageDesc, ValidationCounts};
-use crate::scene::{self, Camera, ReflectTechnique, Scene};
+use crate::scene::{self, Camera, ReflectTechnique, RefractTechnique, Scene};
 
 /// How to create a [`Renderer`].
 #[derive(Debug, Clone, Default)]
@@ -59,6 +59,9 @@ pub struct MirrorCorrections {
     pub clip_plane: bool,
     /// Flip the front face, since the reflection matrix has determinant −1.
     pub flip_winding: bool,
+    /// Bend rays at refractors; off, a refractor shows what lies straight
+    /// behind it (the baseline an approximate refraction must beat).
+    pub refraction_bending: bool,
 }
 
 impl Default for MirrorCorrections {
@@ -66,6 +69,7 @@ impl Default for MirrorCorrections {
         MirrorCorrections {
             clip_plane: true,
             flip_winding: true,
+            refraction_bending: true,
         }
     }
 }
@@ -111,8 +115,10 @@ impl Renderer {
 
     /// Uploads `scene` to an existing context.
     pub fn with_context(ctx: Arc<Context>, scene: &Scene) -> Result<Renderer> {
-        let portals = portal::planar_mirrors(scene);
-        scene::check_bounces(scene.render.bounces, portals.len())
+        let mut portals = portal::planar_mirrors(scene);
+        let mirrors = portals.len();
+        portals.extend(portal::planar_refractors(scene));
+        scene::check_bounces(scene.render.bounces, mirrors)
             .map_err(|m| Error::input(&scene.source, "render.bounces", m))?;
         let resources = SceneResources::new(&ctx, scene)?;
         let pipelines = Pipelines::new(&ctx, &resources)?;
@@ -159,7 +165,7 @@ impl Renderer {
 
     /// Changes the most mirror reflections per path for later frames.
     pub fn set_bounces(&mut self, bounces: u32) -> Result<()> {
-        scene::check_bounces(bounces, self.portals.len())
+        scene::check_bounces(bounces, self.mirror_count())
             .map_err(|m| Error::Usage(format!("bounces = {m}")))?;
         self.bounces = bounces;
         Ok(())
@@ -191,8 +197,55 @@ impl Renderer {
     pub fn mirrors(&self) -> Vec<(usize, ReflectTechnique, Option<u32>)> {
         self.portals
             .iter()
-            .map(|m| (m.object, m.technique, m.resolution))
+            .filter_map(|m| match m.technique {
+                Kind::Reflect(t) => Some((m.object, t, m.resolution)),
+                Kind::Refract(_) => None,
+            })
             .collect()
+    }
+
+    /// The planar refractors: (object index, technique, `ior`).
+    pub fn refractors(&self) -> Vec<(usize, RefractTechnique, f32)> {
+        self.portals
+            .iter()
+            .filter_map(|p| match (p.technique, p.transform) {
+                (Kind::Refract(t), PortalTransform::Refract { ior, .. }) => {
+                    Some((p.object, t, ior))
+                }
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Changes one planar refractor's technique and index of refraction for
+    /// later frames (the reference tracer keeps the scene's `ior`).
+    pub fn set_refractor(&mut self, object: usize, technique: RefractTechnique, ior: f32) {
+        for p in self.portals.iter_mut().filter(|p| p.object == object) {
+            if let Kind::Refract(_) = p.technique {
+                p.technique = Kind::Refract(technique);
+            }
+            if let PortalTransform::Refract { ior: old, .. } = &mut p.transform {
+                *old = ior;
+            }
+        }
+        self.remake_targets();
+    }
+
+    /// Draws every planar refractor with `technique` in later frames.
+    pub fn set_planar_refraction(&mut self, technique: RefractTechnique) {
+        for p in &mut self.portals {
+            if let Kind::Refract(_) = p.technique {
+                p.technique = Kind::Refract(technique);
+            }
+        }
+        self.remake_targets();
+    }
+
+    /// Whether the scene has planar refractors.
+    pub fn has_planar_refractors(&self) -> bool {
+        self.portals
+            .iter()
+            .any(|p| matches!(p.technique, Kind::Refract(_)))
     }
 
     /// Changes one planar mirror's technique and texture resolution for later frames.
@@ -203,9 +256,12 @@ impl Renderer {
         resolution: Option<u32>,
     ) {
         let mut changed = false;
+        let kind = Kind::Reflect(technique);
         for m in self.portals.iter_mut().filter(|m| m.object == object) {
-            changed |= (m.technique, m.resolution) != (technique, resolution);
-            (m.technique, m.resolution) = (technique, resolution);
+            if let Kind::Reflect(_) = m.technique {
+                changed |= (m.technique, m.resolution) != (kind, resolution);
+                (m.technique, m.resolution) = (kind, resolution);
+            }
         }
         if changed {
             self.remake_targets(); // texture mirrors need (or no longer need) their images
@@ -222,9 +278,19 @@ impl Renderer {
         &self.stats
     }
 
+    /// How many planar mirrors there are (the count the bounce limit is for).
+    fn mirror_count(&self) -> usize {
+        self.portals
+            .iter()
+            .filter(|p| matches!(p.technique, Kind::Reflect(_)))
+            .count()
+    }
+
     /// Whether the scene has planar mirrors.
     pub fn has_planar_mirrors(&self) -> bool {
-        !self.portals.is_empty()
+        self.portals
+            .iter()
+            .any(|p| matches!(p.technique, Kind::Reflect(_)))
     }
 
     /// Makes triangles `triangles` of object `object` a planar mirror of
@@ -239,7 +305,7 @@ impl Renderer {
         technique: ReflectTechnique,
     ) -> Result<()> {
         let mut mirror = portal::triangle_mirror(scene, object, triangles.clone(), technique)?;
-        scene::check_bounces(self.bounces, self.portals.len() + 1)
+        scene::check_bounces(self.bounces, self.mirror_count() + 1)
             .map_err(|m| Error::Usage(format!("bounces = {m}")))?;
         let whole = self.resources.objects[object];
         let taken: Vec<usize> = self.portals.iter().map(|p| p.piece).collect();
@@ -257,7 +323,9 @@ impl Renderer {
     /// Draws every planar mirror with `technique` in later frames.
     pub fn set_planar_technique(&mut self, technique: ReflectTechnique) {
         for mirror in &mut self.portals {
-            mirror.technique = technique;
+            if let Kind::Reflect(_) = mirror.technique {
+                mirror.technique = Kind::Reflect(technique);
+            }
         }
         self.remake_targets(); // texture mirrors need (or no longer need) their images
     }

@@ -7,6 +7,10 @@ use super::portal::Portal;
 use super::view::View;
 use super::MirrorCorrections;
 
+/// Longest portal path: a path of k portals has k + 1 segments, and the
+/// scene format ends a path after 16 (`reference::MAX_SEGMENTS`).
+pub const MAX_DEPTH: u32 = crate::reference::MAX_SEGMENTS - 1;
+
 /// Most portal paths one frame may draw. The number of paths grows
 /// exponentially with `bounces` when three or more mirrors see each other; past
 /// this a frame would take minutes, so it is refused with an explanation.
@@ -84,10 +88,12 @@ struct Builder<'a> {
 }
 
 impl Builder<'_> {
-    /// The portals `view` sees, nearest first, with their subtrees: not
-    /// `exclude` (a portal never shows itself), facing the eye (paths that
-    /// meet a portal's back are pruned), at least partly on the kept side of
-    /// the view's clip plane, and inside the view volume.
+    /// The portals `view` sees, nearest first, with their subtrees: not on
+    /// the piece `exclude` (a portal never shows itself), facing the eye
+    /// (paths that meet a one-sided portal's back are pruned), at least
+    /// partly on the kept side of the view's clip plane, and inside the view
+    /// volume. A reflection needs one of the `remaining` bounces; a
+    /// refraction needs none; no path is longer than [`MAX_DEPTH`].
     fn children(
         &mut self,
         view: &View,
@@ -95,13 +101,17 @@ impl Builder<'_> {
         depth: u32,
         remaining: u32,
     ) -> Result<Vec<PathNode>, TooManyPaths> {
-        if remaining == 0 {
+        if depth > MAX_DEPTH {
             return Ok(Vec::new());
         }
         let mut found: Vec<usize> = (0..self.portals.len())
             .filter(|&i| {
                 let p = &self.portals[i];
-                Some(i) != exclude && p.visible(view) && p.in_front_of(view.clip_plane)
+                Some(p.piece) != exclude
+                    && (remaining > 0 || !p.reflects())
+                    && (depth == 1 || !p.camera_only)
+                    && p.visible(view)
+                    && p.in_front_of(view.clip_plane)
             })
             .collect();
         let distance = |i: &usize| {
@@ -111,7 +121,12 @@ impl Builder<'_> {
         found.sort_by(|a, b| distance(a).total_cmp(&distance(b)));
         let mut nodes = Vec::with_capacity(found.len());
         for i in found {
-            let mut virtual_view = self.portals[i].virtual_view(view);
+            let portal = &self.portals[i];
+            let Some(mut virtual_view) =
+                portal.virtual_view(view, self.corrections.refraction_bending)
+            else {
+                continue;
+            };
             if !self.corrections.clip_plane {
                 virtual_view.clip_plane = view.clip_plane;
             }
@@ -123,7 +138,8 @@ impl Builder<'_> {
                 return Err(TooManyPaths(slot));
             }
             self.views.push(virtual_view);
-            let children = self.children(&virtual_view, Some(i), depth + 1, remaining - 1)?;
+            let left = remaining - u32::from(portal.reflects());
+            let children = self.children(&virtual_view, Some(portal.piece), depth + 1, left)?;
             nodes.push(PathNode {
                 portal: Some(i),
                 view: virtual_view,

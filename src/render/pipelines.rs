@@ -9,6 +9,7 @@ use ash::vk;
 
 use super::gpu_data::PUSH_SIZE;
 use super::resources::{SceneResources, SCENE_VERTEX};
+use super::view::{VertexProgram, View};
 use crate::error::Result;
 use crate::gpu::descriptors::SetLayout;
 use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
@@ -22,19 +23,50 @@ pub struct Pipelines {
     /// Layout of every scene draw: set 0 = scene data, set 1 = the view,
     /// push = [`super::Push`].
     pub scene_layout: PipelineLayout,
-    /// Shaded, opaque.
-    pub shaded: Pipeline,
-    /// No colour writes: stencil marking and depth-only draws.
-    pub mark: Pipeline,
-    /// Shaded, out = local + blend constant × what is there (a mirror's surface
-    /// over its reflection).
-    pub surface: Pipeline,
+    /// Scene draws through linear views.
+    pub linear: ScenePipelines,
+    /// Scene draws through exact-refraction views (`VertexProgram::RefractExact`).
+    pub refract_exact: ScenePipelines,
     /// Layout of full-screen fills: push = one vec4 colour.
     pub fill_layout: PipelineLayout,
     /// A flat colour at the far plane over the whole viewport.
     pub fill: Pipeline,
     /// The same without colour writes: resets depth only.
     pub fill_depth: Pipeline,
+}
+
+/// The three ways the scene is drawn, for one vertex program.
+pub struct ScenePipelines {
+    /// Shaded, opaque.
+    pub shaded: Pipeline,
+    /// No colour writes: stencil marking and depth-only draws.
+    pub mark: Pipeline,
+    /// Shaded, out = local + blend constant × what is there (a portal's
+    /// surface over its virtual scene).
+    pub surface: Pipeline,
+}
+
+impl ScenePipelines {
+    fn new(
+        ctx: &Arc<Context>,
+        layout: &PipelineLayout,
+        vertex: &'static [u8],
+        fragment: &'static [u8],
+    ) -> Result<ScenePipelines> {
+        let hdr = [ctx.hdr_format()];
+        let make = |color_write, blend| {
+            let desc = GraphicsDesc {
+                vertex,
+                ..scene_desc(ctx, &hdr, fragment, color_write, blend)
+            };
+            Pipeline::graphics(ctx, layout, &desc)
+        };
+        Ok(ScenePipelines {
+            shaded: make(true, Blend::Off)?,
+            mark: make(false, Blend::Off)?,
+            surface: make(true, Blend::AddScaledDestination)?,
+        })
+    }
 }
 
 impl Pipelines {
@@ -45,22 +77,17 @@ impl Pipelines {
         let scene_layout =
             PipelineLayout::new(ctx, &[&resources.set_layout, &view_set_layout], PUSH_SIZE)?;
         let hdr = [ctx.hdr_format()];
-        let scene =
-            |fragment, color_write, blend| scene_desc(ctx, &hdr, fragment, color_write, blend);
-        let shaded = Pipeline::graphics(
+        let linear = ScenePipelines::new(
             ctx,
             &scene_layout,
-            &scene(spirv::BASE_SCENE_FRAG, true, Blend::Off),
+            spirv::BASE_SCENE_VERT,
+            spirv::BASE_SCENE_FRAG,
         )?;
-        let mark = Pipeline::graphics(
+        let refract_exact = ScenePipelines::new(
             ctx,
             &scene_layout,
-            &scene(spirv::BASE_SCENE_FRAG, false, Blend::Off),
-        )?;
-        let surface = Pipeline::graphics(
-            ctx,
-            &scene_layout,
-            &scene(spirv::BASE_SCENE_FRAG, true, Blend::AddScaledDestination),
+            spirv::REFRACTION_EXACT_VERT,
+            spirv::REFRACTION_EXACT_FRAG,
         )?;
         let fill_layout = PipelineLayout::new(ctx, &[], 16)?;
         let fill_desc = |color_write| GraphicsDesc {
@@ -79,13 +106,22 @@ impl Pipelines {
         Ok(Pipelines {
             view_set_layout,
             scene_layout,
-            shaded,
-            mark,
-            surface,
+            linear,
+            refract_exact,
             fill_layout,
             fill,
             fill_depth,
         })
+    }
+}
+
+impl Pipelines {
+    /// The scene pipelines for `view`'s vertex program.
+    pub fn of(&self, view: &View) -> &ScenePipelines {
+        match view.program {
+            VertexProgram::Linear => &self.linear,
+            VertexProgram::RefractExact => &self.refract_exact,
+        }
     }
 }
 

@@ -11,7 +11,18 @@ use glam::{Mat4, Vec3, Vec4};
 use super::resources::Piece;
 use super::view::View;
 use crate::error::{Error, Result};
-use crate::scene::{ReflectTechnique, Scene};
+use crate::optics::virtual_eye_map;
+use crate::scene::{ReflectTechnique, RefractTechnique, Scene};
+
+/// The technique that draws a portal where the camera sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// A reflector's technique (`reflect.technique`).
+    Reflect(ReflectTechnique),
+    /// A refractor's technique (`refract.technique`); both portals of a
+    /// planar refractor (its refraction and its surface reflection) carry it.
+    Refract(RefractTechnique),
+}
 
 /// How a portal turns the view that sees it into its virtual view.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,6 +34,16 @@ pub enum PortalTransform {
         point: Vec3,
         /// Its unit normal.
         normal: Vec3,
+    },
+    /// Refraction through the interface through `point`, `normal` on the
+    /// air side, a medium of index `ior` behind it.
+    Refract {
+        /// A point on the plane.
+        point: Vec3,
+        /// Its unit normal, towards the air side.
+        normal: Vec3,
+        /// The medium's index of refraction.
+        ior: f32,
     },
 }
 
@@ -36,10 +57,18 @@ pub struct Portal {
     pub piece: usize,
     /// How its virtual view is made.
     pub transform: PortalTransform,
-    /// Its material's `reflectance`: the weight of the virtual scene.
-    pub reflectance: Vec3,
-    /// Which technique draws it where it is seen from the camera.
-    pub technique: ReflectTechnique,
+    /// The weight of its virtual scene where a constant weight is used
+    /// (the stencil recursion): `reflectance`, or `transmittance` for a
+    /// refraction.
+    pub weight: Vec3,
+    /// Which technique draws it where the camera sees it.
+    pub technique: Kind,
+    /// Seen from both sides (a refractor's interface).
+    pub two_sided: bool,
+    /// Drawn only where the camera itself sees it: a refractor's surface
+    /// reflection, which needs a per-pixel Fresnel weight that only its
+    /// technique's own pass applies.
+    pub camera_only: bool,
     /// World-space bounds of its triangles, for culling.
     pub bounds: (Vec3, Vec3),
     /// `reflect.resolution`: the size of an offscreen image, where one is used.
@@ -47,26 +76,98 @@ pub struct Portal {
 }
 
 impl Portal {
-    /// The plane the portal lies in, as (point, unit normal facing its front).
+    /// The plane the portal lies in, as (point, unit normal of its front).
     pub fn plane(&self) -> (Vec3, Vec3) {
         match self.transform {
-            PortalTransform::Reflect { point, normal } => (point, normal),
+            PortalTransform::Reflect { point, normal }
+            | PortalTransform::Refract { point, normal, .. } => (point, normal),
         }
     }
 
-    /// The virtual view of `view` through this portal.
-    pub fn virtual_view(&self, view: &View) -> View {
+    /// Whether its virtual scene is a reflection (and so counts against
+    /// `render.bounces`); refractions do not count.
+    pub fn reflects(&self) -> bool {
+        matches!(self.transform, PortalTransform::Reflect { .. })
+    }
+
+    /// The plane's normal on the side of `eye`.
+    pub fn normal_towards(&self, eye: Vec3) -> Vec3 {
+        let (point, normal) = self.plane();
+        if (eye - point).dot(normal) >= 0.0 {
+            normal
+        } else {
+            -normal
+        }
+    }
+
+    /// The virtual view of `view` through this portal; `bending` false draws
+    /// a refraction straight through (the "no bending" baseline). `None`
+    /// when the portal cannot be followed from this view (a refraction
+    /// inside a non-linear view).
+    pub fn virtual_view(&self, view: &View, bending: bool) -> Option<View> {
         match self.transform {
-            PortalTransform::Reflect { point, normal } => view.reflected(point, normal),
+            PortalTransform::Reflect { point, .. } => {
+                Some(view.reflected(point, self.normal_towards(view.eye)))
+            }
+            PortalTransform::Refract { point, ior, .. } => {
+                if !view.is_linear() {
+                    return None;
+                }
+                let normal = self.normal_towards(view.eye);
+                // In the air (on the normal's side) light enters the medium.
+                let eta = match (bending, normal == self.plane().1) {
+                    (false, _) => 1.0,
+                    (true, true) => 1.0 / ior,
+                    (true, false) => ior,
+                };
+                match self.technique {
+                    Kind::Refract(RefractTechnique::Exact) => {
+                        Some(view.refracted_exact(point, normal, eta))
+                    }
+                    _ => {
+                        let s = self.central_point(view, normal, eta);
+                        let a = virtual_eye_map(view.eye, s, normal, eta).unwrap_or(Mat4::IDENTITY);
+                        Some(view.refracted_virtual_eye(point, normal, a))
+                    }
+                }
+            }
+        }
+    }
+
+    /// The point of the interface whose eye ray `virtual-eye` makes exact:
+    /// where the view's central ray meets the plane, kept inside the
+    /// portal's bounds (else the bounds' centre on the plane); and where
+    /// that ray would be totally internally reflected, the foot of the
+    /// perpendicular from the eye (whose ray always refracts).
+    fn central_point(&self, view: &View, normal: Vec3, eta: f32) -> Vec3 {
+        let (point, _) = self.plane();
+        let onto_plane = |p: Vec3| p - (p - point).dot(normal) * normal;
+        let (origin, dir) = view.central_ray();
+        let denom = dir.dot(normal);
+        let centre = (self.bounds.0 + self.bounds.1) * 0.5;
+        let hit = if denom < -1e-6 {
+            let t = (point - origin).dot(normal) / denom;
+            origin + t * dir
+        } else {
+            centre
+        };
+        let s = onto_plane(hit.clamp(self.bounds.0, self.bounds.1));
+        let u = (s - view.eye).normalize_or_zero();
+        let cos = -u.dot(normal);
+        if eta * eta * (1.0 - cos * cos) > 1.0 {
+            onto_plane(view.eye)
+        } else {
+            s
         }
     }
 
     /// Whether drawing this portal's virtual scene can change the image: the
-    /// eye is in front of it (from behind, the one-sided surface is invisible)
+    /// eye is in front of it (from behind, a one-sided surface is invisible)
     /// and part of it is inside the view volume.
     pub fn visible(&self, view: &View) -> bool {
         let (point, normal) = self.plane();
-        (view.eye - point).dot(normal) > 0.0 && in_view(view.clip_from_world, self.bounds)
+        let facing = self.two_sided || (view.eye - point).dot(normal) > 0.0;
+        facing && in_view(view.clip_from_world, self.bounds)
     }
 
     /// Whether part of the portal lies on the kept side of a clip plane.
@@ -94,13 +195,55 @@ pub fn planar_mirrors(scene: &Scene) -> Vec<Portal> {
                     point: Vec3::from_array(point),
                     normal: Vec3::from_array(normal),
                 },
-                reflectance: scene.materials[o.material].reflectance,
-                technique: reflect.technique,
+                weight: scene.materials[o.material].reflectance,
+                technique: Kind::Reflect(reflect.technique),
+                two_sided: false,
+                camera_only: false,
                 bounds: o.mesh.bounds(),
                 resolution: reflect.resolution,
             })
         })
         .collect()
+}
+
+/// Every planar refractor of `scene` as two whole-object portals on the
+/// same piece: its refraction, and its surface reflection.
+pub fn planar_refractors(scene: &Scene) -> Vec<Portal> {
+    let mut out = Vec::new();
+    for (object, o) in scene.objects.iter().enumerate() {
+        let Some(refract) = o.refract else { continue };
+        let Some((point, normal)) = refract.plane else {
+            continue;
+        };
+        if !refract.technique.is_planar() {
+            continue;
+        }
+        let material = &scene.materials[o.material];
+        let (point, normal) = (Vec3::from_array(point), Vec3::from_array(normal));
+        let portal = Portal {
+            object,
+            piece: object,
+            transform: PortalTransform::Refract {
+                point,
+                normal,
+                ior: material.ior,
+            },
+            weight: material.transmittance,
+            technique: Kind::Refract(refract.technique),
+            two_sided: true,
+            camera_only: false,
+            bounds: o.mesh.bounds(),
+            resolution: refract.resolution,
+        };
+        out.push(portal);
+        out.push(Portal {
+            transform: PortalTransform::Reflect { point, normal },
+            weight: material.reflectance,
+            camera_only: true,
+            ..portal
+        });
+    }
+    out
 }
 
 /// A planar mirror made of triangles `triangles` of `object` (which need
@@ -140,8 +283,10 @@ pub fn triangle_mirror(
         object,
         piece: usize::MAX,
         transform: PortalTransform::Reflect { point, normal },
-        reflectance: scene.materials[o.material].reflectance,
-        technique,
+        weight: scene.materials[o.material].reflectance,
+        technique: Kind::Reflect(technique),
+        two_sided: false,
+        camera_only: false,
         bounds: part.bounds(),
         resolution: None,
     })

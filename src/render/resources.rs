@@ -42,6 +42,18 @@ pub struct Piece {
     pub material: u32,
 }
 
+/// Geometry split finer, for passes that move vertices non-linearly.
+pub struct FineGeometry {
+    /// Vertices of every object, subdivided.
+    pub vertices: Buffer,
+    /// Their indices.
+    pub indices: Buffer,
+    /// One piece per scene object, in scene order.
+    pub objects: Vec<Piece>,
+    /// The longest edge they were split to.
+    pub max_edge: f32,
+}
+
 /// Everything a scene needs on the GPU.
 pub struct SceneResources {
     /// All objects' vertices.
@@ -50,6 +62,10 @@ pub struct SceneResources {
     pub indices: Buffer,
     /// One piece per scene object, in scene order (whole objects).
     pub objects: Vec<Piece>,
+    /// The scene subdivided to `render.max_edge`, when it has planar
+    /// refractors (whose `exact` technique moves every vertex on its own, so
+    /// a long straight edge must become many short ones to bend).
+    pub fine: Option<FineGeometry>,
     /// Set 0 of every scene pipeline.
     pub set: DescriptorSet,
     /// Its layout.
@@ -65,7 +81,26 @@ impl SceneResources {
     /// Uploads `scene`.
     pub fn new(ctx: &Arc<Context>, scene: &Scene) -> Result<SceneResources> {
         check_textures(ctx, scene)?;
-        let (vertices, indices, objects) = geometry(ctx, scene)?;
+        let (vertices, indices, objects) = geometry(ctx, scene, None)?;
+        let has_refractors = scene
+            .objects
+            .iter()
+            .any(|o| o.refract.is_some_and(|r| r.technique.is_planar()));
+        let fine = if has_refractors {
+            let max_edge = scene
+                .render
+                .max_edge
+                .unwrap_or_else(|| default_max_edge(scene));
+            let (vertices, indices, objects) = geometry(ctx, scene, Some(max_edge))?;
+            Some(FineGeometry {
+                vertices,
+                indices,
+                objects,
+                max_edge,
+            })
+        } else {
+            None
+        };
         let frame = Buffer::with_data(
             ctx,
             "frame",
@@ -114,6 +149,7 @@ impl SceneResources {
             vertices,
             indices,
             objects,
+            fine,
             set,
             set_layout,
             _frame: frame,
@@ -152,16 +188,40 @@ fn check_textures(ctx: &Context, scene: &Scene) -> Result<()> {
     Ok(())
 }
 
-fn geometry(ctx: &Arc<Context>, scene: &Scene) -> Result<(Buffer, Buffer, Vec<Piece>)> {
+/// 1/64 of the scene's bounding-box diagonal: at the showcase's size about
+/// 15 cm, and the pool's floor of 4 m becomes a 27 × 27 grid per triangle.
+fn default_max_edge(scene: &Scene) -> f32 {
+    let (lo, hi) = scene.objects.iter().map(|o| o.mesh.bounds()).fold(
+        (glam::Vec3::splat(f32::MAX), glam::Vec3::splat(f32::MIN)),
+        |(lo, hi), (a, b)| (lo.min(a), hi.max(b)),
+    );
+    ((hi - lo).length() / 64.0).max(1e-3)
+}
+
+/// Vertex and index buffers of every object, each mesh split to
+/// `max_edge` when given.
+fn geometry(
+    ctx: &Arc<Context>,
+    scene: &Scene,
+    max_edge: Option<f32>,
+) -> Result<(Buffer, Buffer, Vec<Piece>)> {
     let (mut vertex_bytes, mut index_bytes) = (Std430::default(), Std430::default());
     let mut draws = Vec::with_capacity(scene.objects.len());
     let (mut base_vertex, mut first_index) = (0u32, 0u32);
     for (index, object) in scene.objects.iter().enumerate() {
-        for v in object.mesh.vertices() {
+        let split;
+        let mesh = match max_edge {
+            Some(e) => {
+                split = object.mesh.subdivided(e);
+                &split
+            }
+            None => &object.mesh,
+        };
+        for v in mesh.vertices() {
             vertex_bytes.f32s(&v.position).f32s(&v.normal).f32s(&v.uv);
         }
-        index_bytes.u32s(&object.mesh.indices);
-        let index_count = object.mesh.indices.len() as u32;
+        index_bytes.u32s(&mesh.indices);
+        let index_count = mesh.indices.len() as u32;
         draws.push(Piece {
             object: index,
             first_index,
@@ -169,7 +229,7 @@ fn geometry(ctx: &Arc<Context>, scene: &Scene) -> Result<(Buffer, Buffer, Vec<Pi
             vertex_offset: base_vertex as i32,
             material: object.material as u32,
         });
-        base_vertex += object.mesh.positions.len() as u32;
+        base_vertex += mesh.positions.len() as u32;
         first_index += index_count;
     }
     let vertices = Buffer::with_data(

@@ -73,7 +73,7 @@ impl Renderer {
                     .portals
                     .iter()
                     .enumerate()
-                    .filter(|(_, p)| p.technique == t.kind())
+                    .filter(|(_, p)| t.handles(p.technique))
                     .collect();
                 if mine.is_empty() {
                     Ok(None)

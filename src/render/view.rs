@@ -1,9 +1,9 @@
 //! Views: how a pass sees the scene. A view is a vertex program plus its
-//! parameters; the linear program (one matrix) covers the camera and every
-//! planar mirror. Per-vertex programs (exact planar refraction, curved
-//! reflection) move each vertex non-linearly: they are vertex-shader variants
-//! chosen by [`VertexProgram`], reading the same [`VIEW`](super::layouts::VIEW)
-//! block with their parameters in `params0`/`params1`.
+//! parameters; the linear program (one matrix) covers the camera, every
+//! planar mirror and `virtual-eye` refraction. Per-vertex programs (exact
+//! planar refraction) move each vertex non-linearly: they are vertex-shader
+//! variants chosen by [`VertexProgram`], reading the same
+//! [`VIEW`](super::layouts::VIEW) block with their parameters in `params`.
 
 use ash::vk;
 use glam::{Mat4, Vec3, Vec4};
@@ -18,9 +18,13 @@ pub const NO_CLIP: Vec4 = Vec4::new(0.0, 0.0, 0.0, 1.0);
 /// How a view's vertex shader places a world-space vertex.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum VertexProgram {
-    /// `clip_from_world * p`: the camera, and any view through planar mirrors.
+    /// `clip_from_world * p`: the camera, planar mirrors, `virtual-eye`.
     #[default]
     Linear,
+    /// Exact planar refraction: `p' = pre * p` is moved to where the eye
+    /// sees it through the interface in `params` (Snell's law solved per
+    /// vertex), then `clip_from_world` applies.
+    RefractExact,
 }
 
 impl VertexProgram {
@@ -28,6 +32,7 @@ impl VertexProgram {
     pub fn code(self) -> u32 {
         match self {
             VertexProgram::Linear => 0,
+            VertexProgram::RefractExact => 1,
         }
     }
 }
@@ -37,10 +42,15 @@ impl VertexProgram {
 pub struct View {
     /// How vertices are placed (and which pipeline variant draws this view).
     pub program: VertexProgram,
-    /// World (real positions) to clip space; for non-linear programs, the
-    /// part of the placement that stays linear (the projection).
+    /// World (real positions) to clip space; for non-linear programs, what
+    /// applies after the program (the projection and view).
     pub clip_from_world: Mat4,
-    /// The eye the shading sees from.
+    /// Non-linear programs: what applies to a vertex before the program
+    /// (identity, or the reflections of mirrors seen inside a refraction).
+    pub pre: Mat4,
+    /// The eye the shading sees from; for `RefractExact`, the real eye the
+    /// program refracts towards (each vertex is shaded from its own
+    /// crossing of the interface).
     pub eye: Vec3,
     /// Real geometry with plane · (p, 1) < 0 is clipped away.
     pub clip_plane: Vec4,
@@ -56,6 +66,7 @@ impl View {
         View {
             program: VertexProgram::Linear,
             clip_from_world: camera.projection(aspect) * camera.view(),
+            pre: Mat4::IDENTITY,
             eye: camera.eye,
             clip_plane: NO_CLIP,
             front_face: vk::FrontFace::COUNTER_CLOCKWISE,
@@ -63,18 +74,65 @@ impl View {
         }
     }
 
-    /// The virtual scene of a planar mirror through `point` with unit `normal`:
-    /// everything drawn through the reflection matrix R, lit as seen from the
-    /// reflected eye, real geometry behind the mirror clipped away, and the
-    /// front face flipped because det R = −1 turns counter-clockwise into
-    /// clockwise on screen.
+    /// Whether one matrix places every vertex.
+    pub fn is_linear(&self) -> bool {
+        self.program == VertexProgram::Linear
+    }
+
+    /// The virtual scene of a planar mirror through `point` with unit `normal`
+    /// (on the side this view's eye is): everything drawn through the
+    /// reflection matrix R, lit as seen from the reflected eye, real geometry
+    /// behind the mirror clipped away, and the front face flipped because
+    /// det R = −1 turns counter-clockwise into clockwise on screen. Inside a
+    /// non-linear view, R joins the part applied before its program.
     pub fn reflected(&self, point: Vec3, normal: Vec3) -> View {
         let r = reflection_matrix(point, normal);
+        let plane = plane_equation(point, normal);
+        let front_face = flip(self.front_face);
+        if self.is_linear() {
+            View {
+                clip_from_world: self.clip_from_world * r,
+                eye: r.transform_point3(self.eye),
+                clip_plane: plane,
+                front_face,
+                ..*self
+            }
+        } else {
+            // The mirror lies in the space the program sees (after `pre`);
+            // its plane, as a clip plane for real positions, is carried back.
+            let plane = self.pre.transpose() * plane;
+            View {
+                pre: self.pre * r,
+                clip_plane: plane,
+                front_face,
+                ..*self
+            }
+        }
+    }
+
+    /// The refracted scene of a planar interface through `point`, `normal`
+    /// facing this view's eye, `eta` = n(eye side) / n(far side), seen
+    /// through the affine `virtual-eye` map `a` (see
+    /// `optics::virtual_eye_map`): drawn through A, lit from A⁻¹·eye, real
+    /// geometry on the eye's side clipped away, front face unchanged (det A > 0).
+    pub fn refracted_virtual_eye(&self, point: Vec3, normal: Vec3, a: Mat4) -> View {
         View {
-            clip_from_world: self.clip_from_world * r,
-            eye: r.transform_point3(self.eye),
-            clip_plane: plane_equation(point, normal),
-            front_face: flip(self.front_face),
+            clip_from_world: self.clip_from_world * a,
+            eye: a.inverse().transform_point3(self.eye),
+            clip_plane: plane_equation(point, -normal),
+            ..*self
+        }
+    }
+
+    /// The refracted scene of the same interface, every vertex moved to
+    /// where the eye sees it (the `RefractExact` program). Only a linear
+    /// view can refract this way: the program is not composed with another.
+    pub fn refracted_exact(&self, point: Vec3, normal: Vec3, eta: f32) -> View {
+        View {
+            program: VertexProgram::RefractExact,
+            pre: Mat4::IDENTITY,
+            clip_plane: plane_equation(point, -normal),
+            params: [point.extend(eta), normal.extend(0.0)],
             ..*self
         }
     }
@@ -84,12 +142,21 @@ impl View {
     pub fn write(&self, bytes: &mut Vec<u8>) -> bool {
         let mut w = LayoutWriter::new(VIEW, bytes);
         w.mat4("clip_from_world", self.clip_from_world.to_cols_array())
+            .mat4("pre", self.pre.to_cols_array())
+            .mat4("pre_inverse", self.pre.inverse().to_cols_array())
             .vec4("clip_plane", self.clip_plane.to_array())
             .vec4("eye", self.eye.extend(0.0).to_array())
             .uvec4("program", [self.program.code(), 0, 0, 0])
             .vec4("params0", self.params[0].to_array())
             .vec4("params1", self.params[1].to_array());
         w.complete()
+    }
+
+    /// The eye ray through the centre of the image, as (origin, unit direction).
+    pub fn central_ray(&self) -> (Vec3, Vec3) {
+        let inv = self.clip_from_world.inverse();
+        let far = inv.project_point3(Vec3::new(0.0, 0.0, 1.0));
+        (self.eye, (far - self.eye).normalize_or_zero())
     }
 }
 
@@ -108,7 +175,6 @@ mod tests {
 
     #[test]
     fn view_block_follows_the_layout_table() {
-        let mut bytes = Vec::new();
         let camera = Camera {
             eye: Vec3::new(0.0, 1.5, 5.0),
             target: Vec3::Y,
@@ -118,10 +184,14 @@ mod tests {
             far: 200.0,
         };
         let view = View::camera(&camera, 16.0 / 9.0);
+        let mut bytes = Vec::new();
         assert!(view.write(&mut bytes));
         assert_eq!(bytes.len(), block_size(VIEW));
         // The matrix comes first, column-major, as GLSL reads a mat4.
         let first = f32::from_le_bytes(bytes[0..4].try_into().unwrap());
         assert_eq!(first, view.clip_from_world.col(0).x);
+        // The central ray looks at the target.
+        let (o, d) = view.central_ray();
+        assert!((d - (camera.target - o).normalize()).length() < 1e-4);
     }
 }

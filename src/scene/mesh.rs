@@ -32,6 +32,59 @@ impl Mesh {
         ]
     }
 
+    /// Every triangle split into an n × n grid of triangles, n the smallest
+    /// count that brings its longest edge to at most `max_edge`; positions,
+    /// normals (renormalised) and uvs interpolated. Straight edges stay
+    /// straight here; the point is that passes which move each vertex on
+    /// its own (exact refraction) then bend them.
+    pub fn subdivided(&self, max_edge: f32) -> Mesh {
+        let mut out = Mesh::default();
+        for t in 0..self.triangle_count() {
+            let i: Vec<usize> = self.indices[3 * t..3 * t + 3]
+                .iter()
+                .map(|&i| i as usize)
+                .collect();
+            let p = [
+                self.positions[i[0]],
+                self.positions[i[1]],
+                self.positions[i[2]],
+            ];
+            let longest = (p[1] - p[0])
+                .length()
+                .max((p[2] - p[1]).length())
+                .max((p[0] - p[2]).length());
+            let n = ((longest / max_edge).ceil() as usize).clamp(1, 256);
+            let base = out.positions.len() as u32;
+            // Grid vertex (a, b): weights (n - a - b, a, b) / n, row by row.
+            let mut index = vec![vec![0u32; n + 1]; n + 1];
+            for a in 0..=n {
+                for b in 0..=n - a {
+                    let w = Vec3::new((n - a - b) as f32, a as f32, b as f32) / n as f32;
+                    index[a][b] = out.positions.len() as u32;
+                    out.positions.push(p[0] * w.x + p[1] * w.y + p[2] * w.z);
+                    let normal = |k: usize| self.normals.get(i[k]).copied().unwrap_or(Vec3::ZERO);
+                    out.normals.push(
+                        (normal(0) * w.x + normal(1) * w.y + normal(2) * w.z).normalize_or_zero(),
+                    );
+                    let uv = |k: usize| self.uvs.get(i[k]).copied().unwrap_or(Vec2::ZERO);
+                    out.uvs.push(uv(0) * w.x + uv(1) * w.y + uv(2) * w.z);
+                }
+            }
+            debug_assert!(base <= index[0][0]);
+            for a in 0..n {
+                for b in 0..n - a {
+                    out.indices
+                        .extend([index[a][b], index[a + 1][b], index[a][b + 1]]);
+                    if b + 1 < n - a {
+                        out.indices
+                            .extend([index[a + 1][b], index[a + 1][b + 1], index[a][b + 1]]);
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// Triangles `range` alone, with only the vertices they use.
     pub fn triangle_range(&self, range: std::ops::Range<usize>) -> Mesh {
         let mut remap = std::collections::HashMap::new();
@@ -173,6 +226,31 @@ mod tests {
         let [a, b, c] = flipped.triangle(0);
         let face = (b - a).cross(c - a);
         assert!(face.dot(flipped.normals[2]) > 0.0);
+    }
+
+    #[test]
+    fn subdivision_bounds_edges_and_keeps_area_and_winding() {
+        let m = super::super::primitives::plane().transformed(Mat4::from_scale(Vec3::splat(4.0)));
+        let fine = m.subdivided(0.5);
+        let area = |m: &Mesh| -> f32 {
+            (0..m.triangle_count())
+                .map(|t| {
+                    let [a, b, c] = m.triangle(t);
+                    (b - a).cross(c - a).dot(Vec3::Y) * 0.5
+                })
+                .sum()
+        };
+        assert!(
+            (area(&fine) - area(&m)).abs() < 1e-3,
+            "same area, same (upward) winding"
+        );
+        for t in 0..fine.triangle_count() {
+            let [a, b, c] = fine.triangle(t);
+            for e in [b - a, c - b, a - c] {
+                assert!(e.length() <= 0.5 + 1e-5);
+            }
+        }
+        assert!(fine.triangle_count() > 100);
     }
 
     #[test]

@@ -41,6 +41,10 @@ pub struct RenderSettings {
     pub ambient: Vec3,
     /// Most mirror reflections along one eye path.
     pub bounces: u32,
+    /// Longest triangle edge, in scene units, of the geometry that passes
+    /// moving vertices non-linearly draw (exact planar refraction); `None`:
+    /// 1/64 of the scene's bounding-box diagonal.
+    pub max_edge: Option<f32>,
 }
 
 /// Where a light is.

@@ -30,6 +30,7 @@ pub struct RenderSection {
     pub background: [f32; 3],
     pub ambient: [f32; 3],
     pub bounces: u32,
+    pub max_edge: Option<f32>,
 }
 
 impl Default for RenderSection {
@@ -40,6 +41,7 @@ impl Default for RenderSection {
             background: [0.02, 0.02, 0.03],
             ambient: [0.05; 3],
             bounces: 1,
+            max_edge: None,
         }
     }
 }

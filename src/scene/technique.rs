@@ -104,6 +104,16 @@ impl ReflectTechnique {
 }
 
 impl RefractTechnique {
+    /// Parses a name without an object (for `--refract`).
+    pub fn parse(name: &str) -> Result<RefractTechnique, String> {
+        lookup(REFRACT_NAMES, name).map(|(t, _)| t)
+    }
+
+    /// Whether this technique is for planar refractors.
+    pub fn is_planar(self) -> bool {
+        REFRACT_NAMES.iter().any(|e| e.1 == self && e.2)
+    }
+
     /// Parses `name` for an object that is `planar` (or not), or says why not.
     pub(super) fn for_object(name: Option<&str>, planar: bool) -> Result<RefractTechnique, String> {
         let Some(name) = name else {

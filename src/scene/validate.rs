@@ -135,12 +135,19 @@ impl Builder<'_> {
                 return Err(self.err(key, format!("{v} is out of range 1..={MAX_IMAGE_SIDE}")));
             }
         }
+        let max_edge = match r.max_edge {
+            Some(e) if !(e.is_finite() && e > 0.0) => {
+                return Err(self.err("render.max_edge", format!("{e} must be a positive length")));
+            }
+            other => other,
+        };
         Ok(RenderSettings {
             width: r.width,
             height: r.height,
             background: self.color("render.background", r.background)?,
             ambient: self.color("render.ambient", r.ambient)?,
             bounces: r.bounces,
+            max_edge,
         })
     }
 

@@ -14,6 +14,7 @@
 //! by the ordinary depth test.
 
 use super::{stencil, Frame, Role};
+use crate::render::draw::Pass;
 use crate::render::paths::PathNode;
 use crate::render::state::{Depth, Stencil};
 
@@ -49,7 +50,7 @@ pub fn draw_region(frame: &Frame, node: &PathNode, level: u32, roles: Option<&[R
     let front = node.view.front_face;
     // 1. The region's scene into depth only, without the portals in it.
     rec.state(front, Depth::OPAQUE, region);
-    rec.bind(&p.mark, &p.scene_layout);
+    rec.bind_scene(node, Pass::Mark);
     rec.draw_pieces(&p.scene_layout, node, |piece| !hidden(piece));
     // 2. Each portal in it, nearest first, deepest interreflection first.
     for child in &children {

@@ -28,11 +28,11 @@ use glam::Vec3;
 use super::draw::Recorder;
 use super::paths::{PathNode, PathTree};
 use super::pipelines::Pipelines;
-use super::portal::Portal;
+use super::portal::{Kind, Portal};
 use super::resources::SceneResources;
 use crate::error::Result;
 use crate::gpu::Context;
-use crate::scene::{ReflectTechnique, Scene};
+use crate::scene::Scene;
 
 /// What a piece of the scene is in the camera's own region of a frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -105,8 +105,8 @@ impl FrameStats {
 /// One technique: its pipelines, its targets and its steps. Each step gets
 /// a node of the camera's level of the path tree whose portal it draws.
 pub trait Technique {
-    /// The scene-format technique it implements.
-    fn kind(&self) -> ReflectTechnique;
+    /// Whether it draws portals of this scene-format technique.
+    fn handles(&self, kind: Kind) -> bool;
 
     /// The role its portals take where the camera sees them.
     fn role(&self, bounces: u32) -> Role;
@@ -159,9 +159,9 @@ impl Techniques {
         self.list.iter().map(|t| t.as_ref())
     }
 
-    /// The index of the technique that implements `kind`.
-    pub fn index_of(&self, kind: ReflectTechnique) -> Option<usize> {
-        self.list.iter().position(|t| t.kind() == kind)
+    /// The index of the technique that draws `kind`.
+    pub fn index_of(&self, kind: Kind) -> Option<usize> {
+        self.list.iter().position(|t| t.handles(kind))
     }
 
     /// The technique at `index`.

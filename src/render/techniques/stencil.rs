@@ -7,7 +7,12 @@ use glam::Vec3;
 
 use super::interreflection::draw_region;
 use super::{Frame, Role, Technique};
+use ash::vk;
+
+use crate::render::draw::Pass;
 use crate::render::paths::PathNode;
+use crate::render::portal::Kind;
+use crate::render::portal::Portal;
 use crate::render::state::{Depth, Stencil};
 use crate::scene::ReflectTechnique;
 
@@ -16,8 +21,8 @@ use crate::scene::ReflectTechnique;
 pub struct StencilMirror;
 
 impl Technique for StencilMirror {
-    fn kind(&self) -> ReflectTechnique {
-        ReflectTechnique::Stencil
+    fn handles(&self, kind: Kind) -> bool {
+        kind == Kind::Reflect(ReflectTechnique::Stencil)
     }
 
     fn role(&self, _bounces: u32) -> Role {
@@ -38,7 +43,10 @@ pub fn record_child(frame: &Frame, parent: &PathNode, child: &PathNode, level: u
     // 1. Draw the reflector into the stencil only (level -> level + 1 where it
     //    is visible); colour and depth writes off.
     rec.state(front, Depth::TEST_ONLY, Stencil::increment(level));
-    rec.bind(&p.mark, &p.scene_layout);
+    if portal.two_sided {
+        rec.cull(vk::CullModeFlags::NONE); // an interface is seen from either side
+    }
+    rec.bind_scene(parent, Pass::Mark);
     rec.draw(&p.scene_layout, portal.piece, parent);
     // 2. Its region starts as the background at the far plane.
     rec.state(front, Depth::OVERWRITE, Stencil::equal(level + 1));
@@ -50,30 +58,21 @@ pub fn record_child(frame: &Frame, parent: &PathNode, child: &PathNode, level: u
     draw_region(frame, child, level + 1, None);
     // 4. The reflector's own surface over it, and the stencil back to the
     //    parent's level for the mirrors that follow.
-    draw_surface(
-        frame,
-        portal.piece,
-        portal.reflectance,
-        parent,
-        Stencil::decrement(level + 1),
-    );
+    draw_surface(frame, portal, parent, Stencil::decrement(level + 1));
 }
 
 /// Draws a portal's own surface over its virtual scene: local colour plus
-/// `weight` × what is behind it, by blending. Inside the region nothing
-/// nearer is drawn yet, so the surface's depth simply overwrites.
-pub(super) fn draw_surface(
-    frame: &Frame,
-    piece: usize,
-    weight: Vec3,
-    seen_from: &PathNode,
-    stencil: Stencil,
-) {
+/// its constant weight × what is behind it, by blending. Inside the region
+/// nothing nearer is drawn yet, so the surface's depth simply overwrites.
+pub(super) fn draw_surface(frame: &Frame, portal: &Portal, seen_from: &PathNode, stencil: Stencil) {
     let rec = &frame.rec;
     let p = rec.pipelines;
     rec.state(seen_from.view.front_face, Depth::OVERWRITE, stencil);
-    rec.blend_constants(weight);
-    rec.bind(&p.surface, &p.scene_layout);
-    rec.draw(&p.scene_layout, piece, seen_from);
+    if portal.two_sided {
+        rec.cull(vk::CullModeFlags::NONE);
+    }
+    rec.blend_constants(portal.weight);
+    rec.bind_scene(seen_from, Pass::Surface);
+    rec.draw(&p.scene_layout, portal.piece, seen_from);
     rec.blend_constants(Vec3::ZERO);
 }

@@ -6,7 +6,9 @@ use std::any::Any;
 
 use super::stencil::draw_surface;
 use super::{Frame, Role, Technique};
+use crate::render::draw::Pass;
 use crate::render::paths::PathNode;
+use crate::render::portal::Kind;
 use crate::render::state::{Depth, Stencil};
 use crate::scene::ReflectTechnique;
 
@@ -14,8 +16,8 @@ use crate::scene::ReflectTechnique;
 pub struct StencilErase;
 
 impl Technique for StencilErase {
-    fn kind(&self) -> ReflectTechnique {
-        ReflectTechnique::StencilErase
+    fn handles(&self, kind: Kind) -> bool {
+        kind == Kind::Reflect(ReflectTechnique::StencilErase)
     }
 
     fn role(&self, bounces: u32) -> Role {
@@ -56,7 +58,7 @@ impl Technique for StencilErase {
             Depth::TEST_ONLY,
             Stencil::MARK_MIRROR,
         );
-        rec.bind(&p.mark, &p.scene_layout);
+        rec.bind_scene(camera, Pass::Mark);
         rec.draw(&p.scene_layout, mirror.piece, camera);
         // 4. Clear colour and depth to the background wherever the stencil is
         //    not set: a full-screen pass with the stencil test.
@@ -65,12 +67,6 @@ impl Technique for StencilErase {
         // 5. The reflector's surface. Its own geometry bounds what it covers,
         //    so the stencil test is not needed to clip it; the test is kept
         //    only to mark the region finished for the mirrors that follow.
-        draw_surface(
-            frame,
-            mirror.piece,
-            mirror.reflectance,
-            camera,
-            Stencil::FINISH_MIRROR,
-        );
+        draw_surface(frame, mirror, camera, Stencil::FINISH_MIRROR);
     }
 }

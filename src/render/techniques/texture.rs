@@ -19,6 +19,7 @@ use crate::render::draw::Recorder;
 use crate::render::gpu_data::PUSH_SIZE;
 use crate::render::paths::PathNode;
 use crate::render::pipelines::{scene_desc, Pipelines};
+use crate::render::portal::Kind;
 use crate::render::portal::Portal;
 use crate::render::resources::SceneResources;
 use crate::render::state::{Depth, Stencil};
@@ -123,8 +124,8 @@ impl Texture {
 }
 
 impl Technique for Texture {
-    fn kind(&self) -> ReflectTechnique {
-        ReflectTechnique::Texture
+    fn handles(&self, kind: Kind) -> bool {
+        kind == Kind::Reflect(ReflectTechnique::Texture)
     }
 
     fn role(&self, _bounces: u32) -> Role {

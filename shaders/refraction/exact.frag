@@ -1,0 +1,20 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#include "scene_data.glsl"
+#include "shading.glsl"
+
+// The scene seen through exact refraction: shaded as base/scene.frag, but
+// from each point's own crossing of the interface (interpolated from the
+// vertices), where the light towards the eye leaves the medium.
+
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+layout(location = 3) in vec3 in_eye;
+
+layout(location = 0) out vec4 out_color;
+
+void main() {
+    Material m = materials[pc.ids.x];
+    out_color = vec4(local_color(m, in_position, in_normal, in_uv, in_eye), 1.0);
+}
