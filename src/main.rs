@@ -10,7 +10,7 @@ use mirage::gpu::validation::validation_requested_by_env;
 use mirage::gpu::{Context, ContextOptions};
 use mirage::output::{check_png_path, write_png};
 use mirage::render_compare::{render_and_compare, ComparisonPaths};
-use mirage::scene::ReflectTechnique;
+use mirage::scene::{ReflectTechnique, RefractTechnique};
 use mirage::{Error, RenderOptions, Renderer, Scene};
 
 /// Classic real-time reflection and refraction on Vulkan, measured against a
@@ -107,6 +107,16 @@ enum Command {
         #[arg(long)]
         max_flip: Option<f32>,
     },
+}
+
+fn parse_planar_refraction(s: &str) -> Result<RefractTechnique, String> {
+    let t = RefractTechnique::parse(s)?;
+    if !t.is_planar() {
+        return Err(format!(
+            "`{s}` is not a planar-refraction technique (virtual-eye, exact)"
+        ));
+    }
+    Ok(t)
 }
 
 fn parse_planar(s: &str) -> Result<ReflectTechnique, String> {
@@ -240,6 +250,9 @@ struct RenderJob {
     /// Draw every planar mirror with this technique: stencil, stencil-erase or texture.
     #[arg(long, value_name = "TECH", value_parser = parse_planar)]
     reflect: Option<ReflectTechnique>,
+    /// Draw every planar refractor with this technique: virtual-eye or exact.
+    #[arg(long, value_name = "TECH", value_parser = parse_planar_refraction)]
+    refract: Option<RefractTechnique>,
     /// Also ray trace the reference, write it as OUT-reference.png with a FLIP
     /// heatmap OUT-flip.png, and print how the two differ.
     #[arg(long)]
@@ -270,6 +283,9 @@ fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
     let mut scene = load_scene(scene_path, job.size, job.bounces)?;
     if let Some(technique) = job.reflect {
         scene.set_planar_technique(technique);
+    }
+    if let Some(technique) = job.refract {
+        scene.set_planar_refraction(technique);
     }
     let output = job.output.unwrap_or_else(|| {
         let stem = scene_path

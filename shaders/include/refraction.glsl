@@ -41,3 +41,17 @@ vec3 refract_exact_point(vec3 eye, vec3 p, vec3 q, vec3 n, float eta, out vec3 c
     vec3 ray = normalize(crossing - eye);
     return eye + ray * (length(crossing - eye) + length(p - crossing));
 }
+
+// Exact unpolarised Fresnel reflectance for light arriving at cos_i from index
+// n1 into n2; 1 under total internal reflection (optics::fresnel).
+float fresnel_dielectric(float cos_i, float n1, float n2) {
+    cos_i = clamp(cos_i, 0.0, 1.0);
+    float sin2_t = (n1 / n2) * (n1 / n2) * (1.0 - cos_i * cos_i);
+    if (sin2_t >= 1.0) {
+        return 1.0;
+    }
+    float cos_t = sqrt(1.0 - sin2_t);
+    float rs = (n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t);
+    float rp = (n1 * cos_t - n2 * cos_i) / (n1 * cos_t + n2 * cos_i);
+    return 0.5 * (rs * rs + rp * rp);
+}

@@ -104,44 +104,41 @@ pub fn exact_virtual_point(
 }
 
 /// The `virtual-eye` map: the refracted scene is the real scene seen through
-/// one affine map A, which is exact for the eye ray through `s` (on the
-/// plane through `s` with unit `normal` facing the eye) and paraxially right
-/// around it:
+/// one affine map A, set by the eye ray through `s` (on the plane through
+/// `s` with unit `normal` facing the eye, η = n_eye / n_far).
 ///
-/// - the ray U from the eye to `s` refracts into T; the rotation about `s`
-///   that takes T onto U brings every point of the refracted ray onto the
-///   eye ray;
-/// - along the ray, distances behind the plane shrink by the apparent-depth
-///   factor k = η·cos θ1 / cos θ2 (η = n_eye / n_far; the geometric mean of
-///   the sagittal and tangential image distances of a plane interface; at
-///   normal incidence both are η, the familiar apparent depth).
+/// That ray meets the plane at incidence θ1 and refracts to θ2. A point at
+/// depth d on the refracted ray lies d·tan θ2 from `s` along the plane; the
+/// eye sees it on its ray, which at depth f·d is f·d·tan θ1 from `s`. So
+/// compressing everything behind the plane along the normal by
+/// f = tan θ2 / tan θ1 puts every point of the refracted ray on the eye ray
+/// — and, since the argument only involves the incidence angle, every point
+/// whose own eye ray meets the plane at θ1 (a cone of rays around the
+/// plane's perpendicular through the eye) lands exactly where it is seen.
+/// The error grows with the difference between a point's incidence and θ1.
 ///
-/// Drawing A·P from the real eye is drawing P from the virtual eye
-/// A⁻¹·eye: the eye moved away from the plane by 1/k times its distance and
-/// turned to look along T — the construction the technique is named after.
-/// `None` when the ray through `s` is totally internally reflected (then
-/// there is nothing refracted to align with).
+/// Drawing A·P from the real eye is drawing P from the virtual eye A⁻¹·eye:
+/// the eye moved away from the plane along its perpendicular to where the
+/// refracted ray through `s`, extended back, meets it, and looking along
+/// the refracted ray — the construction the technique is named after. At
+/// normal incidence f → η·cos θ1 / cos θ2 = η, the familiar apparent depth.
+/// `None` when the ray through `s` is totally internally reflected.
 pub fn virtual_eye_map(eye: Vec3, s: Vec3, normal: Vec3, eta: f32) -> Option<Mat4> {
     let u = (s - eye).normalize();
     let t = refract_exact(u, normal, eta)?.normalize();
-    let cos1 = -u.dot(normal);
-    let cos2 = -t.dot(normal);
-    let k = eta * cos1 / cos2.max(1e-6);
-    let rotation = rotation_between(t, u);
-    let squash = Mat3::IDENTITY + (k - 1.0) * outer(u, u);
-    let linear = squash * rotation;
-    Some(Mat4::from_translation(s) * Mat4::from_mat3(linear) * Mat4::from_translation(-s))
-}
-
-/// The rotation taking unit `from` onto unit `to` (Rodrigues).
-fn rotation_between(from: Vec3, to: Vec3) -> Mat3 {
-    let axis = from.cross(to);
-    let sin = axis.length();
-    let cos = from.dot(to);
-    if sin < 1e-7 {
-        return Mat3::IDENTITY; // parallel (refraction never turns a ray back)
-    }
-    Mat3::from_axis_angle(axis / sin, sin.atan2(cos))
+    let (cos1, cos2) = (-u.dot(normal), -t.dot(normal));
+    let (sin1, sin2) = (
+        (1.0 - cos1 * cos1).max(0.0).sqrt(),
+        (1.0 - cos2 * cos2).max(0.0).sqrt(),
+    );
+    // tan θ2 / tan θ1, continued to η·cos θ1 / cos θ2 = η at normal incidence.
+    let f = if sin1 > 1e-4 {
+        (sin2 * cos1) / (cos2 * sin1).max(1e-9)
+    } else {
+        eta
+    };
+    let squash = Mat3::IDENTITY - (1.0 - f) * outer(normal, normal);
+    Some(Mat4::from_translation(s) * Mat4::from_mat3(squash) * Mat4::from_translation(-s))
 }
 
 fn outer(a: Vec3, b: Vec3) -> Mat3 {
@@ -234,14 +231,28 @@ mod tests {
         let a = virtual_eye_map(eye, Vec3::ZERO, Vec3::Y, eta).unwrap();
         let p = a.transform_point3(Vec3::new(0.0, -1.33, 0.0));
         assert!((p - Vec3::new(0.0, -1.0, 0.0)).length() < 1e-5, "{p}");
-        // Oblique: a point on the refracted central ray maps onto the eye ray.
+        // Oblique: every point on the refracted central ray maps onto the eye
+        // ray, and so does any point whose eye ray has the same incidence.
         let s = Vec3::new(2.0, 0.0, 1.0);
         let a = virtual_eye_map(eye, s, Vec3::Y, eta).unwrap();
         let u = (s - eye).normalize();
         let t = refract_exact(u, Vec3::Y, eta).unwrap();
-        let q = a.transform_point3(s + 1.7 * t);
-        assert!(((q - eye).normalize() - u).length() < 1e-5);
+        for depth in [0.3, 1.7, 5.0] {
+            let q = a.transform_point3(s + depth * t);
+            assert!(((q - eye).normalize() - u).length() < 1e-5);
+        }
+        // The same incidence, around the perpendicular through the eye.
+        let turn = Mat3::from_rotation_y(1.1);
+        let s2 = turn * s;
+        let u2 = (s2 - eye).normalize();
+        let t2 = refract_exact(u2, Vec3::Y, eta).unwrap();
+        let q = a.transform_point3(s2 + 2.0 * t2);
+        assert!(((q - eye).normalize() - u2).length() < 1e-4);
         assert!(a.determinant() > 0.0, "the front face is unchanged");
+        // The virtual eye is on the perpendicular, on the refracted ray's line.
+        let virtual_eye = a.inverse().transform_point3(eye);
+        assert!(virtual_eye.x.abs() < 1e-4 && virtual_eye.z.abs() < 1e-4);
+        assert!(((s - virtual_eye).normalize() - t).length() < 1e-4);
     }
 }
 

@@ -137,11 +137,23 @@ impl Recorder<'_> {
     /// Draws piece `piece` as `node`'s view sees it, with the bound pipeline
     /// of `layout`.
     pub fn draw(&self, layout: &PipelineLayout, piece: usize, node: &PathNode) {
+        self.draw_with(layout, piece, node, [0; 3]);
+    }
+
+    /// [`Recorder::draw`] with `extra` words for a technique's own shader.
+    pub fn draw_with(
+        &self,
+        layout: &PipelineLayout,
+        piece: usize,
+        node: &PathNode,
+        extra: [u32; 3],
+    ) {
         let Some(draw) = self.range(piece, node) else {
             return;
         };
         let push = Push {
             material: draw.material,
+            extra,
         };
         // SAFETY: a scene pipeline of `layout` is bound; set 1 and the push
         // block match it, and the offset lies inside the view buffer (the

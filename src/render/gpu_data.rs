@@ -78,8 +78,10 @@ fn write_material(m: &Material, bytes: &mut Vec<u8>) -> bool {
 /// (the view is in the frame's view buffer).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Push {
-    /// Material index.
+    /// Material index (`ids.x`).
     pub material: u32,
+    /// Words a technique's own shader reads (`ids.yzw`); zero elsewhere.
+    pub extra: [u32; 3],
 }
 
 /// Size of the push-constant block in bytes.
@@ -89,7 +91,9 @@ impl Push {
     /// The block's bytes.
     pub fn bytes(&self) -> [u8; PUSH_SIZE as usize] {
         let mut out = [0; PUSH_SIZE as usize];
-        out[..4].copy_from_slice(&self.material.to_le_bytes());
+        for (i, word) in std::iter::once(self.material).chain(self.extra).enumerate() {
+            out[4 * i..4 * i + 4].copy_from_slice(&word.to_le_bytes());
+        }
         out
     }
 }

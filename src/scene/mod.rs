@@ -197,6 +197,15 @@ impl Scene {
         }
     }
 
+    /// Draws every planar refractor with `technique` (as `--refract` does).
+    pub fn set_planar_refraction(&mut self, technique: RefractTechnique) {
+        for refract in self.objects.iter_mut().filter_map(|o| o.refract.as_mut()) {
+            if refract.plane.is_some() {
+                refract.technique = technique;
+            }
+        }
+    }
+
     /// Objects with a `[reflect]` or `[refract]` section.
     pub fn optical_objects(&self) -> impl Iterator<Item = &Object> {
         self.objects

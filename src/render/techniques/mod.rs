@@ -9,14 +9,17 @@
 //! `scene/technique.rs`, and one line in [`Techniques::new`]
 //! (see `docs/adding-a-technique.md`).
 //!
-//! Planar mirrors (`stencil`, `stencil-erase`, `texture`) are implemented;
-//! curved reflectors and refractors still render with their local colour,
-//! and the renderer says so once per scene.
+//! Planar mirrors (`stencil`, `stencil-erase`, `texture`) and planar
+//! refractors (`virtual-eye`, `exact`) are implemented; curved reflectors
+//! and closed refractors still render with their local colour, and the
+//! renderer says so once per scene.
 
 pub mod interreflection;
+pub mod planar_refraction;
 pub mod stencil;
 pub mod stencil_erase;
 pub mod texture;
+pub mod view_image;
 
 use std::any::Any;
 use std::cell::RefCell;
@@ -149,6 +152,9 @@ impl Techniques {
             Box::new(stencil::StencilMirror),
             Box::new(stencil_erase::StencilErase),
             Box::new(texture::Texture::new(ctx, resources, pipelines)?),
+            Box::new(planar_refraction::PlanarRefraction::new(
+                ctx, resources, pipelines,
+            )?),
         ];
         Ok(Techniques { list })
     }
@@ -213,7 +219,9 @@ pub fn announce_fallbacks(scene: &Scene) {
             (Some(r), _) if !r.technique.is_planar() => {
                 Some(format!("reflector `{}` ({})", o.name, r.technique))
             }
-            (_, Some(r)) => Some(format!("refractor `{}` ({})", o.name, r.technique)),
+            (_, Some(r)) if !r.technique.is_planar() => {
+                Some(format!("refractor `{}` ({})", o.name, r.technique))
+            }
             _ => None,
         })
         .collect();

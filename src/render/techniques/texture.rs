@@ -7,15 +7,13 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::interreflection::draw_region;
+use super::view_image::ViewImage;
 use super::{Frame, Role, Technique};
 use crate::error::Result;
-use crate::gpu::commands::{transition, Transition};
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
 use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
 use crate::gpu::shaders::spirv;
-use crate::gpu::{Context, Image, ImageDesc, Sampler};
-use crate::render::draw::Recorder;
+use crate::gpu::{Context, Sampler};
 use crate::render::gpu_data::PUSH_SIZE;
 use crate::render::paths::PathNode;
 use crate::render::pipelines::{scene_desc, Pipelines};
@@ -37,15 +35,13 @@ pub struct Texture {
     sampler: Sampler,
 }
 
-/// The offscreen image (and depth) one texture mirror's reflection is drawn into.
+/// The offscreen image one texture mirror's reflection is drawn into.
 pub struct MirrorTarget {
     /// The mirror's index among the renderer's portals.
     pub portal: usize,
-    /// Linear colour of the virtual scene.
-    pub color: Image,
-    /// Its depth.
-    pub depth: Image,
-    /// Set 2 of the mirror pipeline: `color`, sampled bilinearly.
+    /// The virtual scene.
+    pub image: ViewImage,
+    /// Set 2 of the mirror pipeline: the image's colour, sampled bilinearly.
     pub set: DescriptorSet,
 }
 
@@ -102,24 +98,10 @@ impl Texture {
         width: u32,
         height: u32,
     ) -> Result<MirrorTarget> {
-        let color = Image::new(
-            ctx,
-            "mirror texture",
-            ImageDesc::hdr_target(width, height, ctx.hdr_format()),
-        )?;
-        let depth = Image::new(
-            ctx,
-            "mirror depth",
-            ImageDesc::depth_stencil(width, height, ctx.depth_format()),
-        )?;
+        let image = ViewImage::new(ctx, "mirror texture", width, height)?;
         let set = DescriptorSet::new(ctx, &self.reflection_set_layout)?;
-        set.write_textures(0, self.sampler.handle(), &[color.view()]);
-        Ok(MirrorTarget {
-            portal,
-            color,
-            depth,
-            set,
-        })
+        set.write_textures(0, self.sampler.handle(), &[image.color.view()]);
+        Ok(MirrorTarget { portal, image, set })
     }
 }
 
@@ -160,32 +142,7 @@ impl Technique for Texture {
         let Some(target) = MirrorTargets::of(targets, node.portal) else {
             return;
         };
-        let rec = Recorder {
-            extent: target.color.desc().extent,
-            ..frame.rec
-        };
-        let (device, cmd) = (rec.device, rec.cmd);
-        let color = (target.color.handle(), target.color.desc().full_range());
-        transition(device, cmd, color.0, color.1, Transition::COLOR_ATTACHMENT);
-        let depth = (target.depth.handle(), target.depth.desc().full_range());
-        transition(
-            device,
-            cmd,
-            depth.0,
-            depth.1,
-            Transition::DEPTH_STENCIL_ATTACHMENT,
-        );
-        crate::render::begin_rendering(device, cmd, &target.color, &target.depth, frame.background);
-        draw_region(&Frame { rec, ..*frame }, node, 0, None);
-        // SAFETY: rendering began above.
-        unsafe { device.cmd_end_rendering(cmd) };
-        transition(
-            device,
-            cmd,
-            color.0,
-            color.1,
-            Transition::COLOR_ATTACHMENT_TO_SAMPLED,
-        );
+        target.image.record(frame, node);
     }
 
     /// Step 2, in the main pass after the real scene's depth: draw the

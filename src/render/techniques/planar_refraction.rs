@@ -1,0 +1,231 @@
+//! Planar refraction: water, glass panes, aquarium walls — a planar
+//! interface with a medium of `ior` behind it, seen from either side.
+//!
+//! Where the camera sees a refractor, the technique draws two virtual scenes
+//! into frame-sized images before the main pass: the refracted scene (its
+//! refraction portal) and the reflected scene (its reflection portal, while
+//! bounces are left). The two refraction techniques differ only in the
+//! refracted view (`portal.rs`, `view.rs`):
+//!
+//! - `virtual-eye`: the real scene through one affine map — the eye moved
+//!   away from the plane and turned to look along the refracted central ray
+//!   (`optics::virtual_eye_map`), exact for that ray, paraxial around it;
+//! - `exact`: every vertex moved to where the eye really sees it, Snell's
+//!   law solved per vertex (`shaders/refraction/exact.vert`) on geometry
+//!   subdivided to `render.max_edge`, so long edges bend.
+//!
+//! Then, over the real scene, the refractor's surface combines them per
+//! pixel (`shaders/refraction/surface.frag`): local colour, `transmittance`
+//! × refracted and `reflectance` × reflected with Fresnel weights when
+//! `fresnel = true`; beyond the critical angle (an eye under water) the
+//! refracted term follows the mirrored ray — Snell's window.
+//!
+//! Seen through another portal (a mirror that shows the water), a
+//! refractor is drawn by the stencil recursion with a constant weight,
+//! `transmittance`, and without its surface reflection.
+
+use std::any::Any;
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::view_image::ViewImage;
+use super::{Frame, Role, Technique};
+use crate::error::Result;
+use crate::gpu::descriptors::{DescriptorSet, SetLayout};
+use crate::gpu::pipeline::{Blend, Pipeline, PipelineLayout};
+use crate::gpu::shaders::spirv;
+use crate::gpu::{Context, Sampler};
+use crate::render::gpu_data::PUSH_SIZE;
+use crate::render::paths::PathNode;
+use crate::render::pipelines::{scene_desc, Pipelines};
+use crate::render::portal::{Kind, Portal, PortalTransform};
+use crate::render::resources::SceneResources;
+use crate::render::state::{Depth, Stencil};
+use crate::scene::RefractTechnique;
+
+/// The planar refraction techniques (`virtual-eye` and `exact`) and the
+/// refractor surface's pipeline.
+pub struct PlanarRefraction {
+    /// Set 2: binding 0 the refracted image, binding 1 the reflected one.
+    images_layout: SetLayout,
+    /// Set 0 scene data, set 1 the view, set 2 the images.
+    layout: PipelineLayout,
+    /// The surface: local colour plus the weighted images.
+    surface: Pipeline,
+    /// Unused by the shader (it fetches texels), but a sampled image needs one.
+    sampler: Sampler,
+}
+
+/// One refractor's images in one frame slot.
+struct RefractorTarget {
+    /// The refractor's piece.
+    piece: usize,
+    /// Its refraction portal's index.
+    refraction: usize,
+    /// Its reflection portal's index.
+    reflection: usize,
+    refracted: ViewImage,
+    reflected: ViewImage,
+    /// Set 2 reading both images.
+    both: DescriptorSet,
+    /// Set 2 reading the refracted image twice (no reflection this frame).
+    alone: DescriptorSet,
+}
+
+struct RefractorTargets(Vec<RefractorTarget>);
+
+impl RefractorTargets {
+    fn of(targets: Option<&dyn Any>) -> &[RefractorTarget] {
+        targets
+            .and_then(|t| t.downcast_ref::<RefractorTargets>())
+            .map_or(&[], |t| &t.0)
+    }
+}
+
+impl PlanarRefraction {
+    /// Builds the surface pipeline.
+    pub fn new(
+        ctx: &Arc<Context>,
+        resources: &SceneResources,
+        pipelines: &Pipelines,
+    ) -> Result<PlanarRefraction> {
+        let sampled = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1);
+        let images_layout = SetLayout::new(ctx, &[sampled, sampled])?;
+        let layout = PipelineLayout::new(
+            ctx,
+            &[
+                &resources.set_layout,
+                &pipelines.view_set_layout,
+                &images_layout,
+            ],
+            PUSH_SIZE,
+        )?;
+        let hdr = [ctx.hdr_format()];
+        let surface = Pipeline::graphics(
+            ctx,
+            &layout,
+            &scene_desc(ctx, &hdr, spirv::REFRACTION_SURFACE_FRAG, true, Blend::Off),
+        )?;
+        Ok(PlanarRefraction {
+            images_layout,
+            layout,
+            surface,
+            sampler: Sampler::nearest_clamp(ctx)?,
+        })
+    }
+
+    fn set(
+        &self,
+        ctx: &Arc<Context>,
+        first: &ViewImage,
+        second: &ViewImage,
+    ) -> Result<DescriptorSet> {
+        let set = DescriptorSet::new(ctx, &self.images_layout)?;
+        set.write_textures(0, self.sampler.handle(), &[first.color.view()]);
+        set.write_textures(1, self.sampler.handle(), &[second.color.view()]);
+        Ok(set)
+    }
+}
+
+impl Technique for PlanarRefraction {
+    fn handles(&self, kind: Kind) -> bool {
+        matches!(
+            kind,
+            Kind::Refract(RefractTechnique::VirtualEye | RefractTechnique::Exact)
+        )
+    }
+
+    fn role(&self, _bounces: u32) -> Role {
+        Role::Custom
+    }
+
+    /// Two frame-sized images per refractor: refracted and reflected.
+    fn targets(
+        &self,
+        ctx: &Arc<Context>,
+        portals: &[(usize, &Portal)],
+        extent: vk::Extent2D,
+    ) -> Result<Option<Box<dyn Any>>> {
+        let (w, h) = (extent.width, extent.height);
+        let mut targets = Vec::new();
+        for &(refraction, p) in portals {
+            if !matches!(p.transform, PortalTransform::Refract { .. }) {
+                continue;
+            }
+            let Some(&(reflection, _)) = portals
+                .iter()
+                .find(|(i, q)| *i != refraction && q.piece == p.piece)
+            else {
+                continue;
+            };
+            let refracted = ViewImage::new(ctx, "refracted scene", w, h)?;
+            let reflected = ViewImage::new(ctx, "reflected scene", w, h)?;
+            let both = self.set(ctx, &refracted, &reflected)?;
+            let alone = self.set(ctx, &refracted, &refracted)?;
+            targets.push(RefractorTarget {
+                piece: p.piece,
+                refraction,
+                reflection,
+                refracted,
+                reflected,
+                both,
+                alone,
+            });
+        }
+        Ok(Some(Box::new(RefractorTargets(targets))))
+    }
+
+    /// Step 1, before the main pass: the refracted scene (clipped to the far
+    /// side of the interface, front face unchanged) and the reflected scene
+    /// (clipped to the eye's side, winding flipped), each with the portals
+    /// inside it, into their images.
+    fn offscreen(&self, frame: &Frame, node: &PathNode, targets: Option<&dyn Any>) {
+        for t in RefractorTargets::of(targets) {
+            if node.portal == Some(t.refraction) {
+                t.refracted.record(frame, node);
+            } else if node.portal == Some(t.reflection) {
+                t.reflected.record(frame, node);
+            }
+        }
+    }
+
+    /// Step 2, in the main pass after the real scene's depth: the surface,
+    /// from either side, combining the images per pixel.
+    fn after_scene(&self, frame: &Frame, node: &PathNode, targets: Option<&dyn Any>) {
+        let Some(t) = RefractorTargets::of(targets)
+            .iter()
+            .find(|t| node.portal == Some(t.refraction))
+        else {
+            return;
+        };
+        let Some(PortalTransform::Refract { ior, .. }) = frame.portal(node).map(|p| p.transform)
+        else {
+            return;
+        };
+        let reflected = frame
+            .camera
+            .children
+            .iter()
+            .any(|c| c.portal == Some(t.reflection));
+        let set = if reflected { &t.both } else { &t.alone };
+        let rec = &frame.rec;
+        let camera = frame.camera;
+        rec.state(camera.view.front_face, Depth::OPAQUE, Stencil::OFF);
+        rec.cull(vk::CullModeFlags::NONE); // an interface is seen from either side
+        rec.bind(&self.surface, &self.layout);
+        // SAFETY: the surface pipeline is bound; set 2 matches its layout.
+        unsafe {
+            rec.device.cmd_bind_descriptor_sets(
+                rec.cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout.handle(),
+                2,
+                &[set.handle()],
+                &[],
+            );
+        }
+        let extra = [u32::from(reflected), ior.to_bits(), 0];
+        rec.draw_with(&self.layout, t.piece, camera, extra);
+    }
+}
