@@ -25,14 +25,15 @@ fn scene(name: &str, bounces: u32) -> Scene {
     scene
 }
 
-/// The showcase with its two mirrors, the glass ball made an ordinary object
-/// (its technique does not exist yet) so that the mirrors are what is measured.
+/// The showcase with its two mirrors and its water, the glass ball made an
+/// ordinary object (its technique does not exist yet) so that the mirrors
+/// are what is measured.
 fn showcase(bounces: u32) -> Scene {
     let mut scene = Scene::showcase().unwrap();
     scene.set_size(320, 180).unwrap();
     scene.render.bounces = bounces;
     for o in &mut scene.objects {
-        o.refract = None;
+        o.refract = o.refract.filter(|r| r.technique.is_planar());
     }
     scene
 }
@@ -162,12 +163,13 @@ fn the_recorded_paths_match_the_mirrors_in_view() {
 
 #[test]
 fn too_many_paths_are_refused_with_a_clear_error() {
-    // Three mirrors facing into a triangle see each other endlessly: 3 × 2^(k-1)
-    // paths at depth k, more than the limit long before 127 bounces.
+    // Four mirrors facing into a square see each other endlessly: up to
+    // 4 × 3^(k-1) paths at depth k, more than the limit well within the 15
+    // portals a path may have (16 segments, as in the reference).
     let mut text = String::from(
         "[render]\nwidth = 64\nheight = 36\nbounces = 40\n[camera]\neye = [0.0, 0.5, 0.0]\ntarget = [0.0, 0.5, -1.0]\nfov_y = 90.0\n",
     );
-    for angle in [0.0f32, 120.0, 240.0] {
+    for angle in [0.0f32, 90.0, 180.0, 270.0] {
         let (s, c) = angle.to_radians().sin_cos();
         text += &format!(
             "[[object]]\nprimitive = \"plane\"\ntranslate = [{:.4}, 0.5, {:.4}]\nrotate = [90.0, {angle}, 0.0]\nscale = [2.0, 1.0, 1.0]\n[object.reflect]\n",
@@ -175,8 +177,7 @@ fn too_many_paths_are_refused_with_a_clear_error() {
             -c * 0.6
         );
     }
-    let scene =
-        Scene::from_toml(&text, Path::new("triangle.toml"), Files::Disk(".".into())).unwrap();
+    let scene = Scene::from_toml(&text, Path::new("square.toml"), Files::Disk(".".into())).unwrap();
     let Some(ctx) = gpu() else { return };
     let mut renderer = Renderer::with_context(ctx, &scene).unwrap();
     let err = renderer.render().unwrap_err().to_string();

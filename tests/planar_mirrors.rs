@@ -196,9 +196,10 @@ fn the_showcase_mirror_matches_the_reference_where_refraction_is_not_involved() 
     let mut scene = Scene::showcase().unwrap();
     scene.set_size(480, 270).unwrap();
     // The glass ball's technique does not exist yet; make it an ordinary
-    // object in both renderers so that the comparison measures the mirror.
+    // object in both renderers so that the comparison measures the mirror
+    // (and the water, whose planar refraction exists).
     for o in &mut scene.objects {
-        o.refract = None;
+        o.refract = o.refract.filter(|r| r.technique.is_planar());
     }
     let reference = mirage::reference::render(&scene, false);
     for technique in TECHNIQUES {

@@ -19,6 +19,11 @@ fn scene(name: &str) -> Scene {
         .join(format!("{name}.toml"));
     let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
     scene.set_size(320, 180).unwrap();
+    // Closed refractors (the showcase's glass ball) have no technique yet:
+    // ordinary objects in both renderers, so the water is what is measured.
+    for o in &mut scene.objects {
+        o.refract = o.refract.filter(|r| r.technique.is_planar());
+    }
     scene
 }
 
@@ -77,13 +82,10 @@ fn pool_from_straight_above() {
     };
     assert!(exact.flip_mean <= 0.01, "exact {exact}");
     // Straight above, the virtual eye is the apparent-depth construction:
-    // close to exact, and far better than no bending.
+    // within the bound exact meets, and a tenth of no bending's error.
+    assert!(virtual_eye.flip_mean <= 0.01, "virtual-eye {virtual_eye}");
     assert!(
-        virtual_eye.flip_mean <= exact.flip_mean + 0.005,
-        "virtual-eye {virtual_eye}"
-    );
-    assert!(
-        virtual_eye.flip_mean * 2.0 < none.flip_mean,
+        virtual_eye.flip_mean * 10.0 < none.flip_mean,
         "no bending {none}"
     );
 }
@@ -106,4 +108,123 @@ fn pool_from_under_water() {
 #[test]
 fn aquarium() {
     check("aquarium");
+}
+
+#[test]
+fn showcase_water_basin() {
+    check("showcase");
+}
+
+/// An eye under a wide water surface looking straight up: the sky shows
+/// inside Snell's window, total internal reflection of a dark floor beyond.
+const SNELL: &str = r#"
+[render]
+width = 161
+height = 161
+background = [0.9, 0.9, 0.9]
+ambient = [0.2, 0.2, 0.2]
+bounces = 1
+
+[camera]
+eye = [0.0, -1.0, 0.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, -1.0]
+fov_y = 120.0
+
+[[light]]
+type = "directional"
+direction = [0.0, -1.0, 0.0]
+intensity = 0.1
+
+[materials.water]
+diffuse = [0.0, 0.0, 0.0]
+transmittance = [1.0, 1.0, 1.0]
+ior = 1.33
+
+[materials.floor]
+diffuse = [0.1, 0.1, 0.1]
+
+[[object]]
+name = "water"
+primitive = "plane"
+material = "water"
+scale = 60.0
+[object.refract]
+
+[[object]]
+name = "floor"
+primitive = "plane"
+material = "floor"
+translate = [0.0, -4.0, 0.0]
+scale = 60.0
+"#;
+
+/// Columns of the middle row where brightness crosses 0.5 (left and right edge).
+fn window_edges(image: &RgbImage) -> (u32, u32) {
+    let y = image.height() / 2;
+    let bright: Vec<bool> = (0..image.width())
+        .map(|x| image.get_pixel(x, y)[0] > 128)
+        .collect();
+    let first = bright.iter().position(|&b| b).unwrap_or(0) as u32;
+    let last = bright.iter().rposition(|&b| b).unwrap_or(0) as u32;
+    (first, last)
+}
+
+#[test]
+fn snells_window_has_the_critical_angle() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("snell.toml");
+    std::fs::write(&path, SNELL).unwrap();
+    let scene = Scene::load(&path).unwrap();
+    // Where asin(1/n) puts the window's edge: the pixels whose eye ray meets
+    // the surface at less than the critical angle.
+    let critical = (1.0f32 / 1.33).asin();
+    let (w, h) = (scene.render.width, scene.render.height);
+    let inside: Vec<u32> = (0..w)
+        .filter(|&x| {
+            let d = scene
+                .camera
+                .ray_direction(x as f32 + 0.5, h as f32 / 2.0, w, h);
+            d.y.clamp(-1.0, 1.0).acos() < critical
+        })
+        .collect();
+    let analytic = (inside[0], *inside.last().unwrap());
+    let reference = window_edges(&mirage::reference::render(&scene, false));
+    eprintln!("window edges: analytic {analytic:?}, reference {reference:?}");
+    assert!(reference.0.abs_diff(analytic.0) <= 1 && reference.1.abs_diff(analytic.1) <= 1);
+    for technique in [RefractTechnique::VirtualEye, RefractTechnique::Exact] {
+        let Some(image) = render(&scene, technique, true) else {
+            return;
+        };
+        let edges = window_edges(&image);
+        eprintln!("window edges: {technique} {edges:?}");
+        assert!(
+            edges.0.abs_diff(reference.0) <= 1 && edges.1.abs_diff(reference.1) <= 1,
+            "{technique}: window edges {edges:?}, reference {reference:?}"
+        );
+    }
+}
+
+/// `exact` moves vertices, not edges: without subdivision the pool's floor
+/// (two triangles) and walls stay flat where the truth bends. The default
+/// `render.max_edge` must measurably beat no subdivision.
+#[test]
+fn exact_needs_subdivided_geometry() {
+    let fine = scene("pool_30");
+    let mut coarse = fine.clone();
+    coarse.render.max_edge = Some(1000.0);
+    let reference = mirage::reference::render(&fine, false);
+    let Some(fine_image) = render(&fine, RefractTechnique::Exact, true) else {
+        return;
+    };
+    let coarse_image = render(&coarse, RefractTechnique::Exact, true).unwrap();
+    let (f, c) = (
+        compare(&reference, &fine_image).unwrap(),
+        compare(&reference, &coarse_image).unwrap(),
+    );
+    eprintln!("pool_30 exact: subdivided {f}\npool_30 exact: not subdivided {c}");
+    assert!(
+        c.flip_mean > 4.0 * f.flip_mean,
+        "subdivision should matter: {f} vs {c}"
+    );
 }
