@@ -6,7 +6,7 @@ use std::fmt;
 use std::time::Duration;
 
 use crate::error::Result;
-use crate::scene::{ReflectTechnique, Scene};
+use crate::scene::{ReflectTechnique, RefractTechnique, Scene};
 use crate::{RenderOptions, Renderer};
 
 /// Frames rendered before timing starts (pipeline caches, allocations, JIT).
@@ -38,15 +38,22 @@ pub struct Report {
     pub rows: Vec<Row>,
 }
 
-/// Times `frames` frames (after [`WARM_UP`]) with reflections off and with each
-/// planar technique the scene can use.
+/// Times `frames` frames (after [`WARM_UP`]) with every virtual scene off and
+/// with each planar refraction and planar mirror technique the scene can use.
 pub fn run(scene: &Scene, options: &RenderOptions, frames: usize) -> Result<Report> {
     let mut renderer = Renderer::new(scene, options)?;
     let device = renderer.context().device_name().to_string();
     let mut rows = Vec::new();
-    renderer.set_bounces(0)?;
+    renderer.set_virtual_scenes(false);
     rows.push(time(&mut renderer, "off", frames)?);
+    renderer.set_virtual_scenes(true);
     renderer.set_bounces(scene.render.bounces.max(1))?;
+    if renderer.has_planar_refractors() {
+        for technique in [RefractTechnique::VirtualEye, RefractTechnique::Exact] {
+            renderer.set_planar_refraction(technique);
+            rows.push(time(&mut renderer, &technique.to_string(), frames)?);
+        }
+    }
     if renderer.has_planar_mirrors() {
         for technique in [
             ReflectTechnique::Stencil,

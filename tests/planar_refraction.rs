@@ -228,3 +228,45 @@ fn exact_needs_subdivided_geometry() {
         "subdivision should matter: {f} vs {c}"
     );
 }
+
+/// `virtual-eye` is exact for the central ray's incidence only; its error
+/// grows as the view gets more oblique, because the incidence across the
+/// water spreads and f = tan θ2 / tan θ1 varies faster with it. The table
+/// in docs/refraction.md comes from this test's output.
+#[test]
+fn virtual_eye_error_by_viewing_angle() {
+    let base = scene("pool_30");
+    let mut rows = Vec::new();
+    for elevation in [90.0f32, 75.0, 60.0, 45.0, 30.0, 20.0, 10.0] {
+        let mut scene = base.clone();
+        let e = elevation.to_radians();
+        // 4.2 from the pool's centre; straight above, "up" is -z.
+        scene.camera.eye = glam::Vec3::new(0.0, 4.2 * e.sin(), 4.2 * e.cos());
+        scene.camera.target = glam::Vec3::ZERO;
+        scene.camera.up = if elevation > 89.0 {
+            -glam::Vec3::Z
+        } else {
+            glam::Vec3::Y
+        };
+        let reference = mirage::reference::render(&scene, false);
+        let Some(none) = render(&scene, RefractTechnique::VirtualEye, false) else {
+            return;
+        };
+        let flip = |i: &RgbImage| compare(&reference, i).unwrap().flip_mean;
+        let ve = flip(&render(&scene, RefractTechnique::VirtualEye, true).unwrap());
+        let exact = flip(&render(&scene, RefractTechnique::Exact, true).unwrap());
+        let none = flip(&none);
+        rows.push(format!(
+            "| {elevation:.0}° | {none:.4} | {ve:.4} | {exact:.4} |"
+        ));
+        assert!(exact <= 0.01, "{elevation}°: exact {exact}");
+        assert!(
+            ve <= none,
+            "{elevation}°: virtual-eye {ve} worse than no bending {none}"
+        );
+    }
+    eprintln!(
+        "| elevation | no bending | virtual-eye | exact |\n|---|---|---|---|\n{}",
+        rows.join("\n")
+    );
+}

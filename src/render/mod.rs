@@ -92,6 +92,9 @@ pub struct Renderer {
     pieces: Vec<Piece>,
     portals: Vec<Portal>,
     corrections: MirrorCorrections,
+    /// Whether portals show their virtual scenes at all (off: every portal
+    /// is drawn as ordinary geometry, the baseline of `mirage bench`).
+    portals_on: bool,
     size: (u32, u32),
     stats: FrameStats,
 }
@@ -138,6 +141,7 @@ impl Renderer {
             bounces: scene.render.bounces,
             portals,
             corrections: MirrorCorrections::default(),
+            portals_on: true,
             size: (scene.render.width, scene.render.height),
             stats: FrameStats::default(),
         })
@@ -169,6 +173,12 @@ impl Renderer {
             .map_err(|m| Error::Usage(format!("bounces = {m}")))?;
         self.bounces = bounces;
         Ok(())
+    }
+
+    /// Turns every virtual scene (mirrors and refractors) on or off for later
+    /// frames; off, reflectors and refractors show their local colour only.
+    pub fn set_virtual_scenes(&mut self, on: bool) {
+        self.portals_on = on;
     }
 
     /// Switches the virtual-scene corrections (see [`MirrorCorrections`]).
@@ -382,7 +392,12 @@ impl Renderer {
         let (width, height) = self.size;
         let camera = View::camera(&self.camera, width as f32 / height.max(1) as f32);
         let bounces = self.bounces;
-        PathTree::build(&self.portals, camera, bounces, self.corrections, MAX_PATHS).map_err(
+        let portals = if self.portals_on {
+            &self.portals[..]
+        } else {
+            &[]
+        };
+        PathTree::build(portals, camera, bounces, self.corrections, MAX_PATHS).map_err(
             |TooManyPaths(_)| {
                 Error::Usage(format!(
                     "bounces = {bounces}: the mirrors in view make more than {MAX_PATHS} mirror paths per frame \
