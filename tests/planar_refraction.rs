@@ -270,3 +270,41 @@ fn virtual_eye_error_by_viewing_angle() {
         rows.join("\n")
     );
 }
+
+/// What the viewer's panel does: change a refractor's technique and ior
+/// between frames. The next frame shows it; changing back restores the image.
+#[test]
+fn refractor_technique_and_ior_change_between_frames() {
+    let scene = scene("pool_30");
+    let Some(ctx) = gpu() else {
+        return;
+    };
+    let counts = ctx.validation();
+    {
+        let mut renderer = Renderer::with_context(ctx, &scene).unwrap();
+        let [(water, technique, ior)] = renderer.refractors()[..] else {
+            panic!(
+                "pool_30 has one planar refractor: {:?}",
+                renderer.refractors()
+            );
+        };
+        assert_eq!((technique, ior), (RefractTechnique::Exact, 1.33));
+        let first = renderer.render().unwrap();
+        renderer.set_refractor(water, RefractTechnique::Exact, 2.0);
+        let denser = renderer.render().unwrap();
+        renderer.set_refractor(water, RefractTechnique::VirtualEye, 1.33);
+        let virtual_eye = renderer.render().unwrap();
+        renderer.set_refractor(water, RefractTechnique::Exact, 1.33);
+        let again = renderer.render().unwrap();
+        assert_eq!(first, again, "changing back restores the frame");
+        for (what, other) in [("ior 2.0", &denser), ("virtual-eye", &virtual_eye)] {
+            let changed = Metrics::fraction_over(&first, other, 8);
+            assert!(
+                changed > 0.01,
+                "{what} changed only {:.3}% of pixels",
+                changed * 100.0
+            );
+        }
+    }
+    assert_eq!(counts.total(), 0, "validation messages");
+}

@@ -230,15 +230,19 @@ impl Renderer {
     /// Changes one planar refractor's technique and index of refraction for
     /// later frames (the reference tracer keeps the scene's `ior`).
     pub fn set_refractor(&mut self, object: usize, technique: RefractTechnique, ior: f32) {
+        let mut changed = false;
         for p in self.portals.iter_mut().filter(|p| p.object == object) {
-            if let Kind::Refract(_) = p.technique {
+            if let Kind::Refract(old) = p.technique {
+                changed |= old != technique;
                 p.technique = Kind::Refract(technique);
             }
             if let PortalTransform::Refract { ior: old, .. } = &mut p.transform {
                 *old = ior;
             }
         }
-        self.remake_targets();
+        if changed {
+            self.remake_targets(); // another technique may need other targets
+        }
     }
 
     /// Draws every planar refractor with `technique` in later frames.

@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::gpu::rendering::{self, AttachmentSet, ColorAttachment, ColorLoad};
 use crate::gpu::Context;
 use crate::render::timing::PASSES;
-use crate::scene::{ReflectTechnique, Scene};
+use crate::scene::{ReflectTechnique, RefractTechnique, Scene};
 use crate::Renderer;
 
 /// egui's state and its Vulkan renderer.
@@ -38,6 +38,8 @@ pub enum Change {
     Bounces(u32),
     /// A planar mirror's technique and texture resolution.
     Mirror(usize, ReflectTechnique, Option<u32>),
+    /// A planar refractor's technique and index of refraction.
+    Refractor(usize, RefractTechnique, f32),
 }
 
 fn ui_error(e: impl std::fmt::Display) -> Error {
@@ -170,6 +172,9 @@ impl Ui {
     }
 }
 
+const PLANAR_REFRACTION: [RefractTechnique; 2] =
+    [RefractTechnique::VirtualEye, RefractTechnique::Exact];
+
 const PLANAR: [ReflectTechnique; 3] = [
     ReflectTechnique::Stencil,
     ReflectTechnique::StencilErase,
@@ -231,7 +236,27 @@ fn panel(
                 }
             });
         }
-        for o in scene.optical_objects().filter(|o| o.refract.is_some() || o.reflect.is_some_and(|r| !r.technique.is_planar())) {
+        for (object, technique, ior) in renderer.refractors() {
+            let name = scene.objects.get(object).map_or("refractor", |o| o.name.as_str());
+            ui.horizontal(|ui| {
+                ui.label(name);
+                let mut chosen = technique;
+                egui::ComboBox::from_id_salt(("refract", object)).selected_text(chosen.to_string()).show_ui(ui, |ui| {
+                    for t in PLANAR_REFRACTION {
+                        ui.selectable_value(&mut chosen, t, t.to_string());
+                    }
+                });
+                let mut new_ior = ior;
+                ui.add(egui::Slider::new(&mut new_ior, 1.0..=2.5).text("ior"));
+                if chosen != technique || new_ior != ior {
+                    changes.push(Change::Refractor(object, chosen, new_ior));
+                }
+            });
+        }
+        let pending = |o: &&crate::scene::Object| {
+            o.refract.is_some_and(|r| !r.technique.is_planar()) || o.reflect.is_some_and(|r| !r.technique.is_planar())
+        };
+        for o in scene.optical_objects().filter(pending) {
             let technique = o.refract.map(|r| r.technique.to_string()).or(o.reflect.map(|r| r.technique.to_string()));
             ui.label(format!("{}: {} — not implemented yet (local colour)", o.name, technique.unwrap_or_default()));
         }

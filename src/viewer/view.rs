@@ -172,6 +172,9 @@ impl View {
                 Change::Mirror(object, technique, resolution) => {
                     self.renderer.set_mirror(object, technique, resolution)
                 }
+                Change::Refractor(object, technique, ior) => {
+                    self.renderer.set_refractor(object, technique, ior)
+                }
             }
         }
         if options.resize && self.frames % 4 == 0 {
