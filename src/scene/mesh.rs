@@ -55,29 +55,27 @@ impl Mesh {
                 .max((p[0] - p[2]).length());
             let n = ((longest / max_edge).ceil() as usize).clamp(1, 256);
             let base = out.positions.len() as u32;
-            // Grid vertex (a, b): weights (n - a - b, a, b) / n, row by row.
-            let mut index = vec![vec![0u32; n + 1]; n + 1];
+            // Grid vertex (a, b): weights (n - a - b, a, b) / n, stored row by
+            // row (row a has n + 1 - a vertices).
+            let index = |a: usize, b: usize| base + (a * (2 * n + 3 - a) / 2 + b) as u32;
+            let normal = |j: usize| self.normals.get(i[j]).copied().unwrap_or(Vec3::ZERO);
+            let uv = |j: usize| self.uvs.get(i[j]).copied().unwrap_or(Vec2::ZERO);
             for a in 0..=n {
                 for b in 0..=n - a {
                     let w = Vec3::new((n - a - b) as f32, a as f32, b as f32) / n as f32;
-                    index[a][b] = out.positions.len() as u32;
                     out.positions.push(p[0] * w.x + p[1] * w.y + p[2] * w.z);
-                    let normal = |k: usize| self.normals.get(i[k]).copied().unwrap_or(Vec3::ZERO);
-                    out.normals.push(
-                        (normal(0) * w.x + normal(1) * w.y + normal(2) * w.z).normalize_or_zero(),
-                    );
-                    let uv = |k: usize| self.uvs.get(i[k]).copied().unwrap_or(Vec2::ZERO);
+                    let n = normal(0) * w.x + normal(1) * w.y + normal(2) * w.z;
+                    out.normals.push(n.normalize_or_zero());
                     out.uvs.push(uv(0) * w.x + uv(1) * w.y + uv(2) * w.z);
                 }
             }
-            debug_assert!(base <= index[0][0]);
             for a in 0..n {
                 for b in 0..n - a {
                     out.indices
-                        .extend([index[a][b], index[a + 1][b], index[a][b + 1]]);
+                        .extend([index(a, b), index(a + 1, b), index(a, b + 1)]);
                     if b + 1 < n - a {
                         out.indices
-                            .extend([index[a + 1][b], index[a + 1][b + 1], index[a][b + 1]]);
+                            .extend([index(a + 1, b), index(a + 1, b + 1), index(a, b + 1)]);
                     }
                 }
             }
