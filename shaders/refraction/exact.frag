@@ -16,5 +16,6 @@ layout(location = 0) out vec4 out_color;
 
 void main() {
     Material m = materials[pc.ids.x];
-    out_color = vec4(local_color(m, in_position, in_normal, in_uv, in_eye), 1.0);
+    float alpha = view.program.y != 0u ? distance(in_position, view.eye.xyz) : 1.0;
+    out_color = vec4(local_color(m, in_position, in_normal, in_uv, in_eye), alpha);
 }

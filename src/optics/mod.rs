@@ -1,7 +1,10 @@
 //! Pure optics, on the CPU, unit-tested against the formulas they implement.
 //! Shared by the reference ray tracer and the techniques.
 
+mod cube;
 mod refraction;
+
+pub use cube::{cube_face_clip, cube_lookup, CUBE_FACES};
 
 pub use refraction::{
     exact_virtual_point, refract_exact, refract_simplified, simplified_error_deg, snell_crossing,

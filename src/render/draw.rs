@@ -3,7 +3,7 @@
 //! with a clip plane and a front face), with a stencil state.
 
 use ash::vk;
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 use super::gpu_data::Push;
 use super::paths::PathNode;
@@ -215,18 +215,17 @@ impl Recorder<'_> {
 
     /// Covers the viewport at the far plane with `color` and far depth (as
     /// the depth state allows), wherever the stencil state lets it.
-    pub fn fill(&self, color: Vec3) {
+    pub fn fill(&self, color: Vec4) {
         self.fill_with(&self.pipelines.fill, color);
     }
 
     /// Resets depth to the far plane wherever the stencil state lets it.
     pub fn fill_depth(&self) {
-        self.fill_with(&self.pipelines.fill_depth, Vec3::ZERO);
+        self.fill_with(&self.pipelines.fill_depth, Vec4::ZERO);
     }
 
-    fn fill_with(&self, pipeline: &Pipeline, color: Vec3) {
+    fn fill_with(&self, pipeline: &Pipeline, color: Vec4) {
         let bytes: Vec<u8> = color
-            .extend(1.0)
             .to_array()
             .iter()
             .flat_map(|f| f.to_le_bytes())

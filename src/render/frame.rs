@@ -7,7 +7,7 @@ use std::any::Any;
 use std::cell::{Cell, RefCell};
 
 use ash::vk;
-use glam::Vec3;
+use glam::Vec4;
 
 use super::draw::Recorder;
 use super::paths::{PathNode, PathTree};
@@ -58,7 +58,7 @@ impl Renderer {
             camera: &tree.root,
             portals: &self.portals,
             roles: &roles,
-            background: self.background,
+            background: self.background.extend(1.0),
             stats: &stats,
         };
         // Each step visits the portals the camera sees, nearest first, with
@@ -89,7 +89,7 @@ impl Renderer {
         }
         // 2. The main pass: clear to the background, far depth, stencil 0.
         attachments_writable(device, cmd, targets);
-        begin_rendering(device, cmd, &targets.hdr, &targets.depth, self.background);
+        begin_rendering(device, cmd, &targets.hdr, &targets.depth, frame.background);
         // 3. Portals finished before the real scene (they need the untouched
         //    image around them).
         each(&|t, node, own| t.before_scene(&frame, node, own));
@@ -163,18 +163,19 @@ fn attachments_writable(device: &ash::Device, cmd: vk::CommandBuffer, targets: &
 }
 
 /// Begins dynamic rendering into `color` and `depth` (depth + stencil), cleared
-/// to the linear `background`, far depth and stencil 0: how the main pass and
+/// to the linear `background` (its alpha: what a cube map stores as the
+/// distance of what it does not see), far depth and stencil 0: how the main pass and
 /// every offscreen image of a virtual scene start.
 pub fn begin_rendering(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
     color: &Image,
     depth: &Image,
-    background: Vec3,
+    background: Vec4,
 ) {
     let colors = [ColorAttachment::new(
         color.view(),
-        ColorLoad::Clear(background.extend(1.0).to_array()),
+        ColorLoad::Clear(background.to_array()),
     )];
     let set = AttachmentSet::new(color.desc().extent, &colors)
         .with_depth(DepthAttachment::cleared(depth.view()));

@@ -64,7 +64,7 @@ pub const VIEW: &[Field] = &[
     f(
         "program",
         "uvec4",
-        "x: vertex program (0 = linear: clip_from_world * p; 1 = exact planar refraction)",
+        "x: vertex program (0 = linear: clip_from_world * p; 1 = exact planar refraction); y: 1 = alpha stores the distance from eye",
     ),
     f(
         "params0",

@@ -9,7 +9,7 @@ use ash::vk;
 use glam::{Mat4, Vec3, Vec4};
 
 use super::layouts::{LayoutWriter, VIEW};
-use crate::optics::{plane_equation, reflection_matrix};
+use crate::optics::{cube_face_clip, plane_equation, reflection_matrix};
 use crate::scene::Camera;
 
 /// A clip plane that keeps everything.
@@ -58,6 +58,10 @@ pub struct View {
     pub front_face: vk::FrontFace,
     /// Parameters of per-vertex programs.
     pub params: [Vec4; 2],
+    /// Whether fragments store their distance from `eye` in alpha (cube
+    /// maps, for parallax-corrected lookups); inherited by virtual views,
+    /// whose eye is the centre's image.
+    pub distance: bool,
 }
 
 impl View {
@@ -71,6 +75,23 @@ impl View {
             clip_plane: NO_CLIP,
             front_face: vk::FrontFace::COUNTER_CLOCKWISE,
             params: [Vec4::ZERO; 2],
+            distance: false,
+        }
+    }
+
+    /// Face `face` of a cube map centred on `centre` (layer order and
+    /// orientation as Vulkan samples them, `optics::cube_face_clip`), storing
+    /// distances; its basis is mirrored, so front faces wind clockwise.
+    pub fn cube_face(centre: Vec3, face: usize, near: f32, far: f32) -> View {
+        View {
+            program: VertexProgram::Linear,
+            clip_from_world: cube_face_clip(centre, face, near, far),
+            pre: Mat4::IDENTITY,
+            eye: centre,
+            clip_plane: NO_CLIP,
+            front_face: vk::FrontFace::CLOCKWISE,
+            params: [Vec4::ZERO; 2],
+            distance: true,
         }
     }
 
@@ -146,7 +167,7 @@ impl View {
             .mat4("pre_inverse", self.pre.inverse().to_cols_array())
             .vec4("clip_plane", self.clip_plane.to_array())
             .vec4("eye", self.eye.extend(0.0).to_array())
-            .uvec4("program", [self.program.code(), 0, 0, 0])
+            .uvec4("program", [self.program.code(), u32::from(self.distance), 0, 0])
             .vec4("params0", self.params[0].to_array())
             .vec4("params1", self.params[1].to_array());
         w.complete()

@@ -26,7 +26,7 @@ use std::cell::RefCell;
 use std::sync::Arc;
 
 use ash::vk;
-use glam::Vec3;
+use glam::Vec4;
 
 use super::draw::Recorder;
 use super::paths::{PathNode, PathTree};
@@ -64,8 +64,9 @@ pub struct Frame<'a> {
     pub portals: &'a [Portal],
     /// The role of each piece in the camera's region (see [`decide_roles`]).
     pub roles: &'a [Role],
-    /// Colour of rays that hit nothing.
-    pub background: Vec3,
+    /// Colour of rays that hit nothing; alpha 1 (or, in a cube map, the
+    /// distance it stores for them: far).
+    pub background: Vec4,
     /// What the frame drew, filled in as it is recorded.
     pub stats: &'a RefCell<FrameStats>,
 }
