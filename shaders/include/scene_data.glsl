@@ -28,6 +28,9 @@ layout(std140, set = 1, binding = 0) uniform Views {
     ViewData view;
 };
 
+// A shader with a larger push block of its own defines CUSTOM_PUSH first.
+#ifndef CUSTOM_PUSH
 layout(push_constant) uniform Push {
     uvec4 ids;             // x: material index
 } pc;
+#endif

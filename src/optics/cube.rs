@@ -51,7 +51,12 @@ pub fn cube_face_clip(centre: Vec3, face: usize, near: f32, far: f32) -> Mat4 {
         Vec4::new(right.x, up.x, -forward.x, 0.0),
         Vec4::new(right.y, up.y, -forward.y, 0.0),
         Vec4::new(right.z, up.z, -forward.z, 0.0),
-        Vec4::new(-right.dot(centre), -up.dot(centre), forward.dot(centre), 1.0),
+        Vec4::new(
+            -right.dot(centre),
+            -up.dot(centre),
+            forward.dot(centre),
+            1.0,
+        ),
     );
     let projection = Mat4::from_cols(
         Vec4::new(1.0, 0.0, 0.0, 0.0),
@@ -81,16 +86,18 @@ mod tests {
         // matrix; the pixel it lands on (NDC y = +1 at the top row) must be
         // the (s, t) the lookup computes.
         let c = Vec3::new(0.3, -1.0, 2.0);
-        for face in 0..6 {
+        for (face, &(forward, right, up)) in CUBE_FACES.iter().enumerate() {
             let clip = cube_face_clip(c, face, 0.1, 100.0);
-            let (forward, right, up) = CUBE_FACES[face];
             for (a, b) in [(0.3, -0.7), (-0.9, 0.2), (0.0, 0.0), (0.6, 0.6)] {
                 let d = (forward + a * right + b * up).normalize();
                 let (f, s, t) = cube_lookup(d);
                 assert_eq!(f, face);
                 let ndc = clip.project_point3(c + 3.0 * d);
                 let (px, py) = (0.5 * (ndc.x + 1.0), 0.5 * (1.0 - ndc.y));
-                assert!((px - s).abs() < 1e-5 && (py - t).abs() < 1e-5, "face {face}");
+                assert!(
+                    (px - s).abs() < 1e-5 && (py - t).abs() < 1e-5,
+                    "face {face}"
+                );
                 assert!(ndc.z > 0.0 && ndc.z < 1.0);
             }
             // A camera's (right, up) has right × up = −forward; a face's has

@@ -41,8 +41,10 @@ pub struct Recorder<'a> {
     pub view_stride: u32,
     /// All pipelines.
     pub pipelines: &'a Pipelines,
-    /// Size of the render target.
+    /// Size of the area drawn into (the whole target, or one cube face of an atlas).
     pub extent: vk::Extent2D,
+    /// Where that area starts in the target.
+    pub origin: vk::Offset2D,
     /// Draw calls recorded so far.
     pub draws: &'a std::cell::Cell<u32>,
 }
@@ -53,7 +55,10 @@ impl Recorder<'_> {
         state::record(
             self.device,
             self.cmd,
-            self.extent,
+            vk::Rect2D {
+                offset: self.origin,
+                extent: self.extent,
+            },
             front_face,
             depth,
             stencil,

@@ -67,7 +67,10 @@ impl Encoder {
         state::record(
             device,
             cmd,
-            extent,
+            vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent,
+            },
             vk::FrontFace::COUNTER_CLOCKWISE,
             Depth::OFF,
             Stencil::OFF,

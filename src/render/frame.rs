@@ -40,6 +40,7 @@ impl Renderer {
             tree,
             &self.portals,
             &self.techniques,
+            &self.probes,
             self.pieces.len(),
             self.bounces,
         );
@@ -53,13 +54,17 @@ impl Renderer {
                 view_stride: targets.views.stride,
                 pipelines: &self.pipelines,
                 extent: targets.extent(),
+                origin: vk::Offset2D::default(),
                 draws: &draws,
             },
             camera: &tree.root,
+            tree,
+            probes: &self.probes,
             portals: &self.portals,
             roles: &roles,
             background: self.background.extend(1.0),
             stats: &stats,
+            bounces: self.bounces,
         };
         // Each step visits the portals the camera sees, nearest first, with
         // the technique that draws each and that technique's targets.
@@ -82,8 +87,9 @@ impl Renderer {
         if let Some(t) = timer {
             t.start(cmd);
         }
-        // 1. Offscreen passes (texture mirrors' images).
+        // 1. Offscreen passes (texture mirrors' and refractors' images, cube maps).
         each(&|t, node, own| t.offscreen(&frame, node, own));
+        self.each_technique(targets, |t, own| t.frame_offscreen(&frame, own));
         if let Some(t) = timer {
             t.end_of(cmd, 0);
         }
@@ -98,6 +104,7 @@ impl Renderer {
         draw_region(&frame, &tree.root, 0, Some(&roles));
         // 5. Portals drawn over the real scene by their own techniques.
         each(&|t, node, own| t.after_scene(&frame, node, own));
+        self.each_technique(targets, |t, own| t.frame_after_scene(&frame, own));
         // SAFETY: rendering began in begin_rendering.
         unsafe { device.cmd_end_rendering(cmd) };
         if let Some(t) = timer {
@@ -138,6 +145,19 @@ impl Renderer {
         let mut stats = stats.into_inner();
         stats.draws = draws.get();
         stats
+    }
+}
+
+impl Renderer {
+    /// Calls `step` with every technique and its targets, in registration order.
+    fn each_technique(
+        &self,
+        targets: &FrameTargets,
+        step: impl Fn(&dyn Technique, Option<&dyn Any>),
+    ) {
+        for (i, t) in self.techniques.iter().enumerate() {
+            step(t, targets.techniques.get(i).and_then(|t| t.as_deref()));
+        }
     }
 }
 

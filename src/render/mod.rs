@@ -11,6 +11,7 @@ pub mod layouts;
 pub mod paths;
 pub mod pipelines;
 pub mod portal;
+pub mod probe;
 pub mod resources;
 pub mod state;
 mod targets;
@@ -30,6 +31,7 @@ pub use gpu_data::Push;
 use paths::{PathTree, TooManyPaths, MAX_PATHS};
 use pipelines::Pipelines;
 use portal::{Kind, Portal, PortalTransform};
+use probe::Probe;
 use resources::{Piece, SceneResources};
 use targets::FrameTargets;
 pub use techniques::FrameStats;
@@ -91,6 +93,8 @@ pub struct Renderer {
     /// triangle-range portals split off.
     pieces: Vec<Piece>,
     portals: Vec<Portal>,
+    /// Objects drawn through a cube map.
+    probes: Vec<Probe>,
     corrections: MirrorCorrections,
     /// Whether portals show their virtual scenes at all (off: every portal
     /// is drawn as ordinary geometry, the baseline of `mirage bench`).
@@ -140,6 +144,7 @@ impl Renderer {
             background: scene.render.background,
             bounces: scene.render.bounces,
             portals,
+            probes: probe::probes(scene),
             corrections: MirrorCorrections::default(),
             portals_on: true,
             size: (scene.render.width, scene.render.height),
@@ -396,12 +401,12 @@ impl Renderer {
         let (width, height) = self.size;
         let camera = View::camera(&self.camera, width as f32 / height.max(1) as f32);
         let bounces = self.bounces;
-        let portals = if self.portals_on {
-            &self.portals[..]
+        let (portals, probes) = if self.portals_on {
+            (&self.portals[..], &self.probes[..])
         } else {
-            &[]
+            (&[][..], &[][..])
         };
-        PathTree::build(portals, camera, bounces, self.corrections, MAX_PATHS).map_err(
+        PathTree::build(portals, probes, camera, bounces, self.corrections, MAX_PATHS).map_err(
             |TooManyPaths(_)| {
                 Error::Usage(format!(
                     "bounces = {bounces}: the mirrors in view make more than {MAX_PATHS} mirror paths per frame \

@@ -4,6 +4,7 @@
 //! every view in it gets a slot in the frame's view buffer.
 
 use super::portal::Portal;
+use super::probe::Probe;
 use super::view::View;
 use super::MirrorCorrections;
 
@@ -19,8 +20,11 @@ pub const MAX_PATHS: u32 = 20_000;
 /// One path of portals.
 #[derive(Debug, Clone)]
 pub struct PathNode {
-    /// The last portal of the path (`None` at the root: the camera).
+    /// The last portal of the path (`None` at a root: the camera, a cube face).
     pub portal: Option<usize>,
+    /// The piece this view never draws: its portal's (a portal never shows
+    /// itself), or a cube map's object.
+    pub excluded: Option<usize>,
     /// What is seen through it.
     pub view: View,
     /// The view's slot in the frame's view buffer.
@@ -36,6 +40,10 @@ pub struct PathNode {
 pub struct PathTree {
     /// The camera's node.
     pub root: PathNode,
+    /// Per probe (in the renderer's order), the six faces of its cube map,
+    /// each a root with the portals it sees; empty for a reflector at
+    /// `bounces` = 0, which shows its local colour only.
+    pub probes: Vec<Vec<PathNode>>,
     /// Every node's view; `views[node.slot] == node.view`.
     pub views: Vec<View>,
 }
@@ -49,6 +57,7 @@ impl PathTree {
     /// tree would have more than `limit` paths.
     pub fn build(
         portals: &[Portal],
+        probes: &[Probe],
         camera: View,
         bounces: u32,
         corrections: MirrorCorrections,
@@ -62,19 +71,50 @@ impl PathTree {
             limit,
         };
         let children = builder.children(&camera, None, 1, bounces)?;
+        let mut faces = Vec::with_capacity(probes.len());
+        for probe in probes {
+            // A reflection seen in the map uses a bounce; a refraction none.
+            let remaining = match (probe.reflects(), bounces) {
+                (true, 0) => {
+                    faces.push(Vec::new());
+                    continue;
+                }
+                (true, b) => b - 1,
+                (false, b) => b,
+            };
+            // Near: what touches the object is still seen; far: the camera's.
+            let (near, far) = (probe.radius * 1e-3, camera_far(&camera));
+            let mut six = Vec::with_capacity(6);
+            for face in 0..6 {
+                let view = View::cube_face(probe.centre, face, near.max(1e-4), far);
+                let slot = builder.push(view)?;
+                let children = builder.children(&view, Some(probe.piece), 1, remaining)?;
+                six.push(PathNode {
+                    portal: None,
+                    excluded: Some(probe.piece),
+                    view,
+                    slot,
+                    depth: 0,
+                    children,
+                });
+            }
+            faces.push(six);
+        }
         Ok(PathTree {
             root: PathNode {
                 portal: None,
+                excluded: None,
                 view: camera,
                 slot: 0,
                 depth: 0,
                 children,
             },
+            probes: faces,
             views,
         })
     }
 
-    /// Number of paths (nodes other than the root).
+    /// Number of views other than the camera's (portal paths and cube faces).
     pub fn paths(&self) -> u32 {
         self.views.len() as u32 - 1
     }
@@ -88,6 +128,16 @@ struct Builder<'a> {
 }
 
 impl Builder<'_> {
+    /// Gives `view` the next slot of the view buffer.
+    fn push(&mut self, view: View) -> Result<u32, TooManyPaths> {
+        let slot = self.views.len() as u32;
+        if slot > self.limit {
+            return Err(TooManyPaths(slot));
+        }
+        self.views.push(view);
+        Ok(slot)
+    }
+
     /// The portals `view` sees, nearest first, with their subtrees: not on
     /// the piece `exclude` (a portal never shows itself), facing the eye
     /// (paths that meet a one-sided portal's back are pruned), at least
@@ -133,15 +183,12 @@ impl Builder<'_> {
             if !self.corrections.flip_winding {
                 virtual_view.front_face = view.front_face;
             }
-            let slot = self.views.len() as u32;
-            if slot > self.limit {
-                return Err(TooManyPaths(slot));
-            }
-            self.views.push(virtual_view);
+            let slot = self.push(virtual_view)?;
             let left = remaining - u32::from(portal.reflects());
             let children = self.children(&virtual_view, Some(portal.piece), depth + 1, left)?;
             nodes.push(PathNode {
                 portal: Some(i),
+                excluded: Some(portal.piece),
                 view: virtual_view,
                 slot,
                 depth,
@@ -150,4 +197,14 @@ impl Builder<'_> {
         }
         Ok(nodes)
     }
+}
+
+/// The far plane of a camera view: where its clip matrix maps depth 1.
+fn camera_far(view: &View) -> f32 {
+    let inv = view.clip_from_world.inverse();
+    let near = inv.project_point3(glam::Vec3::new(0.0, 0.0, 0.0));
+    let far = inv.project_point3(glam::Vec3::new(0.0, 0.0, 1.0));
+    (far - view.eye)
+        .length()
+        .max((near - view.eye).length() * 2.0)
 }

@@ -168,29 +168,28 @@ impl Stencil {
     }
 }
 
-/// Records viewport, scissor, culling, winding, depth and stencil state.
+/// Records viewport and scissor (both `area` of the target), culling,
+/// winding, depth and stencil state.
 pub fn record(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
-    extent: vk::Extent2D,
+    area: vk::Rect2D,
     front: vk::FrontFace,
     depth: Depth,
     stencil: Stencil,
 ) {
     // A negative-height viewport puts NDC y = +1 at the top of the image, so
     // projection matrices and winding keep their right-handed, y-up meaning.
+    let (origin, extent) = (area.offset, area.extent);
     let viewport = vk::Viewport {
-        x: 0.0,
-        y: extent.height as f32,
+        x: origin.x as f32,
+        y: (origin.y + extent.height as i32) as f32,
         width: extent.width as f32,
         height: -(extent.height as f32),
         min_depth: 0.0,
         max_depth: 1.0,
     };
-    let scissor = vk::Rect2D {
-        offset: vk::Offset2D::default(),
-        extent,
-    };
+    let scissor = area;
     let faces = vk::StencilFaceFlags::FRONT_AND_BACK;
     // SAFETY: cmd is recording and the bound pipeline declares these states dynamic.
     unsafe {

@@ -11,6 +11,7 @@ use gpu_allocator::MemoryLocation;
 use super::layouts::{block_size, VIEW};
 use super::pipelines::Pipelines;
 use super::portal::Portal;
+use super::probe::Probe;
 use super::timing::PassTimer;
 use super::view::View;
 use super::Renderer;
@@ -75,10 +76,16 @@ impl Renderer {
                     .enumerate()
                     .filter(|(_, p)| t.handles(p.technique))
                     .collect();
-                if mine.is_empty() {
+                let probes: Vec<(usize, &Probe)> = self
+                    .probes
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, p)| t.handles(p.technique))
+                    .collect();
+                if mine.is_empty() && probes.is_empty() {
                     Ok(None)
                 } else {
-                    t.targets(ctx, &mine, extent)
+                    t.targets(ctx, &mine, &probes, extent)
                 }
             })
             .collect::<Result<Vec<_>>>()?;

@@ -167,7 +167,10 @@ impl View {
             .mat4("pre_inverse", self.pre.inverse().to_cols_array())
             .vec4("clip_plane", self.clip_plane.to_array())
             .vec4("eye", self.eye.extend(0.0).to_array())
-            .uvec4("program", [self.program.code(), u32::from(self.distance), 0, 0])
+            .uvec4(
+                "program",
+                [self.program.code(), u32::from(self.distance), 0, 0],
+            )
             .vec4("params0", self.params[0].to_array())
             .vec4("params1", self.params[1].to_array());
         w.complete()

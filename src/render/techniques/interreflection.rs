@@ -35,7 +35,7 @@ pub fn draw_region(frame: &Frame, node: &PathNode, level: u32, roles: Option<&[R
         .filter(|c| roles.is_none_or(|r| portal_piece(c).is_some_and(|p| r[p] == Role::Portal)))
         .collect();
     frame.count_path(node.depth);
-    let own = portal_piece(node);
+    let own = node.excluded;
     let hidden = |piece: usize| match roles {
         Some(r) => r[piece] != Role::Real,
         None => Some(piece) == own || children.iter().any(|c| portal_piece(c) == Some(piece)),

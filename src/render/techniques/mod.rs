@@ -14,6 +14,7 @@
 //! and closed refractors still render with their local colour, and the
 //! renderer says so once per scene.
 
+pub mod envmap;
 pub mod interreflection;
 pub mod planar_refraction;
 pub mod stencil;
@@ -32,10 +33,11 @@ use super::draw::Recorder;
 use super::paths::{PathNode, PathTree};
 use super::pipelines::Pipelines;
 use super::portal::{Kind, Portal};
+use super::probe::Probe;
 use super::resources::SceneResources;
 use crate::error::Result;
 use crate::gpu::Context;
-use crate::scene::Scene;
+use crate::scene::{ReflectTechnique, Scene};
 
 /// What a piece of the scene is in the camera's own region of a frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -60,6 +62,10 @@ pub struct Frame<'a> {
     pub rec: Recorder<'a>,
     /// The root of the path tree: the camera's own view.
     pub camera: &'a PathNode,
+    /// The whole path tree (with the cube faces of the probes).
+    pub tree: &'a PathTree,
+    /// Every probe of the scene (objects drawn through a cube map).
+    pub probes: &'a [Probe],
     /// Every portal of the scene.
     pub portals: &'a [Portal],
     /// The role of each piece in the camera's region (see [`decide_roles`]).
@@ -69,6 +75,8 @@ pub struct Frame<'a> {
     pub background: Vec4,
     /// What the frame drew, filled in as it is recorded.
     pub stats: &'a RefCell<FrameStats>,
+    /// `render.bounces` in force.
+    pub bounces: u32,
 }
 
 impl Frame<'_> {
@@ -115,16 +123,23 @@ pub trait Technique {
     /// The role its portals take where the camera sees them.
     fn role(&self, bounces: u32) -> Role;
 
-    /// Its targets for one frame slot of `extent`, for `portals` (the
-    /// portals it draws, as indices into the renderer's portals).
+    /// Its targets for one frame slot of `extent`, for `portals` and
+    /// `probes` (those it draws, with their indices in the renderer's lists).
     fn targets(
         &self,
         _ctx: &Arc<Context>,
         _portals: &[(usize, &Portal)],
+        _probes: &[(usize, &Probe)],
         _extent: vk::Extent2D,
     ) -> Result<Option<Box<dyn Any>>> {
         Ok(None)
     }
+
+    /// Once per frame, before the main pass (after the per-portal steps).
+    fn frame_offscreen(&self, _frame: &Frame, _targets: Option<&dyn Any>) {}
+
+    /// Once per frame, in the main pass after the per-portal steps.
+    fn frame_after_scene(&self, _frame: &Frame, _targets: Option<&dyn Any>) {}
 
     /// Passes before the main pass (offscreen images).
     fn offscreen(&self, _frame: &Frame, _node: &PathNode, _targets: Option<&dyn Any>) {}
@@ -156,6 +171,7 @@ impl Techniques {
             Box::new(planar_refraction::PlanarRefraction::new(
                 ctx, resources, pipelines,
             )?),
+            Box::new(envmap::Envmap::new(ctx, resources, pipelines)?),
         ];
         Ok(Techniques { list })
     }
@@ -188,16 +204,24 @@ impl Techniques {
 }
 
 /// The one place a frame decides what each piece is in the camera's region:
-/// a portal the camera sees takes its technique's role; every other piece
-/// (including portals the camera does not see) is real.
+/// a portal the camera sees takes its technique's role, a probe is drawn by
+/// its technique; every other piece (including portals the camera does not
+/// see) is real.
 pub fn decide_roles(
     tree: &PathTree,
     portals: &[Portal],
     techniques: &Techniques,
+    probes: &[Probe],
     pieces: usize,
     bounces: u32,
 ) -> Vec<Role> {
     let mut roles = vec![Role::Real; pieces];
+    // A probe is drawn by its technique wherever the camera sees it.
+    for probe in probes {
+        if techniques.index_of(probe.technique).is_some() {
+            roles[probe.piece] = Role::Custom;
+        }
+    }
     for node in &tree.root.children {
         let Some(portal) = node.portal.map(|i| &portals[i]) else {
             continue;
@@ -217,12 +241,10 @@ pub fn announce_fallbacks(scene: &Scene) {
     let pending: Vec<String> = scene
         .optical_objects()
         .filter_map(|o| match (&o.reflect, &o.refract) {
-            (Some(r), _) if !r.technique.is_planar() => {
+            (Some(r), _) if !r.technique.is_planar() && r.technique != ReflectTechnique::Envmap => {
                 Some(format!("reflector `{}` ({})", o.name, r.technique))
             }
-            (_, Some(r)) if !r.technique.is_planar() => {
-                Some(format!("refractor `{}` ({})", o.name, r.technique))
-            }
+            (_, Some(_)) => None, // planar and cube-map refraction both exist
             _ => None,
         })
         .collect();

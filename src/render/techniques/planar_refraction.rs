@@ -40,6 +40,7 @@ use crate::render::gpu_data::PUSH_SIZE;
 use crate::render::paths::PathNode;
 use crate::render::pipelines::{scene_desc, Pipelines};
 use crate::render::portal::{Kind, Portal, PortalTransform};
+use crate::render::probe::Probe;
 use crate::render::resources::SceneResources;
 use crate::render::state::{Depth, Stencil};
 use crate::scene::RefractTechnique;
@@ -145,6 +146,7 @@ impl Technique for PlanarRefraction {
         &self,
         ctx: &Arc<Context>,
         portals: &[(usize, &Portal)],
+        _probes: &[(usize, &Probe)],
         extent: vk::Extent2D,
     ) -> Result<Option<Box<dyn Any>>> {
         let (w, h) = (extent.width, extent.height);

@@ -19,6 +19,7 @@ use crate::render::paths::PathNode;
 use crate::render::pipelines::{scene_desc, Pipelines};
 use crate::render::portal::Kind;
 use crate::render::portal::Portal;
+use crate::render::probe::Probe;
 use crate::render::resources::SceneResources;
 use crate::render::state::{Depth, Stencil};
 use crate::scene::ReflectTechnique;
@@ -119,6 +120,7 @@ impl Technique for Texture {
         &self,
         ctx: &Arc<Context>,
         portals: &[(usize, &Portal)],
+        _probes: &[(usize, &Probe)],
         extent: vk::Extent2D,
     ) -> Result<Option<Box<dyn Any>>> {
         let targets = portals

@@ -1,0 +1,94 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#define CUSTOM_PUSH
+#include "scene_data.glsl"
+#include "shading.glsl"
+#include "refraction.glsl"
+#include "envmap.glsl"
+
+// An object drawn through its cube map (set 2: the map, and for envmap-pixel
+// the back-face pass's position and normal). pc.ids: x material, y mode
+// (0 envmap reflection, 1 envmap-vertex, 2 envmap-pixel), z ior (float bits),
+// w 1 while a reflection (bounce) is left.
+
+layout(set = 2, binding = 0) uniform sampler2D env; // the six faces (envmap.glsl)
+layout(set = 2, binding = 1) uniform sampler2D back_position;
+layout(set = 2, binding = 2) uniform sampler2D back_normal;
+
+layout(push_constant) uniform Probe {
+    uvec4 ids;
+    vec4 centre; // xyz: the cube map's centre
+} pc;
+
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+layout(location = 3) in vec3 in_refracted;
+
+layout(location = 0) out vec4 out_color;
+
+// Where the refracted ray leaves a solid (envmap-pixel, two interfaces, in
+// the spirit of Wyman's image-space refraction): first guess the exit along
+// the refracted ray at the front-to-back distance seen at this pixel, then
+// take the back surface found at that guess's pixel; refract out (total
+// internal reflection: follow the internally reflected ray).
+vec3 through_solid(vec3 p, vec3 t1, float ior, out vec3 exit) {
+    ivec2 size = textureSize(back_position, 0);
+    vec4 back = texelFetch(back_position, ivec2(gl_FragCoord.xy), 0);
+    float thickness = back.w > 0.0 ? distance(back.xyz, p) : 0.0;
+    exit = p + t1 * thickness;
+    vec3 n_out = -normalize(in_normal);
+    vec4 clip = view.clip_from_world * vec4(exit, 1.0);
+    if (clip.w > 0.0) {
+        vec2 ndc = clip.xy / clip.w;
+        ivec2 px = ivec2(vec2(0.5 * (ndc.x + 1.0), 0.5 * (1.0 - ndc.y)) * vec2(size));
+        if (all(greaterThanEqual(px, ivec2(0))) && all(lessThan(px, size))) {
+            vec4 b = texelFetch(back_position, px, 0);
+            if (b.w > 0.0) {
+                exit = b.xyz;
+                n_out = texelFetch(back_normal, px, 0).xyz;
+            }
+        }
+    }
+    // Leaving: from `ior` into air, the normal facing the ray is -n_out.
+    vec3 t2 = refract(t1, -n_out, ior);
+    return dot(t2, t2) > 0.0 ? t2 : reflect(t1, -n_out);
+}
+
+void main() {
+    Material m = materials[pc.ids.x];
+    uint mode = pc.ids.y;
+    float ior = uintBitsToFloat(pc.ids.z);
+    bool bounce_left = pc.ids.w != 0u;
+    vec3 eye = view.eye.xyz;
+    vec3 N = normalize(in_normal);
+    vec3 incident = normalize(in_position - eye);
+    vec3 x0 = in_position - pc.centre.xyz;
+    vec3 c = local_color(m, in_position, N, in_uv, eye);
+    vec3 mirrored = bounce_left ? env_along(env, x0, reflect(incident, N)) : vec3(0.0);
+    if (mode == 0u) {
+        out_color = vec4(c + m.reflectance.rgb * mirrored, 1.0);
+        return;
+    }
+    vec3 refracted;
+    if (mode == 1u) {
+        // The classic technique: the interpolated refracted eye ray is the
+        // lookup direction, the surroundings taken as infinitely far.
+        refracted = env_at(env, normalize(in_refracted)).rgb;
+    } else {
+        vec3 t1 = refract(incident, N, 1.0 / ior);
+        vec3 exit;
+        vec3 t2 = through_solid(in_position, t1, ior, exit);
+        refracted = env_along(env, exit - pc.centre.xyz, normalize(t2));
+    }
+    float cos_i = clamp(-dot(incident, N), 0.0, 1.0);
+    vec3 T = m.transmittance.rgb;
+    vec3 R = m.reflectance.rgb;
+    if (m.flags.x != 0u) {
+        float F = fresnel_dielectric(cos_i, 1.0, ior);
+        c += T * (1.0 - F) * refracted + R * F * mirrored;
+    } else {
+        c += T * refracted + R * mirrored;
+    }
+    out_color = vec4(c, 1.0);
+}
