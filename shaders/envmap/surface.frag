@@ -28,27 +28,40 @@ layout(location = 3) in vec3 in_refracted;
 layout(location = 0) out vec4 out_color;
 
 // Where the refracted ray leaves a solid (envmap-pixel, two interfaces, in
-// the spirit of Wyman's image-space refraction): first guess the exit along
-// the refracted ray at the front-to-back distance seen at this pixel, then
-// take the back surface found at that guess's pixel; refract out (total
-// internal reflection: follow the internally reflected ray).
+// the spirit of Wyman's image-space refraction): the back surface behind this
+// pixel gives the thickness; the exit is the back surface found where the
+// refracted ray has gone that far; refract out (total internal reflection:
+// follow the internally reflected ray).
 vec3 through_solid(vec3 p, vec3 t1, float ior, out vec3 exit) {
     ivec2 size = textureSize(back_position, 0);
+    // First guess: the back surface straight behind this pixel.
     vec4 back = texelFetch(back_position, ivec2(gl_FragCoord.xy), 0);
-    float thickness = back.w > 0.0 ? distance(back.xyz, p) : 0.0;
-    exit = p + t1 * thickness;
-    vec3 n_out = -normalize(in_normal);
-    vec4 clip = view.clip_from_world * vec4(exit, 1.0);
-    if (clip.w > 0.0) {
+    vec3 n_out = texelFetch(back_normal, ivec2(gl_FragCoord.xy), 0).xyz;
+    if (back.w == 0.0) {
+        exit = p; // no back face seen here (a sliver at the silhouette)
+        return t1;
+    }
+    exit = back.xyz;
+    // Better: go along the refracted ray as far as the current exit guess is
+    // from the entry, and take the back surface found at that point's pixel;
+    // three rounds (the chord a refracted ray crosses is longer than the
+    // view ray's, most of all near the silhouette).
+    for (int i = 0; i < 3; ++i) {
+        vec4 clip = view.clip_from_world * vec4(p + t1 * distance(exit, p), 1.0);
+        if (clip.w <= 0.0) {
+            break;
+        }
         vec2 ndc = clip.xy / clip.w;
         ivec2 px = ivec2(vec2(0.5 * (ndc.x + 1.0), 0.5 * (1.0 - ndc.y)) * vec2(size));
-        if (all(greaterThanEqual(px, ivec2(0))) && all(lessThan(px, size))) {
-            vec4 b = texelFetch(back_position, px, 0);
-            if (b.w > 0.0) {
-                exit = b.xyz;
-                n_out = texelFetch(back_normal, px, 0).xyz;
-            }
+        if (any(lessThan(px, ivec2(0))) || any(greaterThanEqual(px, size))) {
+            break;
         }
+        vec4 b = texelFetch(back_position, px, 0);
+        if (b.w == 0.0) {
+            break;
+        }
+        exit = b.xyz;
+        n_out = texelFetch(back_normal, px, 0).xyz;
     }
     // Leaving: from `ior` into air, the normal facing the ray is -n_out.
     vec3 t2 = refract(t1, -n_out, ior);

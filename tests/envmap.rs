@@ -1,0 +1,164 @@
+//! Dynamic cube maps: `envmap-vertex` and `envmap-pixel` on closed
+//! refractors, `envmap` on curved reflectors, measured against the reference
+//! ray tracer; goldens; the error against cube resolution.
+
+mod common;
+
+use std::path::Path;
+
+use common::{check_golden, gpu};
+use image::RgbImage;
+use mirage::compare::{compare, Metrics};
+use mirage::scene::RefractTechnique;
+use mirage::{Renderer, Scene};
+
+fn scene(name: &str) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(format!("{name}.toml"));
+    let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    scene.set_size(320, 180).unwrap();
+    scene
+}
+
+/// Renders validated, with every closed refractor drawn by `technique` and
+/// cube maps of `resolution` (None: the scene's).
+fn render(
+    scene: &Scene,
+    technique: Option<RefractTechnique>,
+    resolution: Option<u32>,
+) -> Option<RgbImage> {
+    let mut scene = scene.clone();
+    for o in &mut scene.objects {
+        if let Some(r) = o.refract.as_mut() {
+            if let Some(t) = technique {
+                r.technique = t;
+            }
+            r.resolution = resolution.or(r.resolution);
+        }
+        if let Some(r) = o.reflect.as_mut() {
+            r.resolution = resolution.or(r.resolution);
+        }
+    }
+    let ctx = gpu()?;
+    let counts = ctx.validation();
+    let image = Renderer::with_context(ctx, &scene)
+        .unwrap()
+        .render()
+        .unwrap();
+    assert_eq!(counts.total(), 0, "validation messages");
+    Some(image)
+}
+
+/// (envmap-vertex, envmap-pixel) against the reference, with goldens.
+fn refraction(name: &str) -> Option<(Metrics, Metrics)> {
+    let scene = scene(name);
+    let reference = mirage::reference::render(&scene, false);
+    let vertex = render(&scene, Some(RefractTechnique::EnvmapVertex), None)?;
+    let pixel = render(&scene, Some(RefractTechnique::EnvmapPixel), None)?;
+    check_golden(&format!("{name}-envmap-vertex"), &vertex);
+    check_golden(&format!("{name}-envmap-pixel"), &pixel);
+    let (v, p) = (
+        compare(&reference, &vertex).unwrap(),
+        compare(&reference, &pixel).unwrap(),
+    );
+    eprintln!("{name}: envmap-vertex {v}\n{name}: envmap-pixel {p}");
+    Some((v, p))
+}
+
+/// Through both interfaces and with parallax, `envmap-pixel` must be closer
+/// to the reference than the single-interface `envmap-vertex`.
+fn pixel_beats_vertex(name: &str, margin: f32) {
+    let Some((v, p)) = refraction(name) else {
+        return;
+    };
+    assert!(
+        p.flip_mean * margin < v.flip_mean,
+        "{name}: envmap-pixel {p} is not clearly closer than envmap-vertex {v}"
+    );
+}
+
+#[test]
+fn glass_ball_near_stripes() {
+    pixel_beats_vertex("glass_ball_near", 1.2);
+}
+
+#[test]
+fn glass_ball_1m_from_stripes() {
+    pixel_beats_vertex("glass_ball_1m", 1.2);
+}
+
+#[test]
+fn glass_ball_far_from_stripes() {
+    pixel_beats_vertex("glass_ball_far", 1.5);
+}
+
+#[test]
+fn glass_cube() {
+    pixel_beats_vertex("glass_cube", 1.2);
+}
+
+#[test]
+fn glass_torus() {
+    pixel_beats_vertex("glass_torus", 1.5);
+}
+
+/// `envmap` on curved reflectors: a parallax-corrected reflection of what is
+/// around. Its error is reported; the bound says it shows the surroundings
+/// (a reflection drawn wrong way round or from the wrong face is far off).
+fn reflection(name: &str, bound: f32) {
+    let scene = scene(name);
+    let reference = mirage::reference::render(&scene, false);
+    let Some(image) = render(&scene, None, None) else {
+        return;
+    };
+    check_golden(&format!("{name}-envmap"), &image);
+    let m = compare(&reference, &image).unwrap();
+    eprintln!("{name}: envmap {m}");
+    assert!(m.flip_mean <= bound, "{name}: envmap {m}");
+}
+
+#[test]
+fn chrome_ball() {
+    reflection("chrome_ball", 0.025);
+}
+
+#[test]
+fn chrome_torus() {
+    reflection("chrome_torus", 0.045);
+}
+
+/// Error against cube resolution for one scene (the table in docs/cube-maps.md).
+#[test]
+fn error_against_cube_resolution() {
+    let scene = scene("glass_ball_1m");
+    let reference = mirage::reference::render(&scene, false);
+    let mut rows = Vec::new();
+    let mut rows_m = Vec::new();
+    for resolution in [64, 128, 256, 512] {
+        let Some(image) = render(&scene, None, Some(resolution)) else {
+            return;
+        };
+        let m = compare(&reference, &image).unwrap();
+        rows.push(format!(
+            "| {resolution} | {:.4} | {:.2}% |",
+            m.flip_mean,
+            m.over[2] * 100.0
+        ));
+        rows_m.push(m.flip_mean);
+    }
+    eprintln!(
+        "| cube face | FLIP | over 32/255 |\n|---|---|---|\n{}",
+        rows.join("\n")
+    );
+    // At 320×180 the ball covers about 60 pixels: even 64² faces resolve what
+    // it shows, and the two-interface approximation dominates the error. The
+    // claim measured: resolution changes it by less than 0.005.
+    let (lo, hi) = rows_m
+        .iter()
+        .fold((f32::MAX, 0.0f32), |(a, b), &m| (a.min(m), b.max(m)));
+    assert!(
+        hi - lo < 0.005,
+        "resolution matters more than claimed: {rows_m:?}"
+    );
+}
