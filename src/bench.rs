@@ -6,6 +6,7 @@ use std::fmt;
 use std::time::Duration;
 
 use crate::error::Result;
+use crate::render::portal::Kind;
 use crate::scene::{ReflectTechnique, RefractTechnique, Scene};
 use crate::{RenderOptions, Renderer};
 
@@ -53,6 +54,22 @@ pub fn run(scene: &Scene, options: &RenderOptions, frames: usize) -> Result<Repo
             renderer.set_planar_refraction(technique);
             rows.push(time(&mut renderer, &technique.to_string(), frames)?);
         }
+    }
+    let probes = renderer.probes();
+    if probes.iter().any(|p| matches!(p.1, Kind::Refract(_))) {
+        for technique in [
+            RefractTechnique::EnvmapVertex,
+            RefractTechnique::EnvmapPixel,
+        ] {
+            for &(object, kind, resolution, ior) in &probes {
+                if let Kind::Refract(_) = kind {
+                    renderer.set_probe(object, Kind::Refract(technique), resolution, ior);
+                }
+            }
+            rows.push(time(&mut renderer, &technique.to_string(), frames)?);
+        }
+    } else if !probes.is_empty() {
+        rows.push(time(&mut renderer, "envmap", frames)?);
     }
     if renderer.has_planar_mirrors() {
         for technique in [

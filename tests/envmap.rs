@@ -162,3 +162,46 @@ fn error_against_cube_resolution() {
         "resolution matters more than claimed: {rows_m:?}"
     );
 }
+
+/// What the viewer's panel does: change a cube-map object's technique, face
+/// size and ior between frames; changing back restores the frame.
+#[test]
+fn probe_settings_change_between_frames() {
+    let scene = scene("glass_ball_1m");
+    let Some(ctx) = gpu() else {
+        return;
+    };
+    let counts = ctx.validation();
+    {
+        let mut renderer = Renderer::with_context(ctx, &scene).unwrap();
+        let [(ball, technique, resolution, ior)] = renderer.probes()[..] else {
+            panic!("one cube-map object: {:?}", renderer.probes());
+        };
+        let first = renderer.render().unwrap();
+        let vertex = mirage::render::portal::Kind::Refract(RefractTechnique::EnvmapVertex);
+        let mut changed = Vec::new();
+        for (t, r, i) in [
+            (vertex, resolution, ior),
+            (technique, 32, ior),
+            (technique, resolution, 1.9),
+        ] {
+            renderer.set_probe(ball, t, r, i);
+            changed.push(Metrics::fraction_over(
+                &first,
+                &renderer.render().unwrap(),
+                8,
+            ));
+        }
+        renderer.set_probe(ball, technique, resolution, ior);
+        assert_eq!(
+            first,
+            renderer.render().unwrap(),
+            "changing back restores the frame"
+        );
+        assert!(
+            changed.iter().all(|&c| c > 0.001),
+            "each change shows: {changed:?}"
+        );
+    }
+    assert_eq!(counts.total(), 0, "validation messages");
+}

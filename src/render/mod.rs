@@ -250,6 +250,36 @@ impl Renderer {
         }
     }
 
+    /// The objects drawn through a cube map: (object index, technique, cube
+    /// face size, `ior`).
+    pub fn probes(&self) -> Vec<(usize, Kind, u32, f32)> {
+        self.probes
+            .iter()
+            .map(|p| (p.object, p.technique, p.resolution, p.ior))
+            .collect()
+    }
+
+    /// Changes a cube-map object's technique (within its kind: a refractor
+    /// stays a refractor), face size and `ior` for later frames.
+    pub fn set_probe(&mut self, object: usize, technique: Kind, resolution: u32, ior: f32) {
+        let mut remake = false;
+        for p in self.probes.iter_mut().filter(|p| p.object == object) {
+            let same_kind = matches!(
+                (p.technique, technique),
+                (Kind::Reflect(_), Kind::Reflect(_)) | (Kind::Refract(_), Kind::Refract(_))
+            );
+            if same_kind {
+                remake |= p.resolution != resolution.max(1);
+                p.technique = technique;
+            }
+            p.resolution = resolution.max(1);
+            p.ior = ior;
+        }
+        if remake {
+            self.remake_targets(); // the cube map's size changed
+        }
+    }
+
     /// Draws every planar refractor with `technique` in later frames.
     pub fn set_planar_refraction(&mut self, technique: RefractTechnique) {
         for p in &mut self.portals {

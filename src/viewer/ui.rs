@@ -11,6 +11,7 @@ use winit::window::Window;
 use crate::error::{Error, Result};
 use crate::gpu::rendering::{self, AttachmentSet, ColorAttachment, ColorLoad};
 use crate::gpu::Context;
+use crate::render::portal::Kind;
 use crate::render::timing::PASSES;
 use crate::scene::{ReflectTechnique, RefractTechnique, Scene};
 use crate::Renderer;
@@ -40,6 +41,8 @@ pub enum Change {
     Mirror(usize, ReflectTechnique, Option<u32>),
     /// A planar refractor's technique and index of refraction.
     Refractor(usize, RefractTechnique, f32),
+    /// A cube-map object's technique, face size and index of refraction.
+    Probe(usize, Kind, u32, f32),
 }
 
 fn ui_error(e: impl std::fmt::Display) -> Error {
@@ -172,6 +175,11 @@ impl Ui {
     }
 }
 
+const CUBE_REFRACTION: [RefractTechnique; 2] = [
+    RefractTechnique::EnvmapVertex,
+    RefractTechnique::EnvmapPixel,
+];
+
 const PLANAR_REFRACTION: [RefractTechnique; 2] =
     [RefractTechnique::VirtualEye, RefractTechnique::Exact];
 
@@ -253,8 +261,34 @@ fn panel(
                 }
             });
         }
+        for (object, technique, resolution, ior) in renderer.probes() {
+            let name = scene.objects.get(object).map_or("object", |o| o.name.as_str());
+            ui.horizontal(|ui| {
+                ui.label(name);
+                let mut chosen = technique;
+                if let Kind::Refract(t) = technique {
+                    let label = t.to_string();
+                    egui::ComboBox::from_id_salt(("probe", object)).selected_text(label).show_ui(ui, |ui| {
+                        for t in CUBE_REFRACTION {
+                            ui.selectable_value(&mut chosen, Kind::Refract(t), t.to_string());
+                        }
+                    });
+                } else {
+                    ui.label("envmap");
+                }
+                let mut res = resolution;
+                ui.add(egui::Slider::new(&mut res, 16..=1024).text("cube"));
+                let mut new_ior = ior;
+                if matches!(technique, Kind::Refract(_)) {
+                    ui.add(egui::Slider::new(&mut new_ior, 1.0..=2.5).text("ior"));
+                }
+                if chosen != technique || res != resolution || new_ior != ior {
+                    changes.push(Change::Probe(object, chosen, res, new_ior));
+                }
+            });
+        }
         let pending = |o: &&crate::scene::Object| {
-            o.refract.is_some_and(|r| !r.technique.is_planar()) || o.reflect.is_some_and(|r| !r.technique.is_planar())
+            o.reflect.is_some_and(|r| !r.technique.is_planar() && r.technique != ReflectTechnique::Envmap)
         };
         for o in scene.optical_objects().filter(pending) {
             let technique = o.refract.map(|r| r.technique.to_string()).or(o.reflect.map(|r| r.technique.to_string()));

@@ -175,6 +175,9 @@ impl View {
                 Change::Refractor(object, technique, ior) => {
                     self.renderer.set_refractor(object, technique, ior)
                 }
+                Change::Probe(object, technique, resolution, ior) => {
+                    self.renderer.set_probe(object, technique, resolution, ior)
+                }
             }
         }
         if options.resize && self.frames % 4 == 0 {
