@@ -346,17 +346,10 @@ impl Technique for Envmap {
                 .iter()
                 .flat_map(|f| f.to_le_bytes())
                 .collect();
-            // SAFETY: the surface pipeline is bound; set 2 and the push block
-            // (ids at 0, the centre at 16) match its layout.
+            t.set.bind_graphics(rec.cmd, self.layout.handle(), 2, &[]);
+            // SAFETY: the surface pipeline is bound; its push block has the
+            // ids at 0 (pushed by the draw) and the centre at 16.
             unsafe {
-                rec.device.cmd_bind_descriptor_sets(
-                    rec.cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    self.layout.handle(),
-                    2,
-                    &[t.set.handle()],
-                    &[],
-                );
                 rec.device.cmd_push_constants(
                     rec.cmd,
                     self.layout.handle(),

@@ -216,17 +216,7 @@ impl Technique for PlanarRefraction {
         rec.state(camera.view.front_face, Depth::OPAQUE, Stencil::OFF);
         rec.cull(vk::CullModeFlags::NONE); // an interface is seen from either side
         rec.bind(&self.surface, &self.layout);
-        // SAFETY: the surface pipeline is bound; set 2 matches its layout.
-        unsafe {
-            rec.device.cmd_bind_descriptor_sets(
-                rec.cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.layout.handle(),
-                2,
-                &[set.handle()],
-                &[],
-            );
-        }
+        set.bind_graphics(rec.cmd, self.layout.handle(), 2, &[]);
         let extra = [u32::from(reflected), ior.to_bits(), 0];
         rec.draw_with(&self.layout, t.piece, camera, extra);
     }

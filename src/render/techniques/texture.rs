@@ -160,17 +160,9 @@ impl Technique for Texture {
         let camera = frame.camera;
         rec.state(camera.view.front_face, Depth::OPAQUE, Stencil::OFF);
         rec.bind(&self.pipeline, &self.layout);
-        // SAFETY: the mirror pipeline is bound; set 2 matches its layout.
-        unsafe {
-            rec.device.cmd_bind_descriptor_sets(
-                rec.cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.layout.handle(),
-                2,
-                &[target.set.handle()],
-                &[],
-            );
-        }
+        target
+            .set
+            .bind_graphics(rec.cmd, self.layout.handle(), 2, &[]);
         rec.draw(&self.layout, mirror.piece, camera);
     }
 }
