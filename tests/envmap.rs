@@ -205,3 +205,60 @@ fn probe_settings_change_between_frames() {
     }
     assert_eq!(counts.total(), 0, "validation messages");
 }
+
+/// A chrome ball at the centre of a room whose six walls have six colours:
+/// its reflection shows each wall in the direction the cube map holds it
+/// (a face rendered in the wrong orientation or order shows the wrong
+/// colour there). Sampled along the ball's rim and centre, against the
+/// reference.
+#[test]
+fn cube_faces_hold_the_walls_they_face() {
+    let mut text = String::from(
+        "[render]\nwidth = 161\nheight = 161\nambient = [1.0, 1.0, 1.0]\nbounces = 1\n\
+         [camera]\neye = [0.0, 0.0, 1.6]\ntarget = [0.0, 0.0, 0.0]\nfov_y = 40.0\n\
+         [materials.chrome]\ndiffuse = [0.0, 0.0, 0.0]\nreflectance = [1.0, 1.0, 1.0]\n",
+    );
+    // (colour, translate, rotate): planes facing into the room.
+    let walls = [
+        ("1.0, 0.0, 0.0", "2.0, 0.0, 0.0", "0.0, 0.0, 90.0"),
+        ("0.0, 1.0, 1.0", "-2.0, 0.0, 0.0", "0.0, 0.0, -90.0"),
+        ("0.0, 1.0, 0.0", "0.0, 2.0, 0.0", "180.0, 0.0, 0.0"),
+        ("1.0, 0.0, 1.0", "0.0, -2.0, 0.0", "0.0, 0.0, 0.0"),
+        ("0.0, 0.0, 1.0", "0.0, 0.0, 2.0", "-90.0, 0.0, 0.0"),
+        ("1.0, 1.0, 0.0", "0.0, 0.0, -2.0", "90.0, 0.0, 0.0"),
+    ];
+    for (i, (colour, at, rotate)) in walls.iter().enumerate() {
+        text += &format!(
+            "[materials.wall{i}]\ndiffuse = [{colour}]\n[[object]]\nprimitive = \"plane\"\nmaterial = \"wall{i}\"\ntranslate = [{at}]\nrotate = [{rotate}]\nscale = 4.0\n"
+        );
+    }
+    text += "[[object]]\nname = \"ball\"\nprimitive = \"sphere\"\nmaterial = \"chrome\"\nsegments = 96\nscale = 1.0\n[object.reflect]\ntechnique = \"envmap\"\n";
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("room.toml");
+    std::fs::write(&path, text).unwrap();
+    let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let reference = mirage::reference::render(&scene, false);
+    let Some(image) = render(&scene, None, None) else {
+        return;
+    };
+    // Centre (the wall behind the camera), and towards each side of the rim
+    // (the walls to the sides, above and below; near the edge, the far wall).
+    let c = 80u32;
+    // Column 80 itself is avoided: the reference's sphere lets rays through
+    // its seam there (a crack one pixel wide, left for the tracer).
+    for (x, y) in [
+        (c + 3, c),
+        (c + 30, c),
+        (c - 30, c),
+        (c + 3, c - 30),
+        (c + 3, c + 30),
+        (c + 3, 4),
+    ] {
+        let (a, b) = (image.get_pixel(x, y), reference.get_pixel(x, y));
+        let delta = (0..3).map(|k| a[k].abs_diff(b[k])).max().unwrap();
+        assert!(delta <= 48, "pixel ({x}, {y}): {a:?}, reference {b:?}");
+    }
+    let m = compare(&reference, &image).unwrap();
+    eprintln!("six walls: {m}");
+    assert!(m.flip_mean < 0.02, "{m}");
+}
