@@ -96,17 +96,14 @@ impl Ui {
     }
 
     /// Lays the panel out for this frame and records it into the swapchain image
-    /// `view` (in COLOR_ATTACHMENT_OPTIMAL). `frame_s` is the last frame's time.
-    #[allow(clippy::too_many_arguments)]
+    /// `view` (in COLOR_ATTACHMENT_OPTIMAL), showing `scene` as `renderer`
+    /// draws it; `frame_s` is the last frame's time.
     pub fn record(
         &mut self,
-        ctx: &Context,
-        window: &Window,
+        (ctx, window): (&Context, &Window),
         (cmd, pool, slot): (vk::CommandBuffer, vk::CommandPool, usize),
         (view, extent, format): (vk::ImageView, vk::Extent2D, vk::Format),
-        scene: &Scene,
-        renderer: &Renderer,
-        frame_s: f32,
+        (scene, renderer, frame_s): (&Scene, &Renderer, f32),
     ) -> Result<Vec<Change>> {
         if format != self.format {
             self.painter

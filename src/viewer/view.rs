@@ -129,13 +129,10 @@ impl View {
                 swapchain.format,
             );
             changes = ui.record(
-                &self.ctx,
-                &self.window,
+                (&self.ctx, &self.window),
                 (cmd, sync.pool(), slot),
                 target,
-                scene,
-                &self.renderer,
-                frame_s,
+                (scene, &self.renderer, frame_s),
             )?;
         }
         record_present(device, cmd, image);

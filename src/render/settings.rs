@@ -1,0 +1,227 @@
+//! What a renderer's user changes between frames — camera, size, bounces,
+//! techniques and their parameters — and what it can ask about the scene's
+//! portals and cube-map objects. Every change applies from the next frame.
+
+use super::portal::{self, Kind, PortalTransform};
+use super::{FrameStats, MirrorCorrections, Renderer, Slot};
+use crate::error::{Error, Result};
+use crate::scene::{self, Camera, ReflectTechnique, RefractTechnique, Scene};
+
+impl Renderer {
+    /// Replaces the camera for later frames.
+    pub fn set_camera(&mut self, camera: Camera) {
+        self.camera = camera;
+    }
+
+    /// Changes the output size for later frames.
+    pub fn set_size(&mut self, width: u32, height: u32) {
+        self.size = (width, height);
+    }
+
+    /// Changes the most mirror reflections per path for later frames.
+    pub fn set_bounces(&mut self, bounces: u32) -> Result<()> {
+        scene::check_bounces(bounces, self.mirror_count())
+            .map_err(|m| Error::Usage(format!("bounces = {m}")))?;
+        self.bounces = bounces;
+        Ok(())
+    }
+
+    /// Turns every virtual scene (mirrors and refractors) on or off for later
+    /// frames; off, reflectors and refractors show their local colour only.
+    pub fn set_virtual_scenes(&mut self, on: bool) {
+        self.portals_on = on;
+    }
+
+    /// Switches the virtual-scene corrections (see [`MirrorCorrections`]).
+    pub fn set_mirror_corrections(&mut self, corrections: MirrorCorrections) {
+        self.corrections = corrections;
+    }
+
+    /// GPU milliseconds of each pass of [`timing::PASSES`] in the last frame
+    /// recorded in `slot` (call only once that frame's work has finished).
+    pub fn pass_times(&self, slot: usize) -> Option<Vec<f64>> {
+        let targets = self.slots.get(slot)?.targets.as_ref()?;
+        targets
+            .timer
+            .as_ref()
+            .filter(|_| targets.timed.get())
+            .and_then(|t| t.read())
+    }
+
+    /// How many frames may be in flight at once (each gets its own targets).
+    /// Call only while no frame is in flight.
+    pub fn set_frames_in_flight(&mut self, frames: usize) {
+        self.slots.resize_with(frames.max(1), Slot::default);
+    }
+
+    /// The planar mirrors: (object index, technique, `reflect.resolution`).
+    pub fn mirrors(&self) -> Vec<(usize, ReflectTechnique, Option<u32>)> {
+        self.portals
+            .iter()
+            .filter_map(|m| match m.technique {
+                Kind::Reflect(t) => Some((m.object, t, m.resolution)),
+                Kind::Refract(_) => None,
+            })
+            .collect()
+    }
+
+    /// The planar refractors: (object index, technique, `ior`).
+    pub fn refractors(&self) -> Vec<(usize, RefractTechnique, f32)> {
+        self.portals
+            .iter()
+            .filter_map(|p| match (p.technique, p.transform) {
+                (Kind::Refract(t), PortalTransform::Refract { ior, .. }) => {
+                    Some((p.object, t, ior))
+                }
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Changes one planar refractor's technique and index of refraction for
+    /// later frames (the reference tracer keeps the scene's `ior`).
+    pub fn set_refractor(&mut self, object: usize, technique: RefractTechnique, ior: f32) {
+        let mut changed = false;
+        for p in self.portals.iter_mut().filter(|p| p.object == object) {
+            if let Kind::Refract(old) = p.technique {
+                changed |= old != technique;
+                p.technique = Kind::Refract(technique);
+            }
+            if let PortalTransform::Refract { ior: old, .. } = &mut p.transform {
+                *old = ior;
+            }
+        }
+        if changed {
+            self.remake_targets(); // another technique may need other targets
+        }
+    }
+
+    /// The objects drawn through a cube map: (object index, technique, cube
+    /// face size, `ior`).
+    pub fn probes(&self) -> Vec<(usize, Kind, u32, f32)> {
+        self.probes
+            .iter()
+            .map(|p| (p.object, p.technique, p.resolution, p.ior))
+            .collect()
+    }
+
+    /// Changes a cube-map object's technique (within its kind: a refractor
+    /// stays a refractor), face size and `ior` for later frames.
+    pub fn set_probe(&mut self, object: usize, technique: Kind, resolution: u32, ior: f32) {
+        let mut remake = false;
+        for p in self.probes.iter_mut().filter(|p| p.object == object) {
+            let same_kind = matches!(
+                (p.technique, technique),
+                (Kind::Reflect(_), Kind::Reflect(_)) | (Kind::Refract(_), Kind::Refract(_))
+            );
+            if same_kind {
+                remake |= p.resolution != resolution.max(1);
+                p.technique = technique;
+            }
+            p.resolution = resolution.max(1);
+            p.ior = ior;
+        }
+        if remake {
+            self.remake_targets(); // the cube map's size changed
+        }
+    }
+
+    /// Draws every planar refractor with `technique` in later frames.
+    pub fn set_planar_refraction(&mut self, technique: RefractTechnique) {
+        for p in &mut self.portals {
+            if let Kind::Refract(_) = p.technique {
+                p.technique = Kind::Refract(technique);
+            }
+        }
+        self.remake_targets();
+    }
+
+    /// Whether the scene has planar refractors.
+    pub fn has_planar_refractors(&self) -> bool {
+        self.portals
+            .iter()
+            .any(|p| matches!(p.technique, Kind::Refract(_)))
+    }
+
+    /// Changes one planar mirror's technique and texture resolution for later frames.
+    pub fn set_mirror(
+        &mut self,
+        object: usize,
+        technique: ReflectTechnique,
+        resolution: Option<u32>,
+    ) {
+        let mut changed = false;
+        let kind = Kind::Reflect(technique);
+        for m in self.portals.iter_mut().filter(|m| m.object == object) {
+            if let Kind::Reflect(_) = m.technique {
+                changed |= (m.technique, m.resolution) != (kind, resolution);
+                (m.technique, m.resolution) = (kind, resolution);
+            }
+        }
+        if changed {
+            self.remake_targets(); // texture mirrors need (or no longer need) their images
+        }
+    }
+
+    /// The most mirror reflections per path of later frames.
+    pub fn bounces(&self) -> u32 {
+        self.bounces
+    }
+
+    /// What the last frame drew (mirror paths per depth, draw calls).
+    pub fn last_frame_stats(&self) -> &FrameStats {
+        &self.stats
+    }
+
+    /// How many planar mirrors there are (the count the bounce limit is for).
+    fn mirror_count(&self) -> usize {
+        self.portals
+            .iter()
+            .filter(|p| matches!(p.technique, Kind::Reflect(_)))
+            .count()
+    }
+
+    /// Whether the scene has planar mirrors.
+    pub fn has_planar_mirrors(&self) -> bool {
+        self.portals
+            .iter()
+            .any(|p| matches!(p.technique, Kind::Reflect(_)))
+    }
+
+    /// Makes triangles `triangles` of object `object` a planar mirror of
+    /// their own, drawn with `technique` and weighted by the object's
+    /// material `reflectance`; the rest of the object stays ordinary
+    /// geometry. The triangles must lie in one plane.
+    pub fn add_triangle_mirror(
+        &mut self,
+        scene: &Scene,
+        object: usize,
+        triangles: std::ops::Range<usize>,
+        technique: ReflectTechnique,
+    ) -> Result<()> {
+        let mut mirror = portal::triangle_mirror(scene, object, triangles.clone(), technique)?;
+        scene::check_bounces(self.bounces, self.mirror_count() + 1)
+            .map_err(|m| Error::Usage(format!("bounces = {m}")))?;
+        let whole = self.resources.objects[object];
+        let taken: Vec<usize> = self.portals.iter().map(|p| p.piece).collect();
+        mirror.piece = portal::split_piece(&mut self.pieces, whole, triangles.clone(), &taken)
+            .ok_or_else(|| {
+                Error::Usage(format!(
+                    "object {object}: triangles {triangles:?} already belong to another portal"
+                ))
+            })?;
+        self.portals.push(mirror);
+        self.remake_targets();
+        Ok(())
+    }
+
+    /// Draws every planar mirror with `technique` in later frames.
+    pub fn set_planar_technique(&mut self, technique: ReflectTechnique) {
+        for mirror in &mut self.portals {
+            if let Kind::Reflect(_) = mirror.technique {
+                mirror.technique = Kind::Reflect(technique);
+            }
+        }
+        self.remake_targets(); // texture mirrors need (or no longer need) their images
+    }
+}
