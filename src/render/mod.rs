@@ -19,6 +19,7 @@ mod targets;
 pub mod techniques;
 pub mod timing;
 pub mod view;
+pub mod view_image;
 
 use std::sync::Arc;
 

@@ -20,7 +20,6 @@ pub mod planar_refraction;
 pub mod stencil;
 pub mod stencil_erase;
 pub mod texture;
-pub mod view_image;
 
 use std::any::Any;
 use std::cell::RefCell;

@@ -29,7 +29,6 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::view_image::ViewImage;
 use super::{Frame, Role, Technique};
 use crate::error::Result;
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
@@ -43,6 +42,7 @@ use crate::render::portal::{Kind, Portal, PortalTransform};
 use crate::render::probe::Probe;
 use crate::render::resources::SceneResources;
 use crate::render::state::{Depth, Stencil};
+use crate::render::view_image::ViewImage;
 use crate::scene::RefractTechnique;
 
 /// The planar refraction techniques (`virtual-eye` and `exact`) and the

@@ -7,7 +7,6 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::view_image::ViewImage;
 use super::{Frame, Role, Technique};
 use crate::error::Result;
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
@@ -22,6 +21,7 @@ use crate::render::portal::Portal;
 use crate::render::probe::Probe;
 use crate::render::resources::SceneResources;
 use crate::render::state::{Depth, Stencil};
+use crate::render::view_image::ViewImage;
 use crate::scene::ReflectTechnique;
 
 /// The `texture` technique and its pipeline.

@@ -3,8 +3,8 @@
 
 use std::sync::Arc;
 
-use super::interreflection::draw_region;
-use super::Frame;
+use super::techniques::interreflection::draw_region;
+use super::techniques::Frame;
 use crate::error::Result;
 use crate::gpu::commands::{transition, Transition};
 use crate::gpu::{Context, Image, ImageDesc};
