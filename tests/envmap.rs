@@ -244,15 +244,13 @@ fn cube_faces_hold_the_walls_they_face() {
     // Centre (the wall behind the camera), and towards each side of the rim
     // (the walls to the sides, above and below; near the edge, the far wall).
     let c = 80u32;
-    // Column 80 itself is avoided: the reference's sphere lets rays through
-    // its seam there (a crack one pixel wide, left for the tracer).
     for (x, y) in [
-        (c + 3, c),
+        (c, c),
         (c + 30, c),
         (c - 30, c),
-        (c + 3, c - 30),
-        (c + 3, c + 30),
-        (c + 3, 4),
+        (c, c - 30),
+        (c, c + 30),
+        (c, 4),
     ] {
         let (a, b) = (image.get_pixel(x, y), reference.get_pixel(x, y));
         let delta = (0..3).map(|k| a[k].abs_diff(b[k])).max().unwrap();
@@ -260,5 +258,5 @@ fn cube_faces_hold_the_walls_they_face() {
     }
     let m = compare(&reference, &image).unwrap();
     eprintln!("six walls: {m}");
-    assert!(m.flip_mean < 0.02, "{m}");
+    assert!(m.flip_mean < 0.01, "{m}");
 }

@@ -111,13 +111,17 @@ pub fn ray_triangle(
     }
     let inv = 1.0 / det;
     let s = origin - a;
+    // A ray through a shared edge must not slip between its two triangles
+    // (rounding can put it just outside both): the barycentric bounds get a
+    // margin of a few ulps, and the nearer hit wins where both accept it.
+    const EDGE: f32 = 1e-6;
     let u = s.dot(p) * inv;
-    if !(0.0..=1.0).contains(&u) {
+    if !(-EDGE..=1.0 + EDGE).contains(&u) {
         return None;
     }
     let q = s.cross(e1);
     let v = dir.dot(q) * inv;
-    if v < 0.0 || u + v > 1.0 {
+    if v < -EDGE || u + v > 1.0 + EDGE {
         return None;
     }
     let t = e2.dot(q) * inv;
@@ -230,6 +234,26 @@ mod tests {
         }
         // Between the two, reflectance rises monotonically past Brewster's angle.
         assert!(fresnel(0.5, 1.0, 1.5) < fresnel(0.2, 1.0, 1.5));
+    }
+
+    #[test]
+    fn a_ray_through_a_shared_edge_hits_one_of_its_triangles() {
+        // Two triangles sharing the edge from (0, -1) to (0, 1) (x = 0 up to
+        // rounding, as on a sphere's meridian): rays along that edge, which
+        // rounding can put just outside both, must hit one.
+        let x = (3.0 * std::f32::consts::FRAC_PI_2).cos() * 0.5; // ≈ -2e-8
+        let (top, bottom) = (Vec3::new(x, 1.0, 0.0), Vec3::new(x, -1.0, 0.0));
+        let left = [Vec3::new(-1.0, 0.0, 0.0), bottom, top];
+        let right = [bottom, Vec3::new(1.0, 0.0, 0.0), top];
+        for k in 0..200 {
+            let y = -0.99 + 0.01 * k as f32;
+            let origin = Vec3::new(0.0, y * 0.5, 3.0);
+            let dir = (Vec3::new(0.0, y, 0.0) - origin).normalize();
+            let hit = [left, right]
+                .iter()
+                .any(|&t| ray_triangle(origin, dir, t, 0.0, f32::INFINITY).is_some());
+            assert!(hit, "the ray towards (0, {y}) slipped through the edge");
+        }
     }
 
     #[test]
