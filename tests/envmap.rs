@@ -260,3 +260,28 @@ fn cube_faces_hold_the_walls_they_face() {
     eprintln!("six walls: {m}");
     assert!(m.flip_mean < 0.01, "{m}");
 }
+
+/// With virtual scenes off (`mirage bench`'s baseline) a cube-map object is
+/// ordinary geometry: the frame equals the scene without its `[refract]`.
+#[test]
+fn virtual_scenes_off_draw_probes_as_ordinary_objects() {
+    let scene = scene("glass_ball_1m");
+    let mut plain = scene.clone();
+    for o in &mut plain.objects {
+        o.refract = None;
+    }
+    let Some(ctx) = gpu() else {
+        return;
+    };
+    let counts = ctx.validation();
+    let off = {
+        let mut renderer = Renderer::with_context(ctx, &scene).unwrap();
+        // A frame with its cube map first, so that a surface drawn from a
+        // map this frame did not render would show the old one.
+        renderer.render().unwrap();
+        renderer.set_virtual_scenes(false);
+        renderer.render().unwrap()
+    };
+    assert_eq!(counts.total(), 0, "validation messages");
+    assert_eq!(off, render(&plain, None, None).unwrap());
+}

@@ -190,16 +190,6 @@ impl Techniques {
     pub fn get(&self, index: usize) -> Option<&dyn Technique> {
         self.list.get(index).map(|t| t.as_ref())
     }
-
-    /// Number of techniques.
-    pub fn len(&self) -> usize {
-        self.list.len()
-    }
-
-    /// Whether none is registered.
-    pub fn is_empty(&self) -> bool {
-        self.list.is_empty()
-    }
 }
 
 /// The one place a frame decides what each piece is in the camera's region:
@@ -215,8 +205,10 @@ pub fn decide_roles(
     bounces: u32,
 ) -> Vec<Role> {
     let mut roles = vec![Role::Real; pieces];
-    // A probe is drawn by its technique wherever the camera sees it.
-    for probe in probes {
+    // A probe is drawn by its technique wherever the camera sees it — if
+    // this frame has it (with virtual scenes off, the tree has no probes
+    // and their objects are ordinary geometry).
+    for probe in probes.iter().take(tree.probes.len()) {
         if techniques.index_of(probe.technique).is_some() {
             roles[probe.piece] = Role::Custom;
         }
