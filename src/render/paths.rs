@@ -113,11 +113,6 @@ impl PathTree {
             views,
         })
     }
-
-    /// Number of views other than the camera's (portal paths and cube faces).
-    pub fn paths(&self) -> u32 {
-        self.views.len() as u32 - 1
-    }
 }
 
 struct Builder<'a> {

@@ -136,9 +136,9 @@ impl Portal {
 
     /// The point of the interface whose eye ray `virtual-eye` makes exact:
     /// where the view's central ray meets the plane, kept inside the
-    /// portal's bounds (else the bounds' centre on the plane); and where
-    /// that ray would be totally internally reflected, the foot of the
-    /// perpendicular from the eye (whose ray always refracts).
+    /// portal's bounds (else the bounds' centre on the plane); where that
+    /// ray would be totally internally reflected, the point in the same
+    /// direction whose ray meets the plane at 0.8 of the critical angle.
     fn central_point(&self, view: &View, normal: Vec3, eta: f32) -> Vec3 {
         let (point, _) = self.plane();
         let onto_plane = |p: Vec3| p - (p - point).dot(normal) * normal;

@@ -115,14 +115,15 @@ impl Renderer {
                 (Kind::Reflect(_), Kind::Reflect(_)) | (Kind::Refract(_), Kind::Refract(_))
             );
             if same_kind {
-                remake |= p.resolution != resolution.max(1);
+                // The cube's size, or the back-face images envmap-pixel needs.
+                remake |= p.resolution != resolution.max(1) || p.technique != technique;
                 p.technique = technique;
             }
             p.resolution = resolution.max(1);
             p.ior = ior;
         }
         if remake {
-            self.remake_targets(); // the cube map's size changed
+            self.remake_targets(); // its cube map or back-face images change
         }
     }
 

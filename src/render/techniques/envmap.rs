@@ -153,7 +153,13 @@ impl Envmap {
             "cube map depth",
             ImageDesc::depth_stencil(3 * r, 2 * r, ctx.depth_format()),
         )?;
-        let (w, h) = (extent.width, extent.height);
+        // Only envmap-pixel draws the back faces; the others bind 1 × 1
+        // stand-ins (a change of technique remakes the targets).
+        let (w, h) = if mode(p.technique) == 2 {
+            (extent.width, extent.height)
+        } else {
+            (1, 1)
+        };
         let back = |name| Image::new(ctx, name, ImageDesc::hdr_target(w, h, hdr));
         let back_position = back("back-face positions")?;
         let back_normal = back("back-face normals")?;
