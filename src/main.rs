@@ -247,8 +247,9 @@ struct RenderJob {
     /// Most mirror reflections per path, overriding [render] bounces.
     #[arg(long, value_name = "N")]
     bounces: Option<u32>,
-    /// Draw every planar mirror with this technique: stencil, stencil-erase or texture.
-    #[arg(long, value_name = "TECH", value_parser = parse_planar)]
+    /// Draw every planar mirror (stencil, stencil-erase, texture) or every
+    /// curved reflector (envmap, facets, interpolated, explosion) with this technique.
+    #[arg(long, value_name = "TECH", value_parser = ReflectTechnique::parse)]
     reflect: Option<ReflectTechnique>,
     /// Draw every planar refractor with this technique: virtual-eye or exact.
     #[arg(long, value_name = "TECH", value_parser = parse_planar_refraction)]
@@ -282,7 +283,11 @@ fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
     let start = Instant::now();
     let mut scene = load_scene(scene_path, job.size, job.bounces)?;
     if let Some(technique) = job.reflect {
-        scene.set_planar_technique(technique);
+        if technique.is_planar() {
+            scene.set_planar_technique(technique);
+        } else {
+            scene.set_curved_technique(technique);
+        }
     }
     if let Some(technique) = job.refract {
         scene.set_planar_refraction(technique);

@@ -2,6 +2,8 @@
 //! Shared by the reference ray tracer and the techniques.
 
 mod cube;
+pub mod curved;
+pub mod explosion;
 mod refraction;
 
 pub use cube::{cube_face_clip, cube_lookup, CUBE_FACES};

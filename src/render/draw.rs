@@ -47,6 +47,9 @@ pub struct Recorder<'a> {
     pub origin: vk::Offset2D,
     /// Draw calls recorded so far.
     pub draws: &'a std::cell::Cell<u32>,
+    /// The frame's explosion maps (set 1, binding 1), which the curved
+    /// technique fills before the main pass.
+    pub maps: vk::Buffer,
 }
 
 impl Recorder<'_> {
@@ -114,7 +117,10 @@ impl Recorder<'_> {
             Pass::Surface => &set.surface,
         };
         self.bind(pipeline, &self.pipelines.scene_layout);
-        if let (false, Some(fine)) = (node.view.is_linear(), &self.resources.fine) {
+        if let (true, Some(fine)) = (
+            node.view.program.uses_fine_geometry(),
+            &self.resources.fine,
+        ) {
             // SAFETY: cmd is recording; the buffers outlive the frame.
             unsafe {
                 self.device
@@ -130,11 +136,11 @@ impl Recorder<'_> {
     }
 
     /// The range of the index buffer bound for `node` that draws `piece`:
-    /// through a non-linear view, the subdivided copy of the whole object
+    /// through a view whose program bends edges, the subdivided copy of the whole object
     /// (pieces a triangle-range portal split off are not drawn there).
     fn range(&self, piece: usize, node: &PathNode) -> Option<Piece> {
-        match (node.view.is_linear(), &self.resources.fine) {
-            (false, Some(fine)) => (piece < fine.objects.len()).then(|| fine.objects[piece]),
+        match (node.view.program.uses_fine_geometry(), &self.resources.fine) {
+            (true, Some(fine)) => (piece < fine.objects.len()).then(|| fine.objects[piece]),
             _ => Some(self.pieces[piece]),
         }
     }
@@ -182,11 +188,51 @@ impl Recorder<'_> {
             self.device.cmd_draw_indexed(
                 self.cmd,
                 draw.index_count,
-                1,
+                node.view.instances(),
                 draw.first_index,
                 draw.vertex_offset,
                 0,
             );
+        }
+        self.draws.set(self.draws.get() + 1);
+    }
+
+    /// Draws `vertices` vertices that `pipeline` (of the scene layout, no
+    /// vertex input) makes itself from the scene's sets, as `node`'s view.
+    pub fn draw_generated(
+        &self,
+        pipeline: &Pipeline,
+        node: &PathNode,
+        extra: [u32; 3],
+        vertices: u32,
+    ) {
+        let layout = &self.pipelines.scene_layout;
+        let push = Push { material: 0, extra };
+        // SAFETY: cmd is recording inside a rendering scope compatible with
+        // `pipeline`, whose layout is the scene layout; the view offset lies
+        // inside the view buffer.
+        unsafe {
+            self.device.cmd_bind_pipeline(
+                self.cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                pipeline.handle(),
+            );
+            self.device.cmd_bind_descriptor_sets(
+                self.cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                layout.handle(),
+                0,
+                &[self.resources.set.handle(), self.views.handle()],
+                &[node.slot * self.view_stride],
+            );
+            self.device.cmd_push_constants(
+                self.cmd,
+                layout.handle(),
+                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                0,
+                &push.bytes(),
+            );
+            self.device.cmd_draw(self.cmd, vertices, 1, 0, 0);
         }
         self.draws.set(self.draws.get() + 1);
     }

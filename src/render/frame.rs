@@ -56,6 +56,7 @@ impl Renderer {
                 extent: targets.extent(),
                 origin: vk::Offset2D::default(),
                 draws: &draws,
+                maps: targets.views.maps.handle(),
             },
             camera: &tree.root,
             tree,

@@ -64,17 +64,22 @@ pub const VIEW: &[Field] = &[
     f(
         "program",
         "uvec4",
-        "x: vertex program (0 = linear: clip_from_world * p; 1 = exact planar refraction); y: 1 = alpha stores the distance from eye",
+        "x: vertex program (0 = linear: clip_from_world * p; 1 = exact planar refraction; 2, 3, 4 = curved reflection by facets, interpolated, explosion); y: 1 = alpha stores the distance from eye",
     ),
     f(
         "params0",
         "vec4",
-        "exact refraction: xyz a point of the interface, w: eta = n(eye side) / n(far side)",
+        "exact refraction: xyz a point of the interface, w: eta = n(eye side) / n(far side); curved: xyz the eye reflected, w: near map radius",
     ),
     f(
         "params1",
         "vec4",
-        "exact refraction: xyz the interface's unit normal on the eye's side",
+        "exact refraction: xyz the interface's unit normal on the eye's side; curved: xyz the reflector's centre, w: far map radius",
+    ),
+    f(
+        "curved",
+        "uvec4",
+        "curved: x first reflector triangle, y triangle count, z first word of the view's explosion maps, w their side",
     ),
 ];
 

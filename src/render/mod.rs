@@ -3,6 +3,7 @@
 //! main pass with its stencil regions, and the encode and readback are
 //! recorded (see `docs/architecture.md`).
 
+pub mod curved;
 pub mod draw;
 mod encode;
 mod frame;
@@ -45,6 +46,10 @@ use crate::gpu::commands::submit_once;
 use crate::gpu::validation::validation_requested_by_env;
 use crate::gpu::{Context, ContextOptions, ImageDesc, ValidationCounts};
 use crate::scene::{self, Camera, Scene};
+
+/// Most words of explosion maps one frame may hold (256 MiB): the maps of
+/// about 500 curved views at 256².
+pub const MAX_MAP_WORDS: u64 = 64 << 20;
 
 /// How to create a [`Renderer`].
 #[derive(Debug, Clone, Default)]
@@ -127,6 +132,7 @@ impl Renderer {
         let mut portals = portal::planar_mirrors(scene);
         let mirrors = portals.len();
         portals.extend(portal::planar_refractors(scene));
+        portals.extend(curved::curved_mirrors(scene));
         scene::check_bounces(scene.render.bounces, mirrors)
             .map_err(|m| Error::input(&scene.source, "render.bounces", m))?;
         let resources = SceneResources::new(&ctx, scene)?;
@@ -200,7 +206,7 @@ impl Renderer {
     /// views written. The slot's previous frame must have completed.
     fn prepare(&mut self, slot: usize) -> Result<(PathTree, FrameTargets)> {
         let tree = self.plan()?;
-        let mut targets = self.take_targets(slot, tree.views.len())?;
+        let mut targets = self.take_targets(slot, tree.views.len(), tree.map_words)?;
         let written = targets.views.write(&tree.views);
         match written {
             Ok(()) => Ok((tree, targets)),
@@ -242,8 +248,16 @@ impl Renderer {
     /// The targets of `slot` for the current size with room for `views`
     /// views, made or remade as needed. The slot's previous frame must have
     /// completed.
-    fn take_targets(&mut self, slot: usize, views: usize) -> Result<FrameTargets> {
+    fn take_targets(&mut self, slot: usize, views: usize, map_words: u64) -> Result<FrameTargets> {
         let (width, height) = self.size;
+        if map_words > MAX_MAP_WORDS {
+            return Err(Error::Usage(format!(
+                "the curved reflectors in view need {} MiB of explosion maps per frame (at most {} MiB); \
+                 lower reflect.resolution or the bounces",
+                map_words * 4 >> 20,
+                MAX_MAP_WORDS * 4 >> 20
+            )));
+        }
         let max = self.ctx.limits().max_image_dimension2_d;
         if width == 0 || height == 0 || width > max || height > max {
             return Err(Error::Usage(format!(
@@ -264,12 +278,13 @@ impl Renderer {
         }
         match slot.targets.take() {
             Some(mut t) => {
-                if !t.views.fits(views) {
-                    t.views = targets::ViewBuffer::new(&self.ctx, &self.pipelines, views)?;
+                if !t.views.fits(views, map_words) {
+                    t.views =
+                        targets::ViewBuffer::new(&self.ctx, &self.pipelines, views, map_words)?;
                 }
                 Ok(t)
             }
-            None => self.new_targets((width, height), views),
+            None => self.new_targets((width, height), views, map_words),
         }
     }
 

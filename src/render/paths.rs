@@ -46,6 +46,9 @@ pub struct PathTree {
     pub probes: Vec<Vec<PathNode>>,
     /// Every node's view; `views[node.slot] == node.view`.
     pub views: Vec<View>,
+    /// Words of explosion maps the views need, each curved `explosion`
+    /// view's maps starting at its `curved[2]`.
+    pub map_words: u64,
 }
 
 /// Too many paths: how many were found before counting stopped.
@@ -69,6 +72,7 @@ impl PathTree {
             corrections,
             views: &mut views,
             limit,
+            map_words: 0,
         };
         let children = builder.children(&camera, None, 1, bounces)?;
         let mut faces = Vec::with_capacity(probes.len());
@@ -100,7 +104,9 @@ impl PathTree {
             }
             faces.push(six);
         }
+        let map_words = builder.map_words;
         Ok(PathTree {
+            map_words,
             root: PathNode {
                 portal: None,
                 excluded: None,
@@ -120,6 +126,7 @@ struct Builder<'a> {
     corrections: MirrorCorrections,
     views: &'a mut Vec<View>,
     limit: u32,
+    map_words: u64,
 }
 
 impl Builder<'_> {
@@ -177,6 +184,11 @@ impl Builder<'_> {
             }
             if !self.corrections.flip_winding {
                 virtual_view.front_face = view.front_face;
+            }
+            let words = virtual_view.map_words();
+            if words > 0 {
+                virtual_view.curved[2] = self.map_words as u32;
+                self.map_words += words;
             }
             let slot = self.push(virtual_view)?;
             let left = remaining - u32::from(portal.reflects());

@@ -27,6 +27,8 @@ pub struct Pipelines {
     pub linear: ScenePipelines,
     /// Scene draws through exact-refraction views (`VertexProgram::RefractExact`).
     pub refract_exact: ScenePipelines,
+    /// Scene draws through curved reflectors (the three curved programs).
+    pub curved: ScenePipelines,
     /// Layout of full-screen fills: push = one vec4 colour.
     pub fill_layout: PipelineLayout,
     /// A flat colour at the far plane over the whole viewport.
@@ -72,8 +74,14 @@ impl ScenePipelines {
 impl Pipelines {
     /// Builds them for the context's HDR and depth formats.
     pub fn new(ctx: &Arc<Context>, resources: &SceneResources) -> Result<Pipelines> {
-        let view_set_layout =
-            SetLayout::new(ctx, &[(vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, 1)])?;
+        // Binding 1: the frame's explosion maps, which curved views read.
+        let view_set_layout = SetLayout::new(
+            ctx,
+            &[
+                (vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, 1),
+                (vk::DescriptorType::STORAGE_BUFFER, 1),
+            ],
+        )?;
         let scene_layout =
             PipelineLayout::new(ctx, &[&resources.set_layout, &view_set_layout], PUSH_SIZE)?;
         let hdr = [ctx.hdr_format()];
@@ -87,6 +95,12 @@ impl Pipelines {
             ctx,
             &scene_layout,
             spirv::REFRACTION_EXACT_VERT,
+            spirv::REFRACTION_EXACT_FRAG,
+        )?;
+        let curved = ScenePipelines::new(
+            ctx,
+            &scene_layout,
+            spirv::CURVED_VIRTUAL_VERT,
             spirv::REFRACTION_EXACT_FRAG,
         )?;
         let fill_layout = PipelineLayout::new(ctx, &[], 16)?;
@@ -108,6 +122,7 @@ impl Pipelines {
             scene_layout,
             linear,
             refract_exact,
+            curved,
             fill_layout,
             fill,
             fill_depth,
@@ -121,6 +136,9 @@ impl Pipelines {
         match view.program {
             VertexProgram::Linear => &self.linear,
             VertexProgram::RefractExact => &self.refract_exact,
+            VertexProgram::CurvedFacets
+            | VertexProgram::CurvedInterpolated
+            | VertexProgram::CurvedExplosion => &self.curved,
         }
     }
 }

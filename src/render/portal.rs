@@ -9,7 +9,7 @@ use std::ops::Range;
 use glam::{Mat4, Vec3, Vec4};
 
 use super::resources::Piece;
-use super::view::View;
+use super::view::{CurvedReflector, VertexProgram, View};
 use crate::error::{Error, Result};
 use crate::optics::virtual_eye_map;
 use crate::scene::{ReflectTechnique, RefractTechnique, Scene};
@@ -45,6 +45,9 @@ pub enum PortalTransform {
         /// The medium's index of refraction.
         ior: f32,
     },
+    /// Reflection in a curved reflector, vertex by vertex (its technique
+    /// picks the vertex program).
+    Curved(CurvedReflector),
 }
 
 /// A surface that shows a virtual scene.
@@ -76,18 +79,23 @@ pub struct Portal {
 }
 
 impl Portal {
-    /// The plane the portal lies in, as (point, unit normal of its front).
+    /// The plane the portal lies in, as (point, unit normal of its front);
+    /// a curved reflector has none: its centre and a zero normal.
     pub fn plane(&self) -> (Vec3, Vec3) {
         match self.transform {
             PortalTransform::Reflect { point, normal }
             | PortalTransform::Refract { point, normal, .. } => (point, normal),
+            PortalTransform::Curved(c) => (c.centre, Vec3::ZERO),
         }
     }
 
     /// Whether its virtual scene is a reflection (and so counts against
     /// `render.bounces`); refractions do not count.
     pub fn reflects(&self) -> bool {
-        matches!(self.transform, PortalTransform::Reflect { .. })
+        matches!(
+            self.transform,
+            PortalTransform::Reflect { .. } | PortalTransform::Curved(_)
+        )
     }
 
     /// The plane's normal on the side of `eye`.
@@ -106,6 +114,19 @@ impl Portal {
     /// inside a non-linear view).
     pub fn virtual_view(&self, view: &View, bending: bool) -> Option<View> {
         match self.transform {
+            // Its program is not composed with another non-linear one: a
+            // curved reflector seen in a curved reflector (or through exact
+            // refraction) shows its local colour.
+            PortalTransform::Curved(c) => view.is_linear().then(|| {
+                let program = match self.technique {
+                    Kind::Reflect(ReflectTechnique::Facets) => VertexProgram::CurvedFacets,
+                    Kind::Reflect(ReflectTechnique::Interpolated) => {
+                        VertexProgram::CurvedInterpolated
+                    }
+                    _ => VertexProgram::CurvedExplosion,
+                };
+                view.curved(program, &c)
+            }),
             PortalTransform::Reflect { point, .. } => {
                 Some(view.reflected(point, self.normal_towards(view.eye)))
             }
@@ -179,6 +200,16 @@ impl Portal {
     /// eye is in front of it (from behind, a one-sided surface is invisible)
     /// and part of it is inside the view volume.
     pub fn visible(&self, view: &View) -> bool {
+        // In a curved reflector a portal can be seen from any side and in
+        // any direction (the reflection bends the view volume): the stencil
+        // decides. A curved portal itself is a closed surface: some of it
+        // faces any eye outside it.
+        if view.program.is_curved() {
+            return true;
+        }
+        if let PortalTransform::Curved(_) = self.transform {
+            return in_view(view.clip_from_world, self.bounds);
+        }
         let (point, normal) = self.plane();
         let facing = self.two_sided || (view.eye - point).dot(normal) > 0.0;
         facing && in_view(view.clip_from_world, self.bounds)

@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
+use super::curved::{curved_triangles, triangle_bytes};
 use super::gpu_data::{frame_bytes, material_bytes, Std430};
 use crate::error::{Error, Result};
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
@@ -63,8 +64,9 @@ pub struct SceneResources {
     /// One piece per scene object, in scene order (whole objects).
     pub objects: Vec<Piece>,
     /// The scene subdivided to `render.max_edge`, when it has planar
-    /// refractors (whose `exact` technique moves every vertex on its own, so
-    /// a long straight edge must become many short ones to bend).
+    /// refractors or curved reflectors (whose `exact`, `interpolated` and
+    /// `explosion` techniques move every vertex on its own, so a long
+    /// straight edge must become many short ones to bend).
     pub fine: Option<FineGeometry>,
     /// Set 0 of every scene pipeline.
     pub set: DescriptorSet,
@@ -73,6 +75,7 @@ pub struct SceneResources {
     // Kept alive for the descriptor set.
     _frame: Buffer,
     _materials: Buffer,
+    _curved: Buffer,
     _textures: Vec<Image>,
     _sampler: Sampler,
 }
@@ -82,11 +85,13 @@ impl SceneResources {
     pub fn new(ctx: &Arc<Context>, scene: &Scene) -> Result<SceneResources> {
         check_textures(ctx, scene)?;
         let (vertices, indices, objects) = geometry(ctx, scene, None)?;
-        let has_refractors = scene
-            .objects
-            .iter()
-            .any(|o| o.refract.is_some_and(|r| r.technique.is_planar()));
-        let fine = if has_refractors {
+        // Planar refractors (`exact`) and curved reflectors (`interpolated`,
+        // `explosion`; any of them, as the viewer can switch) bend edges.
+        let bends = scene.objects.iter().any(|o| {
+            o.refract.is_some_and(|r| r.technique.is_planar())
+                || o.reflect.is_some_and(|r| !r.technique.is_planar())
+        });
+        let fine = if bends {
             let max_edge = scene
                 .render
                 .max_edge
@@ -125,6 +130,12 @@ impl SceneResources {
                 &t.rgba,
             )?);
         }
+        let curved = Buffer::with_data(
+            ctx,
+            "curved reflector triangles",
+            &triangle_bytes(&curved_triangles(scene)),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+        )?;
         let sampler = Sampler::bilinear_repeat(ctx)?;
         let set_layout = SetLayout::new(
             ctx,
@@ -135,6 +146,7 @@ impl SceneResources {
                     vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                     MAX_TEXTURES as u32,
                 ),
+                (vk::DescriptorType::STORAGE_BUFFER, 1),
             ],
         )?;
         let set = DescriptorSet::new(ctx, &set_layout)?;
@@ -145,6 +157,7 @@ impl SceneResources {
             .map(|i| textures.get(i + 1).unwrap_or(&textures[0]).view())
             .collect();
         set.write_textures(2, sampler.handle(), &views);
+        set.write_storage_buffer(3, curved.handle());
         Ok(SceneResources {
             vertices,
             indices,
@@ -154,6 +167,7 @@ impl SceneResources {
             set_layout,
             _frame: frame,
             _materials: materials,
+            _curved: curved,
             _textures: textures,
             _sampler: sampler,
         })

@@ -50,6 +50,7 @@ impl Renderer {
         &self,
         (width, height): (u32, u32),
         views: usize,
+        map_words: u64,
     ) -> Result<FrameTargets> {
         let ctx = &self.ctx;
         let hdr = Image::new(
@@ -95,7 +96,7 @@ impl Renderer {
             output,
             readback,
             encode_set,
-            views: ViewBuffer::new(ctx, &self.pipelines, views)?,
+            views: ViewBuffer::new(ctx, &self.pipelines, views, map_words)?,
             techniques,
             timer: PassTimer::new(ctx)?,
             timed: Cell::new(false),
@@ -111,9 +112,13 @@ impl FrameTargets {
 }
 
 /// A host-visible uniform buffer of `ViewData` blocks, one every `stride`
-/// bytes, and the set that reads one of them at a dynamic offset.
+/// bytes, the frame's explosion maps (per-view data the GPU writes), and
+/// the set that reads one view at a dynamic offset, with the maps.
 pub struct ViewBuffer {
     buffer: Buffer,
+    /// The explosion maps of the frame's curved views (`View::map_words`).
+    pub maps: Buffer,
+    map_capacity: u64,
     /// Set 1 of every scene pipeline.
     pub set: DescriptorSet,
     /// Bytes between two views (the block rounded up to the device's
@@ -125,7 +130,12 @@ pub struct ViewBuffer {
 impl ViewBuffer {
     /// Room for at least `views` views (rounded up, so that small changes in
     /// the path count do not remake it).
-    pub fn new(ctx: &Arc<Context>, pipelines: &Pipelines, views: usize) -> Result<ViewBuffer> {
+    pub fn new(
+        ctx: &Arc<Context>,
+        pipelines: &Pipelines,
+        views: usize,
+        map_words: u64,
+    ) -> Result<ViewBuffer> {
         let block = block_size(VIEW) as u64;
         let stride = dynamic_stride(ctx, vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, block);
         let capacity = views.max(1).next_power_of_two().max(16);
@@ -138,17 +148,28 @@ impl ViewBuffer {
         )?;
         let set = DescriptorSet::new(ctx, &pipelines.view_set_layout)?;
         set.write_uniform_dynamic(0, buffer.handle(), block);
+        let map_capacity = map_words.max(4).next_power_of_two();
+        let maps = Buffer::new(
+            ctx,
+            "explosion maps",
+            map_capacity * 4,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuOnly,
+        )?;
+        set.write_storage_buffer(1, maps.handle());
         Ok(ViewBuffer {
             buffer,
+            maps,
+            map_capacity,
             set,
             stride: stride as u32,
             capacity,
         })
     }
 
-    /// Whether `views` views fit.
-    pub fn fits(&self, views: usize) -> bool {
-        views <= self.capacity
+    /// Whether `views` views and `map_words` words of maps fit.
+    pub fn fits(&self, views: usize, map_words: u64) -> bool {
+        views <= self.capacity && map_words <= self.map_capacity
     }
 
     /// Writes `views` in order, one per stride. The slot's previous frame

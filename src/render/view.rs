@@ -25,6 +25,17 @@ pub enum VertexProgram {
     /// sees it through the interface in `params` (Snell's law solved per
     /// vertex), then `clip_from_world` applies.
     RefractExact,
+    /// A curved reflector's `facets`: one instance of the scene per
+    /// reflector triangle, each mirrored in the triangle's plane and
+    /// clipped to it.
+    CurvedFacets,
+    /// A curved reflector's `interpolated`: each vertex mirrored in the
+    /// tangent plane of its reflection point on the smooth surface, every
+    /// triangle tried.
+    CurvedInterpolated,
+    /// A curved reflector's `explosion`: the same, with the triangle found
+    /// in the view's two explosion maps.
+    CurvedExplosion,
 }
 
 impl VertexProgram {
@@ -33,8 +44,50 @@ impl VertexProgram {
         match self {
             VertexProgram::Linear => 0,
             VertexProgram::RefractExact => 1,
+            VertexProgram::CurvedFacets => 2,
+            VertexProgram::CurvedInterpolated => 3,
+            VertexProgram::CurvedExplosion => 4,
         }
     }
+
+    /// Whether it reflects in a curved reflector.
+    pub fn is_curved(self) -> bool {
+        matches!(
+            self,
+            VertexProgram::CurvedFacets
+                | VertexProgram::CurvedInterpolated
+                | VertexProgram::CurvedExplosion
+        )
+    }
+
+    /// Whether it draws the subdivided geometry: programs that bend a
+    /// straight edge into a curve. `facets` mirrors each vertex in a plane,
+    /// which keeps edges straight.
+    pub fn uses_fine_geometry(self) -> bool {
+        matches!(
+            self,
+            VertexProgram::RefractExact
+                | VertexProgram::CurvedInterpolated
+                | VertexProgram::CurvedExplosion
+        )
+    }
+}
+
+/// A curved reflector as its vertex programs see it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurvedReflector {
+    /// The centre of its bounds: the explosion maps' centre.
+    pub centre: Vec3,
+    /// The near map's sphere: half its bounds' diagonal.
+    pub near: f32,
+    /// The far map's sphere: reaching the farthest corner of the scene.
+    pub far: f32,
+    /// Its first triangle in the curved-triangle buffer.
+    pub first: u32,
+    /// Its triangle count.
+    pub count: u32,
+    /// Explosion map side in texels (`reflect.resolution`).
+    pub map_size: u32,
 }
 
 /// How the scene is seen in one pass.
@@ -62,6 +115,9 @@ pub struct View {
     /// maps, for parallax-corrected lookups); inherited by virtual views,
     /// whose eye is the centre's image.
     pub distance: bool,
+    /// Curved programs: first triangle, triangle count, first word of the
+    /// view's explosion maps (given by the path tree), map side.
+    pub curved: [u32; 4],
 }
 
 impl View {
@@ -76,6 +132,7 @@ impl View {
             front_face: vk::FrontFace::COUNTER_CLOCKWISE,
             params: [Vec4::ZERO; 2],
             distance: false,
+            curved: [0; 4],
         }
     }
 
@@ -92,6 +149,7 @@ impl View {
             front_face: vk::FrontFace::CLOCKWISE,
             params: [Vec4::ZERO; 2],
             distance: true,
+            curved: [0; 4],
         }
     }
 
@@ -158,6 +216,42 @@ impl View {
         }
     }
 
+    /// The virtual scene of a curved reflector drawn by `program` (one of
+    /// the curved ones), seen by this linear view: every vertex placed by
+    /// the program for this view's eye, then through this view's matrix;
+    /// the front face flipped as in a plane mirror. Its `eye`, for the
+    /// portals it contains, is the reflector's centre, from where they are
+    /// seen; the program's eye is in `params`.
+    pub fn curved(&self, program: VertexProgram, r: &CurvedReflector) -> View {
+        View {
+            program,
+            pre: Mat4::IDENTITY,
+            eye: r.centre,
+            clip_plane: NO_CLIP,
+            front_face: flip(self.front_face),
+            params: [self.eye.extend(r.near), r.centre.extend(r.far)],
+            curved: [r.first, r.count, 0, r.map_size],
+            ..*self
+        }
+    }
+
+    /// Instances of each piece a draw through this view makes: one per
+    /// reflector triangle for `facets`.
+    pub fn instances(&self) -> u32 {
+        match self.program {
+            VertexProgram::CurvedFacets => self.curved[1],
+            _ => 1,
+        }
+    }
+
+    /// Words of explosion maps this view needs (two maps of side² texels).
+    pub fn map_words(&self) -> u64 {
+        match self.program {
+            VertexProgram::CurvedExplosion => 2 * u64::from(self.curved[3]).pow(2),
+            _ => 0,
+        }
+    }
+
     /// Appends this view's `ViewData` block to `bytes`; false if the writer
     /// does not follow [`VIEW`] (a programming error the unit tests catch).
     pub fn write(&self, bytes: &mut Vec<u8>) -> bool {
@@ -172,7 +266,8 @@ impl View {
                 [self.program.code(), u32::from(self.distance), 0, 0],
             )
             .vec4("params0", self.params[0].to_array())
-            .vec4("params1", self.params[1].to_array());
+            .vec4("params1", self.params[1].to_array())
+            .uvec4("curved", self.curved);
         w.complete()
     }
 

@@ -197,6 +197,16 @@ impl Scene {
         }
     }
 
+    /// Draws every curved reflector with `technique` (as `--reflect` does
+    /// with `envmap`, `facets`, `interpolated` or `explosion`).
+    pub fn set_curved_technique(&mut self, technique: ReflectTechnique) {
+        for reflect in self.objects.iter_mut().filter_map(|o| o.reflect.as_mut()) {
+            if reflect.plane.is_none() {
+                reflect.technique = technique;
+            }
+        }
+    }
+
     /// Draws every planar refractor with `technique` (as `--refract` does).
     pub fn set_planar_refraction(&mut self, technique: RefractTechnique) {
         for refract in self.objects.iter_mut().filter_map(|o| o.refract.as_mut()) {

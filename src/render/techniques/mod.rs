@@ -14,6 +14,7 @@
 //! and closed refractors still render with their local colour, and the
 //! renderer says so once per scene.
 
+pub mod curved;
 pub mod envmap;
 pub mod interreflection;
 pub mod planar_refraction;
@@ -171,6 +172,7 @@ impl Techniques {
                 ctx, resources, pipelines,
             )?),
             Box::new(envmap::Envmap::new(ctx, resources, pipelines)?),
+            Box::new(curved::Curved::new(ctx, pipelines)?),
         ];
         Ok(Techniques { list })
     }

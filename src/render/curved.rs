@@ -1,0 +1,123 @@
+//! Curved reflectors drawn by virtual objects (`facets`, `interpolated`,
+//! `explosion`): their triangles, uploaded once for the vertex programs
+//! that reflect the scene in them, and their portals.
+
+use glam::Vec3;
+
+use super::portal::{Kind, Portal, PortalTransform};
+use super::probe::DEFAULT_CUBE_SIZE;
+use super::view::CurvedReflector;
+use crate::optics::curved::Triangle;
+use crate::scene::Scene;
+
+/// Explosion map side when `reflect.resolution` is not given: at 256² a
+/// texel of the near map spans about 1/180 of the directions, finer than
+/// the triangles of a 64-segment sphere (`docs/curved-reflectors.md`).
+pub const DEFAULT_MAP_SIZE: u32 = DEFAULT_CUBE_SIZE;
+
+/// Every non-planar reflector of `scene` (whatever its technique, so that
+/// the viewer can switch to any of them) with its triangles, in object order.
+pub fn curved_triangles(scene: &Scene) -> Vec<(usize, Vec<Triangle>)> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| o.reflect.is_some_and(|r| !r.technique.is_planar()))
+        .map(|(object, o)| {
+            let m = &o.mesh;
+            let tris = m
+                .indices
+                .chunks_exact(3)
+                .map(|t| {
+                    let i = [t[0], t[1], t[2]].map(|i| i as usize);
+                    Triangle {
+                        p: i.map(|i| m.positions[i]),
+                        n: i.map(|i| m.normals[i].normalize_or_zero()),
+                    }
+                })
+                .collect();
+            (object, tris)
+        })
+        .collect()
+}
+
+/// The curved-triangle buffer's bytes: six vec4 per triangle (corners,
+/// then normals), as `include/curved.glsl` reads them; one zero triangle
+/// when there are none (a storage buffer cannot be empty).
+pub fn triangle_bytes(reflectors: &[(usize, Vec<Triangle>)]) -> Vec<u8> {
+    let mut out = Vec::new();
+    for t in reflectors.iter().flat_map(|(_, t)| t) {
+        for v in t.p.iter().chain(&t.n) {
+            for f in v.extend(0.0).to_array() {
+                out.extend_from_slice(&f.to_le_bytes());
+            }
+        }
+    }
+    if out.is_empty() {
+        out.resize(96, 0);
+    }
+    out
+}
+
+/// The portal of each curved reflector whose technique draws virtual
+/// objects; `envmap` reflectors are probes instead (`probe.rs`).
+pub fn curved_mirrors(scene: &Scene) -> Vec<Portal> {
+    let (lo, hi) = scene.objects.iter().map(|o| o.mesh.bounds()).fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), (a, b)| (lo.min(a), hi.max(b)),
+    );
+    let mut first = 0u32;
+    let mut out = Vec::new();
+    for (object, tris) in curved_triangles(scene) {
+        let o = &scene.objects[object];
+        let count = tris.len() as u32;
+        let start = first;
+        first += count;
+        let Some(reflect) = o.reflect else { continue };
+        if !is_virtual_object(Kind::Reflect(reflect.technique)) {
+            continue;
+        }
+        let bounds = o.mesh.bounds();
+        let centre = (bounds.0 + bounds.1) * 0.5;
+        let near = ((bounds.1 - bounds.0).length() * 0.5).max(1e-4);
+        // The far sphere reaches every corner of the scene's bounds.
+        let far = (0..8)
+            .map(|i| {
+                let c = Vec3::new(
+                    if i & 1 == 0 { lo.x } else { hi.x },
+                    if i & 2 == 0 { lo.y } else { hi.y },
+                    if i & 4 == 0 { lo.z } else { hi.z },
+                );
+                (c - centre).length()
+            })
+            .fold(near * 2.0, f32::max);
+        out.push(Portal {
+            object,
+            piece: object,
+            transform: PortalTransform::Curved(CurvedReflector {
+                centre,
+                near,
+                far,
+                first: start,
+                count,
+                map_size: reflect.resolution.unwrap_or(DEFAULT_MAP_SIZE),
+            }),
+            weight: scene.materials[o.material].reflectance,
+            technique: Kind::Reflect(reflect.technique),
+            two_sided: false,
+            camera_only: false,
+            bounds,
+            resolution: reflect.resolution,
+        });
+    }
+    out
+}
+
+/// Whether `kind` is drawn by virtual objects in a curved reflector.
+pub fn is_virtual_object(kind: Kind) -> bool {
+    use crate::scene::ReflectTechnique as R;
+    matches!(
+        kind,
+        Kind::Reflect(R::Facets | R::Interpolated | R::Explosion)
+    )
+}

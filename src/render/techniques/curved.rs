@@ -1,0 +1,225 @@
+//! Curved reflectors by virtual objects: `facets`, `interpolated` and
+//! `explosion`. A curved reflector is a portal like a planar mirror — its
+//! region is marked in the stencil, filled with its virtual scene, covered
+//! by its surface, recursing through the planar mirrors it shows — but its
+//! virtual scene is placed vertex by vertex by a curved vertex program
+//! (`shaders/curved/virtual.vert`, `optics::curved`). So the stencil
+//! recursion draws it, and this technique's own step is the one thing the
+//! recursion lacks: before the main pass, the two explosion maps of every
+//! `explosion` view of the frame (`shaders/curved/map.*`,
+//! `optics::explosion`), rendered with integer triangle IDs into one
+//! offscreen image, copied into the frame's map buffer that the vertex
+//! program reads.
+
+use std::any::Any;
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::{Frame, Role, Technique};
+use crate::error::Result;
+use crate::gpu::commands::{transition, Transition};
+use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline};
+use crate::gpu::rendering::{self, AttachmentSet, ColorAttachment, ColorLoad, DepthAttachment};
+use crate::gpu::shaders::spirv;
+use crate::gpu::{Context, Image, ImageDesc};
+use crate::render::curved::is_virtual_object;
+use crate::render::paths::PathNode;
+use crate::render::pipelines::Pipelines;
+use crate::render::portal::{Kind, Portal, PortalTransform};
+use crate::render::probe::Probe;
+use crate::render::state::{Depth, Stencil};
+use crate::render::view::VertexProgram;
+
+/// The curved-reflector techniques and the explosion-map pipeline.
+pub struct Curved {
+    map: Pipeline,
+}
+
+/// One frame slot's map image: two maps side by side at the largest map size.
+struct Targets {
+    ids: Image,
+    depth: Image,
+}
+
+impl Curved {
+    /// Builds the map pipeline (scene sets 0 and 1, no vertex buffer).
+    pub fn new(ctx: &Arc<Context>, pipelines: &Pipelines) -> Result<Curved> {
+        let formats = [vk::Format::R32_UINT];
+        let desc = GraphicsDesc {
+            vertex: spirv::CURVED_MAP_VERT,
+            fragment: spirv::CURVED_MAP_FRAG,
+            vertices: None,
+            color_formats: &formats,
+            depth_format: Some(ctx.depth_format()),
+            color_write: true,
+            blend: Blend::Off,
+            per_attachment: &[],
+            view_mask: 0,
+        };
+        Ok(Curved {
+            map: Pipeline::graphics(ctx, &pipelines.scene_layout, &desc)?,
+        })
+    }
+}
+
+impl Technique for Curved {
+    fn handles(&self, kind: Kind) -> bool {
+        is_virtual_object(kind)
+    }
+
+    fn role(&self, _bounces: u32) -> Role {
+        Role::Portal
+    }
+
+    fn targets(
+        &self,
+        ctx: &Arc<Context>,
+        portals: &[(usize, &Portal)],
+        _probes: &[(usize, &Probe)],
+        _extent: vk::Extent2D,
+    ) -> Result<Option<Box<dyn Any>>> {
+        let size = portals
+            .iter()
+            .filter_map(|(_, p)| match p.transform {
+                PortalTransform::Curved(c) => Some(c.map_size),
+                _ => None,
+            })
+            .max()
+            .unwrap_or(1)
+            .max(1);
+        let ids = Image::new(
+            ctx,
+            "explosion maps",
+            ImageDesc::id_target(2 * size, size),
+        )?;
+        let depth = Image::new(
+            ctx,
+            "explosion map depth",
+            ImageDesc::depth_stencil(2 * size, size, ctx.depth_format()),
+        )?;
+        Ok(Some(Box::new(Targets { ids, depth })))
+    }
+
+    fn frame_offscreen(&self, frame: &Frame, targets: Option<&dyn Any>) {
+        let Some(t) = targets.and_then(|t| t.downcast_ref::<Targets>()) else {
+            return;
+        };
+        let mut nodes = Vec::new();
+        collect(&frame.tree.root, &mut nodes);
+        for face in frame.tree.probes.iter().flatten() {
+            collect(face, &mut nodes);
+        }
+        if nodes.is_empty() {
+            return;
+        }
+        for node in &nodes {
+            self.render_maps(frame, t, node);
+        }
+        // The copies must land before any vertex shader of the main pass reads them.
+        let barrier = [vk::MemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::COPY)
+            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
+            .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_READ)];
+        let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
+        // SAFETY: cmd is recording outside a rendering scope.
+        unsafe { frame.rec.device.cmd_pipeline_barrier2(frame.rec.cmd, &dep) };
+    }
+}
+
+/// Every `explosion` view under `node`.
+fn collect<'a>(node: &'a PathNode, out: &mut Vec<&'a PathNode>) {
+    if node.view.program == VertexProgram::CurvedExplosion {
+        out.push(node);
+    }
+    for child in &node.children {
+        collect(child, out);
+    }
+}
+
+impl Curved {
+    /// Renders `node`'s near and far maps side by side, then copies each
+    /// into the map buffer at the view's words.
+    fn render_maps(&self, frame: &Frame, t: &Targets, node: &PathNode) {
+        let rec = &frame.rec;
+        let (device, cmd) = (rec.device, rec.cmd);
+        let [first, count, base, size] = node.view.curved;
+        let _ = first;
+        // Earlier copies out of the image (the previous view's maps) finish
+        // before it is drawn again.
+        let ids = (t.ids.handle(), t.ids.desc().full_range());
+        transition(device, cmd, ids.0, ids.1, Transition::COLOR_ATTACHMENT);
+        let depth = (t.depth.handle(), t.depth.desc().full_range());
+        transition(device, cmd, depth.0, depth.1, Transition::DEPTH_STENCIL_ATTACHMENT);
+        let colors = [ColorAttachment::new(t.ids.view(), ColorLoad::ClearUint([0; 4]))];
+        let set = AttachmentSet::new(t.ids.desc().extent, &colors)
+            .with_depth(DepthAttachment::cleared(t.depth.view()));
+        rendering::begin_rendering(device, cmd, &set);
+        for which in 0..2u32 {
+            let area = crate::render::draw::Recorder {
+                origin: vk::Offset2D {
+                    x: (which * size) as i32,
+                    y: 0,
+                },
+                extent: vk::Extent2D {
+                    width: size,
+                    height: size,
+                },
+                ..*rec
+            };
+            area.state(vk::FrontFace::COUNTER_CLOCKWISE, Depth::OPAQUE, Stencil::OFF);
+            // A reflected beam can turn either way round in the map.
+            area.cull(vk::CullModeFlags::NONE);
+            area.draw_generated(&self.map, node, [which, 0, 0], 3 * count);
+        }
+        rendering::end_rendering(device, cmd);
+        transition(
+            device,
+            cmd,
+            ids.0,
+            ids.1,
+            Transition {
+                old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                new: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+                dst_stage: vk::PipelineStageFlags2::COPY,
+                dst_access: vk::AccessFlags2::TRANSFER_READ,
+            },
+        );
+        let regions: Vec<vk::BufferImageCopy> = (0..2u32)
+            .map(|which| {
+                vk::BufferImageCopy::default()
+                    .buffer_offset(4 * (u64::from(base) + u64::from(which) * u64::from(size).pow(2)))
+                    .image_subresource(
+                        vk::ImageSubresourceLayers::default()
+                            .aspect_mask(vk::ImageAspectFlags::COLOR)
+                            .layer_count(1),
+                    )
+                    .image_offset(vk::Offset3D {
+                        x: (which * size) as i32,
+                        y: 0,
+                        z: 0,
+                    })
+                    .image_extent(vk::Extent3D {
+                        width: size,
+                        height: size,
+                        depth: 1,
+                    })
+            })
+            .collect();
+        // SAFETY: cmd is recording outside a rendering scope; the image is in
+        // TRANSFER_SRC_OPTIMAL and the buffer holds the tree's map words
+        // (the frame's targets were sized for them).
+        unsafe {
+            device.cmd_copy_image_to_buffer(
+                cmd,
+                ids.0,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                rec.maps,
+                &regions,
+            )
+        };
+    }
+}
