@@ -119,16 +119,6 @@ fn parse_planar_refraction(s: &str) -> Result<RefractTechnique, String> {
     Ok(t)
 }
 
-fn parse_planar(s: &str) -> Result<ReflectTechnique, String> {
-    let t = ReflectTechnique::parse(s)?;
-    if !t.is_planar() {
-        return Err(format!(
-            "`{s}` is not a planar-mirror technique (stencil, stencil-erase, texture)"
-        ));
-    }
-    Ok(t)
-}
-
 /// `--bounces 0-6` or `--bounces 1,2,4` of `mirage bench`.
 #[derive(Clone)]
 struct BounceList(Vec<u32>);

@@ -18,6 +18,10 @@ use glam::{Vec2, Vec3};
 
 use super::curved::{choose, reflected_direction, solve_triangle, Candidate, Triangle};
 
+#[cfg(test)]
+#[path = "curved_accuracy.rs"]
+mod curved_accuracy;
+
 /// How far outside its triangle an `explosion` candidate may lie and still
 /// be drawn: the map's texel can hold a neighbour of the right triangle
 /// (the map samples texel centres), and extrapolating a quarter of a
@@ -171,6 +175,37 @@ impl ExplosionMap {
     }
 }
 
+/// Lookups per map (the GPU's `MAP_LOOKUPS`).
+pub const MAP_LOOKUPS: u32 = 3;
+
+/// Looks `map` up for P: first in P's direction from the centre, then
+/// where the ray from the reflection point found towards P meets the map's
+/// sphere — the direction the map is indexed by — [`MAP_LOOKUPS`] times in
+/// all. The first lookup alone is off by the parallax between P and the
+/// sphere; the second mostly lands on the right triangle.
+pub fn map_lookup(
+    triangles: &[Triangle],
+    eye: Vec3,
+    frame: &MapFrame,
+    map: &ExplosionMap,
+    p: Vec3,
+) -> Option<Candidate> {
+    let mut u = (p - frame.centre).normalize_or_zero();
+    let mut found = None;
+    for _ in 0..MAP_LOOKUPS {
+        let Some(c) = map
+            .lookup(frame.local(u))
+            .and_then(|t| solve_triangle(&triangles[t], eye, p))
+        else {
+            break;
+        };
+        found = Some(c);
+        let hit = sphere_exit(c.point, (p - c.point).normalize_or_zero(), frame.centre, map.radius);
+        u = (hit - frame.centre).normalize_or_zero();
+    }
+    found
+}
+
 fn edge(a: Vec2, b: Vec2, c: Vec2) -> f32 {
     (b - a).perp_dot(c - a)
 }
@@ -187,8 +222,7 @@ pub fn explosion_image(
     maps: [&ExplosionMap; 2],
     p: Vec3,
 ) -> Option<Candidate> {
-    let u = frame.local((p - frame.centre).normalize_or_zero());
-    let found = maps.map(|m| m.lookup(u).and_then(|t| solve_triangle(&triangles[t], eye, p)));
+    let found = maps.map(|m| map_lookup(triangles, eye, frame, m, p));
     match found {
         [Some(a), Some(b)] => {
             if a.good(p) != b.good(p) {

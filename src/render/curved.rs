@@ -59,9 +59,11 @@ pub fn triangle_bytes(reflectors: &[(usize, Vec<Triangle>)]) -> Vec<u8> {
     out
 }
 
-/// The portal of each curved reflector whose technique draws virtual
-/// objects; `envmap` reflectors are probes instead (`probe.rs`).
-pub fn curved_mirrors(scene: &Scene) -> Vec<Portal> {
+/// The portal of every curved reflector, whatever its technique: those
+/// whose technique draws virtual objects ([`is_virtual_object`]) are the
+/// renderer's portals; `envmap` reflectors are probes instead (`probe.rs`),
+/// and keep their portal for a switch of technique.
+pub fn curved_portals(scene: &Scene) -> Vec<Portal> {
     let (lo, hi) = scene.objects.iter().map(|o| o.mesh.bounds()).fold(
         (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
         |(lo, hi), (a, b)| (lo.min(a), hi.max(b)),
@@ -74,9 +76,6 @@ pub fn curved_mirrors(scene: &Scene) -> Vec<Portal> {
         let start = first;
         first += count;
         let Some(reflect) = o.reflect else { continue };
-        if !is_virtual_object(Kind::Reflect(reflect.technique)) {
-            continue;
-        }
         let bounds = o.mesh.bounds();
         let centre = (bounds.0 + bounds.1) * 0.5;
         let near = ((bounds.1 - bounds.0).length() * 0.5).max(1e-4);

@@ -106,6 +106,9 @@ pub struct Renderer {
     /// Whether portals show their virtual scenes at all (off: every portal
     /// is drawn as ordinary geometry, the baseline of `mirage bench`).
     portals_on: bool,
+    /// Every curved reflector's portal, whatever its technique (what a
+    /// switch of technique starts from).
+    curved: Vec<Portal>,
     size: (u32, u32),
     stats: FrameStats,
 }
@@ -132,14 +135,19 @@ impl Renderer {
         let mut portals = portal::planar_mirrors(scene);
         let mirrors = portals.len();
         portals.extend(portal::planar_refractors(scene));
-        portals.extend(curved::curved_mirrors(scene));
+        let curved = curved::curved_portals(scene);
+        portals.extend(
+            curved
+                .iter()
+                .filter(|p| curved::is_virtual_object(p.technique))
+                .copied(),
+        );
         scene::check_bounces(scene.render.bounces, mirrors)
             .map_err(|m| Error::input(&scene.source, "render.bounces", m))?;
         let resources = SceneResources::new(&ctx, scene)?;
         let pipelines = Pipelines::new(&ctx, &resources)?;
         let techniques = Techniques::new(&ctx, &resources, &pipelines)?;
         let encoder = Encoder::new(&ctx, ImageDesc::output_target(1, 1).format)?;
-        techniques::announce_fallbacks(scene);
         Ok(Renderer {
             ctx,
             pieces: resources.objects.clone(),
@@ -153,6 +161,7 @@ impl Renderer {
             bounces: scene.render.bounces,
             portals,
             probes: probe::probes(scene),
+            curved,
             corrections: MirrorCorrections::default(),
             portals_on: true,
             size: (scene.render.width, scene.render.height),

@@ -89,6 +89,12 @@ impl Portal {
         }
     }
 
+    /// Whether it is a planar mirror (not a refractor's surface
+    /// reflection, not a curved reflector).
+    pub fn is_planar_mirror(&self) -> bool {
+        matches!(self.technique, Kind::Reflect(t) if t.is_planar())
+    }
+
     /// Whether its virtual scene is a reflection (and so counts against
     /// `render.bounces`); refractions do not count.
     pub fn reflects(&self) -> bool {

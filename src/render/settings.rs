@@ -2,7 +2,8 @@
 //! techniques and their parameters — and what it can ask about the scene's
 //! portals and cube-map objects. Every change applies from the next frame.
 
-use super::portal::{self, Kind, PortalTransform};
+use super::portal::{self, Kind, Portal, PortalTransform};
+use super::probe::Probe;
 use super::{FrameStats, MirrorCorrections, Renderer, Slot};
 use crate::error::{Error, Result};
 use crate::scene::{self, Camera, ReflectTechnique, RefractTechnique, Scene};
@@ -58,6 +59,7 @@ impl Renderer {
     pub fn mirrors(&self) -> Vec<(usize, ReflectTechnique, Option<u32>)> {
         self.portals
             .iter()
+            .filter(|m| m.is_planar_mirror())
             .filter_map(|m| match m.technique {
                 Kind::Reflect(t) => Some((m.object, t, m.resolution)),
                 Kind::Refract(_) => None,
@@ -154,7 +156,7 @@ impl Renderer {
         let mut changed = false;
         let kind = Kind::Reflect(technique);
         for m in self.portals.iter_mut().filter(|m| m.object == object) {
-            if let Kind::Reflect(_) = m.technique {
+            if m.is_planar_mirror() {
                 changed |= (m.technique, m.resolution) != (kind, resolution);
                 (m.technique, m.resolution) = (kind, resolution);
             }
@@ -178,7 +180,7 @@ impl Renderer {
     fn mirror_count(&self) -> usize {
         self.portals
             .iter()
-            .filter(|p| matches!(p.technique, Kind::Reflect(_)))
+            .filter(|p| p.is_planar_mirror())
             .count()
     }
 
@@ -186,7 +188,7 @@ impl Renderer {
     pub fn has_planar_mirrors(&self) -> bool {
         self.portals
             .iter()
-            .any(|p| matches!(p.technique, Kind::Reflect(_)))
+            .any(|p| p.is_planar_mirror())
     }
 
     /// Makes triangles `triangles` of object `object` a planar mirror of
@@ -218,11 +220,63 @@ impl Renderer {
 
     /// Draws every planar mirror with `technique` in later frames.
     pub fn set_planar_technique(&mut self, technique: ReflectTechnique) {
-        for mirror in &mut self.portals {
-            if let Kind::Reflect(_) = mirror.technique {
-                mirror.technique = Kind::Reflect(technique);
-            }
+        for mirror in self.portals.iter_mut().filter(|m| m.is_planar_mirror()) {
+            mirror.technique = Kind::Reflect(technique);
         }
         self.remake_targets(); // texture mirrors need (or no longer need) their images
+    }
+
+    /// The curved reflectors: (object index, technique, map or cube size).
+    pub fn curved_reflectors(&self) -> Vec<(usize, ReflectTechnique, u32)> {
+        self.curved
+            .iter()
+            .filter_map(|template| {
+                let object = template.object;
+                if let Some(p) = self.probes.iter().find(|p| p.object == object) {
+                    let Kind::Reflect(t) = p.technique else { return None };
+                    return Some((object, t, p.resolution));
+                }
+                let p = self.portals.iter().find(|p| p.object == object)?;
+                match (p.technique, p.transform) {
+                    (Kind::Reflect(t), PortalTransform::Curved(c)) => Some((object, t, c.map_size)),
+                    _ => None,
+                }
+            })
+            .collect()
+    }
+
+    /// Draws curved reflector `object` with `technique` (any of the four)
+    /// and a map (explosion) or cube (envmap) of side `size` in later frames.
+    pub fn set_curved(&mut self, object: usize, technique: ReflectTechnique, size: u32) {
+        let Some(template) = self.curved.iter().find(|p| p.object == object).copied() else {
+            return;
+        };
+        let PortalTransform::Curved(mut c) = template.transform else {
+            return;
+        };
+        let size = size.clamp(1, 4096);
+        self.portals
+            .retain(|p| !(p.object == object && matches!(p.transform, PortalTransform::Curved(_))));
+        self.probes
+            .retain(|p| !(p.object == object && p.reflects()));
+        if technique == ReflectTechnique::Envmap {
+            self.probes.push(Probe {
+                object,
+                piece: template.piece,
+                technique: Kind::Reflect(technique),
+                centre: c.centre,
+                radius: c.near,
+                resolution: size,
+                ior: 1.0,
+            });
+        } else if !technique.is_planar() {
+            c.map_size = size;
+            self.portals.push(Portal {
+                technique: Kind::Reflect(technique),
+                transform: PortalTransform::Curved(c),
+                ..template
+            });
+        }
+        self.remake_targets();
     }
 }

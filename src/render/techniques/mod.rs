@@ -9,10 +9,10 @@
 //! `scene/technique.rs`, and one line in [`Techniques::new`]
 //! (see `docs/adding-a-technique.md`).
 //!
-//! Planar mirrors (`stencil`, `stencil-erase`, `texture`) and planar
-//! refractors (`virtual-eye`, `exact`) are implemented; curved reflectors
-//! and closed refractors still render with their local colour, and the
-//! renderer says so once per scene.
+//! Every technique of the scene format is here: planar mirrors (`stencil`,
+//! `stencil-erase`, `texture`), planar refractors (`virtual-eye`, `exact`),
+//! cube maps (`envmap`, `envmap-vertex`, `envmap-pixel`) and curved
+//! reflectors by virtual objects (`facets`, `interpolated`, `explosion`).
 
 pub mod curved;
 pub mod envmap;
@@ -37,7 +37,6 @@ use super::probe::Probe;
 use super::resources::SceneResources;
 use crate::error::Result;
 use crate::gpu::Context;
-use crate::scene::{ReflectTechnique, Scene};
 
 /// What a piece of the scene is in the camera's own region of a frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -226,25 +225,4 @@ pub fn decide_roles(
         roles[portal.piece] = role;
     }
     roles
-}
-
-/// Logs, once, which objects show only their local colour because their
-/// technique does not exist yet.
-pub fn announce_fallbacks(scene: &Scene) {
-    let pending: Vec<String> = scene
-        .optical_objects()
-        .filter_map(|o| match (&o.reflect, &o.refract) {
-            (Some(r), _) if !r.technique.is_planar() && r.technique != ReflectTechnique::Envmap => {
-                Some(format!("reflector `{}` ({})", o.name, r.technique))
-            }
-            (_, Some(_)) => None, // planar and cube-map refraction both exist
-            _ => None,
-        })
-        .collect();
-    if !pending.is_empty() {
-        log::warn!(
-            "{} render with local colour only: their techniques are not implemented yet",
-            pending.join(", ")
-        );
-    }
 }
