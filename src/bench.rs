@@ -40,7 +40,8 @@ pub struct Report {
 }
 
 /// Times `frames` frames (after [`WARM_UP`]) with every virtual scene off and
-/// with each planar refraction and planar mirror technique the scene can use.
+/// with each planar refraction, cube-map, curved-reflector and planar mirror
+/// technique the scene can use.
 pub fn run(scene: &Scene, options: &RenderOptions, frames: usize) -> Result<Report> {
     let mut renderer = Renderer::new(scene, options)?;
     let device = renderer.context().device_name().to_string();
@@ -56,6 +57,7 @@ pub fn run(scene: &Scene, options: &RenderOptions, frames: usize) -> Result<Repo
         }
     }
     let probes = renderer.probes();
+    let curved = renderer.curved_reflectors();
     if probes.iter().any(|p| matches!(p.1, Kind::Refract(_))) {
         for technique in [
             RefractTechnique::EnvmapVertex,
@@ -68,8 +70,21 @@ pub fn run(scene: &Scene, options: &RenderOptions, frames: usize) -> Result<Repo
             }
             rows.push(time(&mut renderer, &technique.to_string(), frames)?);
         }
-    } else if !probes.is_empty() {
+    } else if !probes.is_empty() && curved.is_empty() {
         rows.push(time(&mut renderer, "envmap", frames)?);
+    }
+    if !curved.is_empty() {
+        for technique in [
+            ReflectTechnique::Envmap,
+            ReflectTechnique::Facets,
+            ReflectTechnique::Interpolated,
+            ReflectTechnique::Explosion,
+        ] {
+            for &(object, _, size) in &curved {
+                renderer.set_curved(object, technique, size);
+            }
+            rows.push(time(&mut renderer, &technique.to_string(), frames)?);
+        }
     }
     if renderer.has_planar_mirrors() {
         for technique in [

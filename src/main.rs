@@ -64,7 +64,7 @@ enum Command {
         #[arg(long)]
         resize: bool,
     },
-    /// Time each planar-mirror technique (and reflections off) on a scene.
+    /// Time each technique the scene can use (and virtual scenes off) on a scene.
     Bench {
         /// The scene file.
         scene: PathBuf,

@@ -94,7 +94,12 @@ fn mixed_convexity_errors_stay_where_measured() {
             return;
         };
         for (i, t) in TECHNIQUES.iter().enumerate() {
-            assert!(m[i].flip_mean < bounds[i], "{name} {t}: {} over {}", m[i], bounds[i]);
+            assert!(
+                m[i].flip_mean < bounds[i],
+                "{name} {t}: {} over {}",
+                m[i],
+                bounds[i]
+            );
         }
     }
 }

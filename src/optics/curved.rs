@@ -191,7 +191,10 @@ pub fn choose(p: Vec3, candidates: impl IntoIterator<Item = Candidate>) -> Optio
 
 /// `interpolated`: every triangle tried (brute force), then [`choose`].
 pub fn interpolated_image(triangles: &[Triangle], eye: Vec3, p: Vec3) -> Option<Candidate> {
-    choose(p, triangles.iter().filter_map(|t| solve_triangle(t, eye, p)))
+    choose(
+        p,
+        triangles.iter().filter_map(|t| solve_triangle(t, eye, p)),
+    )
 }
 
 /// `facets`: where triangle `t`, as a flat mirror, shows P: `None` unless P
@@ -274,7 +277,11 @@ pub(crate) mod tests {
         let at = |i: usize, j: usize| {
             let theta = std::f32::consts::PI * j as f32 / rings as f32;
             let phi = std::f32::consts::TAU * i as f32 / segments as f32;
-            Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin())
+            Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                -theta.sin() * phi.sin(),
+            )
         };
         let mut out = Vec::new();
         for j in 0..rings {
@@ -310,13 +317,21 @@ pub(crate) mod tests {
     fn a_flat_triangle_reflects_like_a_plane_mirror() {
         // Normals all equal to the facet's: the smooth surface is the plane.
         let t = Triangle {
-            p: [Vec3::new(-2.0, 0.0, 2.0), Vec3::new(2.0, 0.0, 2.0), Vec3::new(0.0, 0.0, -2.0)],
+            p: [
+                Vec3::new(-2.0, 0.0, 2.0),
+                Vec3::new(2.0, 0.0, 2.0),
+                Vec3::new(0.0, 0.0, -2.0),
+            ],
             n: [Vec3::Y; 3],
         };
         assert_eq!(t.facet_normal(), Vec3::Y);
         let (eye, p) = (Vec3::new(0.3, 1.0, 1.0), Vec3::new(-0.2, 0.5, -0.5));
         let c = solve_triangle(&t, eye, p).unwrap();
-        assert!((c.image - Vec3::new(-0.2, -0.5, -0.5)).length() < 1e-5, "{:?}", c.image);
+        assert!(
+            (c.image - Vec3::new(-0.2, -0.5, -0.5)).length() < 1e-5,
+            "{:?}",
+            c.image
+        );
         // The reflection point lies on the plane (the beam estimate places
         // it only roughly on so large a triangle; the image does not depend on it).
         assert!(c.point.y.abs() < 1e-5 && c.inside() && c.in_front(p));
@@ -329,8 +344,13 @@ pub(crate) mod tests {
     fn on_a_sphere_the_exact_point_bisects_and_the_beam_is_close() {
         let tris = sphere(48, 0.5);
         let eye = Vec3::new(0.0, 0.3, 3.0);
-        for p in [Vec3::new(1.0, 0.2, 0.5), Vec3::new(-0.8, -0.4, 1.5), Vec3::new(0.3, 1.2, 0.6)] {
-            let exact = exact_point(&tris, eye, p).expect("a convex mirror shows every point in front of it");
+        for p in [
+            Vec3::new(1.0, 0.2, 0.5),
+            Vec3::new(-0.8, -0.4, 1.5),
+            Vec3::new(0.3, 1.2, 0.6),
+        ] {
+            let exact = exact_point(&tris, eye, p)
+                .expect("a convex mirror shows every point in front of it");
             let h = ((eye - exact.point).normalize() + (p - exact.point).normalize()).normalize();
             assert!(h.cross(exact.normal).length() < 1e-4, "{p}: not a bisector");
             let found = interpolated_image(&tris, eye, p).unwrap();

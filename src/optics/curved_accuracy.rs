@@ -47,9 +47,17 @@ fn pixels(a: Vec3, b: Vec3) -> f32 {
 fn errors(found: &[(Vec3, Vec3)]) -> (f32, f32, f32, usize) {
     let mut e: Vec<f32> = found.iter().map(|(a, b)| (*a - *b).length()).collect();
     e.sort_by(f32::total_cmp);
-    let px = found.iter().map(|(a, b)| pixels(*a, *b)).fold(0.0, f32::max);
+    let px = found
+        .iter()
+        .map(|(a, b)| pixels(*a, *b))
+        .fold(0.0, f32::max);
     let median = e.get(e.len() / 2).copied().unwrap_or(f32::NAN);
-    (median, e.last().copied().unwrap_or(f32::NAN), px, found.len())
+    (
+        median,
+        e.last().copied().unwrap_or(f32::NAN),
+        px,
+        found.len(),
+    )
 }
 
 #[test]
@@ -66,7 +74,10 @@ fn curved_accuracy() {
             .collect();
         let row = |name: &str, map: &str, found: Vec<(Vec3, Vec3)>| {
             let (m, x, px, n) = errors(&found);
-            println!("| {segments} | {name} | {map} | {n}/{} | {m:.5} | {x:.4} | {px:.2} |", exact.len());
+            println!(
+                "| {segments} | {name} | {map} | {n}/{} | {m:.5} | {x:.4} | {px:.2} |",
+                exact.len()
+            );
             (x, px)
         };
         let interp = exact

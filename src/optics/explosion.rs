@@ -53,7 +53,11 @@ impl MapFrame {
 
     /// A world direction in the frame.
     pub fn local(&self, d: Vec3) -> Vec3 {
-        Vec3::new(d.dot(self.axes[0]), d.dot(self.axes[1]), d.dot(self.axes[2]))
+        Vec3::new(
+            d.dot(self.axes[0]),
+            d.dot(self.axes[1]),
+            d.dot(self.axes[2]),
+        )
     }
 }
 
@@ -140,12 +144,20 @@ impl ExplosionMap {
                 continue;
             }
             let lo = px[0].min(px[1]).min(px[2]).floor().max(Vec2::ZERO);
-            let hi = px[0].max(px[1]).max(px[2]).ceil().min(Vec2::splat(size as f32));
+            let hi = px[0]
+                .max(px[1])
+                .max(px[2])
+                .ceil()
+                .min(Vec2::splat(size as f32));
             for y in lo.y as usize..hi.y as usize {
                 for x in lo.x as usize..hi.x as usize {
                     let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-                    let w = [edge(px[1], px[2], c), edge(px[2], px[0], c), edge(px[0], px[1], c)]
-                        .map(|e| e / area);
+                    let w = [
+                        edge(px[1], px[2], c),
+                        edge(px[2], px[0], c),
+                        edge(px[0], px[1], c),
+                    ]
+                    .map(|e| e / area);
                     if w.iter().any(|&v| v < 0.0) {
                         continue;
                     }
@@ -200,7 +212,12 @@ pub fn map_lookup(
             break;
         };
         found = Some(c);
-        let hit = sphere_exit(c.point, (p - c.point).normalize_or_zero(), frame.centre, map.radius);
+        let hit = sphere_exit(
+            c.point,
+            (p - c.point).normalize_or_zero(),
+            frame.centre,
+            map.radius,
+        );
         u = (hit - frame.centre).normalize_or_zero();
     }
     found
@@ -278,7 +295,10 @@ mod tests {
             let z: f32 = -0.99999;
             let r = (1.0 - z * z).sqrt();
             let st = map_coords(Vec3::new(r * a.cos(), r * a.sin(), z));
-            assert!(((st - Vec2::splat(0.5)).length() - 0.5).abs() < 1e-2, "{st}");
+            assert!(
+                ((st - Vec2::splat(0.5)).length() - 0.5).abs() < 1e-2,
+                "{st}"
+            );
         }
         // Exactly at the pole: finite (clamped), on the rim's centre line.
         assert!(map_coords(-Vec3::Z).is_finite());

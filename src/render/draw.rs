@@ -117,10 +117,7 @@ impl Recorder<'_> {
             Pass::Surface => &set.surface,
         };
         self.bind(pipeline, &self.pipelines.scene_layout);
-        if let (true, Some(fine)) = (
-            node.view.program.uses_fine_geometry(),
-            &self.resources.fine,
-        ) {
+        if let (true, Some(fine)) = (node.view.program.uses_fine_geometry(), &self.resources.fine) {
             // SAFETY: cmd is recording; the buffers outlive the frame.
             unsafe {
                 self.device

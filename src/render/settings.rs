@@ -178,17 +178,12 @@ impl Renderer {
 
     /// How many planar mirrors there are (the count the bounce limit is for).
     fn mirror_count(&self) -> usize {
-        self.portals
-            .iter()
-            .filter(|p| p.is_planar_mirror())
-            .count()
+        self.portals.iter().filter(|p| p.is_planar_mirror()).count()
     }
 
     /// Whether the scene has planar mirrors.
     pub fn has_planar_mirrors(&self) -> bool {
-        self.portals
-            .iter()
-            .any(|p| p.is_planar_mirror())
+        self.portals.iter().any(|p| p.is_planar_mirror())
     }
 
     /// Makes triangles `triangles` of object `object` a planar mirror of
@@ -233,7 +228,9 @@ impl Renderer {
             .filter_map(|template| {
                 let object = template.object;
                 if let Some(p) = self.probes.iter().find(|p| p.object == object) {
-                    let Kind::Reflect(t) = p.technique else { return None };
+                    let Kind::Reflect(t) = p.technique else {
+                        return None;
+                    };
                     return Some((object, t, p.resolution));
                 }
                 let p = self.portals.iter().find(|p| p.object == object)?;

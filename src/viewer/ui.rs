@@ -43,6 +43,8 @@ pub enum Change {
     Refractor(usize, RefractTechnique, f32),
     /// A cube-map object's technique, face size and index of refraction.
     Probe(usize, Kind, u32, f32),
+    /// A curved reflector's technique and map (or cube) size.
+    Curved(usize, ReflectTechnique, u32),
 }
 
 fn ui_error(e: impl std::fmt::Display) -> Error {
@@ -177,6 +179,13 @@ const CUBE_REFRACTION: [RefractTechnique; 2] = [
     RefractTechnique::EnvmapPixel,
 ];
 
+const CURVED: [ReflectTechnique; 4] = [
+    ReflectTechnique::Envmap,
+    ReflectTechnique::Facets,
+    ReflectTechnique::Interpolated,
+    ReflectTechnique::Explosion,
+];
+
 const PLANAR_REFRACTION: [RefractTechnique; 2] =
     [RefractTechnique::VirtualEye, RefractTechnique::Exact];
 
@@ -258,7 +267,8 @@ fn panel(
                 }
             });
         }
-        for (object, technique, resolution, ior) in renderer.probes() {
+        // Curved reflectors have their own row below, whichever technique draws them.
+        for (object, technique, resolution, ior) in renderer.probes().into_iter().filter(|p| matches!(p.1, Kind::Refract(_))) {
             let name = scene.objects.get(object).map_or("object", |o| o.name.as_str());
             ui.horizontal(|ui| {
                 ui.label(name);
@@ -284,12 +294,23 @@ fn panel(
                 }
             });
         }
-        let pending = |o: &&crate::scene::Object| {
-            o.reflect.is_some_and(|r| !r.technique.is_planar() && r.technique != ReflectTechnique::Envmap)
-        };
-        for o in scene.optical_objects().filter(pending) {
-            let technique = o.refract.map(|r| r.technique.to_string()).or(o.reflect.map(|r| r.technique.to_string()));
-            ui.label(format!("{}: {} — not implemented yet (local colour)", o.name, technique.unwrap_or_default()));
+        for (object, technique, size) in renderer.curved_reflectors() {
+            let name = scene.objects.get(object).map_or("reflector", |o| o.name.as_str());
+            ui.horizontal(|ui| {
+                ui.label(name);
+                let mut chosen = technique;
+                egui::ComboBox::from_id_salt(("curved", object)).selected_text(chosen.to_string()).show_ui(ui, |ui| {
+                    for t in CURVED {
+                        ui.selectable_value(&mut chosen, t, t.to_string());
+                    }
+                });
+                let mut new_size = size;
+                let label = if chosen == ReflectTechnique::Envmap { "cube" } else { "map" };
+                ui.add(egui::Slider::new(&mut new_size, 16..=1024).text(label));
+                if chosen != technique || new_size != size {
+                    changes.push(Change::Curved(object, chosen, new_size));
+                }
+            });
         }
         ui.separator();
         ui.small("drag: orbit · right-drag: look · WASD QE: fly · wheel: zoom\nR: reset · C: print camera · F12: screenshot · Tab: panel · Esc: quit");

@@ -175,6 +175,9 @@ impl View {
                 Change::Probe(object, technique, resolution, ior) => {
                     self.renderer.set_probe(object, technique, resolution, ior)
                 }
+                Change::Curved(object, technique, size) => {
+                    self.renderer.set_curved(object, technique, size)
+                }
             }
         }
         if options.resize && self.frames % 4 == 0 {

@@ -88,11 +88,7 @@ impl Technique for Curved {
             .max()
             .unwrap_or(1)
             .max(1);
-        let ids = Image::new(
-            ctx,
-            "explosion maps",
-            ImageDesc::id_target(2 * size, size),
-        )?;
+        let ids = Image::new(ctx, "explosion maps", ImageDesc::id_target(2 * size, size))?;
         let depth = Image::new(
             ctx,
             "explosion map depth",
@@ -151,8 +147,17 @@ impl Curved {
         let ids = (t.ids.handle(), t.ids.desc().full_range());
         transition(device, cmd, ids.0, ids.1, Transition::COLOR_ATTACHMENT);
         let depth = (t.depth.handle(), t.depth.desc().full_range());
-        transition(device, cmd, depth.0, depth.1, Transition::DEPTH_STENCIL_ATTACHMENT);
-        let colors = [ColorAttachment::new(t.ids.view(), ColorLoad::ClearUint([0; 4]))];
+        transition(
+            device,
+            cmd,
+            depth.0,
+            depth.1,
+            Transition::DEPTH_STENCIL_ATTACHMENT,
+        );
+        let colors = [ColorAttachment::new(
+            t.ids.view(),
+            ColorLoad::ClearUint([0; 4]),
+        )];
         let set = AttachmentSet::new(t.ids.desc().extent, &colors)
             .with_depth(DepthAttachment::cleared(t.depth.view()));
         rendering::begin_rendering(device, cmd, &set);
@@ -168,7 +173,11 @@ impl Curved {
                 },
                 ..*rec
             };
-            area.state(vk::FrontFace::COUNTER_CLOCKWISE, Depth::OPAQUE, Stencil::OFF);
+            area.state(
+                vk::FrontFace::COUNTER_CLOCKWISE,
+                Depth::OPAQUE,
+                Stencil::OFF,
+            );
             // A reflected beam can turn either way round in the map.
             area.cull(vk::CullModeFlags::NONE);
             area.draw_generated(&self.map, node, [which, 0, 0], 3 * count);
@@ -191,7 +200,9 @@ impl Curved {
         let regions: Vec<vk::BufferImageCopy> = (0..2u32)
             .map(|which| {
                 vk::BufferImageCopy::default()
-                    .buffer_offset(4 * (u64::from(base) + u64::from(which) * u64::from(size).pow(2)))
+                    .buffer_offset(
+                        4 * (u64::from(base) + u64::from(which) * u64::from(size).pow(2)),
+                    )
                     .image_subresource(
                         vk::ImageSubresourceLayers::default()
                             .aspect_mask(vk::ImageAspectFlags::COLOR)
