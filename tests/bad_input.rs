@@ -102,7 +102,7 @@ fn cases() -> Vec<Case> {
         with_args(case("output not a PNG", "", &["out.jpg", ".png"]), &["-o", "out.jpg"]),
         with_args(case("output directory missing", "", &["no/such/dir", "does not exist"]), &["-o", "no/such/dir/out.png"]),
         with_args(case("unknown flag", "", &["--frobnicate"]), &["--frobnicate"]),
-        with_args(case("--reflect with a curved technique", "", &["--reflect", "planar"]), &["--reflect", "explosion"]),
+        with_args(case("--refract with a reflection technique", "", &["--refract", "explosion"]), &["--refract", "explosion"]),
         with_args(case("--reflect with an unknown technique", "", &["--reflect", "mirrorball"]), &["--reflect", "mirrorball"]),
     ]
 }

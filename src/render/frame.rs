@@ -88,9 +88,11 @@ impl Renderer {
         if let Some(t) = timer {
             t.start(cmd);
         }
-        // 1. Offscreen passes (texture mirrors' and refractors' images, cube maps).
-        each(&|t, node, own| t.offscreen(&frame, node, own));
+        // 1. Offscreen passes: first the once-per-frame ones (explosion maps,
+        //    which any view may read, then cube maps), then each portal's
+        //    (texture mirrors' and refractors' images).
         self.each_technique(targets, |t, own| t.frame_offscreen(&frame, own));
+        each(&|t, node, own| t.offscreen(&frame, node, own));
         if let Some(t) = timer {
             t.end_of(cmd, 0);
         }

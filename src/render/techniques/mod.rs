@@ -170,8 +170,10 @@ impl Techniques {
             Box::new(planar_refraction::PlanarRefraction::new(
                 ctx, resources, pipelines,
             )?),
-            Box::new(envmap::Envmap::new(ctx, resources, pipelines)?),
+            // Before envmap: a cube map can see a curved reflector, whose
+            // explosion maps must be written before any view reads them.
             Box::new(curved::Curved::new(ctx, pipelines)?),
+            Box::new(envmap::Envmap::new(ctx, resources, pipelines)?),
         ];
         Ok(Techniques { list })
     }
