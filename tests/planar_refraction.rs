@@ -47,7 +47,15 @@ fn render(scene: &Scene, technique: RefractTechnique, bending: bool) -> Option<R
 
 /// The three images of one scene against its reference: (none, virtual-eye, exact).
 fn measure(name: &str) -> Option<[Metrics; 3]> {
-    let scene = scene(name);
+    let mut scene = scene(name);
+    // Refraction alone is measured here: curved reflectors (the showcase's
+    // chrome knot, whose error tests/curved_reflectors.rs measures) are
+    // drawn as ordinary geometry, in the reference too.
+    for o in &mut scene.objects {
+        if o.reflect.is_some_and(|r| r.plane.is_none()) {
+            o.reflect = None;
+        }
+    }
     let reference = mirage::reference::render(&scene, false);
     let none = render(&scene, RefractTechnique::VirtualEye, false)?;
     let virtual_eye = render(&scene, RefractTechnique::VirtualEye, true)?;
