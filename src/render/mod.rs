@@ -263,8 +263,8 @@ impl Renderer {
             return Err(Error::Usage(format!(
                 "the curved reflectors in view need {} MiB of explosion maps per frame (at most {} MiB); \
                  lower reflect.resolution or the bounces",
-                map_words * 4 >> 20,
-                MAX_MAP_WORDS * 4 >> 20
+                (map_words * 4) >> 20,
+                (MAX_MAP_WORDS * 4) >> 20
             )));
         }
         let max = self.ctx.limits().max_image_dimension2_d;
