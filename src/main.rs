@@ -273,11 +273,7 @@ fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
     let start = Instant::now();
     let mut scene = load_scene(scene_path, job.size, job.bounces)?;
     if let Some(technique) = job.reflect {
-        if technique.is_planar() {
-            scene.set_planar_technique(technique);
-        } else {
-            scene.set_curved_technique(technique);
-        }
+        scene.set_reflect_technique(technique);
     }
     if let Some(technique) = job.refract {
         scene.set_planar_refraction(technique);

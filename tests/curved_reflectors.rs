@@ -31,7 +31,7 @@ fn measure(name: &str) -> Option<Vec<Metrics>> {
     let mut out = Vec::new();
     for t in TECHNIQUES {
         let mut s = scene.clone();
-        s.set_curved_technique(t);
+        s.set_reflect_technique(t);
         let counts = ctx.validation();
         let image = Renderer::with_context(ctx.clone(), &s)
             .unwrap()

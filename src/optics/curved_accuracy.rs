@@ -8,9 +8,9 @@
 
 use glam::Vec3;
 
-use super::super::curved::tests::sphere;
-use super::super::curved::{exact_point, interpolated_image, INSIDE_MARGIN};
-use super::{explosion_image, ExplosionMap, MapFrame, EXPLOSION_MARGIN};
+use super::curved::tests::sphere;
+use super::curved::{exact_point, interpolated_image, INSIDE_MARGIN};
+use super::explosion::{explosion_image, ExplosionMap, MapFrame, EXPLOSION_MARGIN};
 
 const EYE: Vec3 = Vec3::new(0.0, 0.3, 3.0);
 

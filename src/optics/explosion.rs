@@ -18,10 +18,6 @@ use glam::{Vec2, Vec3};
 
 use super::curved::{choose, reflected_direction, solve_triangle, Candidate, Triangle};
 
-#[cfg(test)]
-#[path = "curved_accuracy.rs"]
-mod curved_accuracy;
-
 /// How far outside its triangle an `explosion` candidate may lie and still
 /// be drawn: the map's texel can hold a neighbour of the right triangle
 /// (the map samples texel centres), and extrapolating a quarter of a

@@ -3,6 +3,8 @@
 
 mod cube;
 pub mod curved;
+#[cfg(test)]
+mod curved_accuracy;
 pub mod explosion;
 mod refraction;
 

@@ -2,27 +2,31 @@
 //! `explosion`): their triangles, uploaded once for the vertex programs
 //! that reflect the scene in them, and their portals.
 
-use glam::Vec3;
-
-use super::portal::{Kind, Portal, PortalTransform};
+use super::portal::{corners, Kind, Portal, PortalTransform};
 use super::probe::DEFAULT_CUBE_SIZE;
 use super::view::CurvedReflector;
 use crate::optics::curved::Triangle;
-use crate::scene::Scene;
+use crate::scene::{Object, Scene};
 
-/// Explosion map side when `reflect.resolution` is not given: at 256² a
-/// texel of the near map spans about 1/180 of the directions, finer than
-/// the triangles of a 64-segment sphere (`docs/curved-reflectors.md`).
+/// Explosion map side when `reflect.resolution` is not given. The repeated
+/// lookup makes the size matter little: from 64² to 1024² the virtual
+/// vertices of a sphere move by under 1 mm (`docs/curved-reflectors.md`).
 pub const DEFAULT_MAP_SIZE: u32 = DEFAULT_CUBE_SIZE;
 
 /// Every non-planar reflector of `scene` (whatever its technique, so that
-/// the viewer can switch to any of them) with its triangles, in object order.
-pub fn curved_triangles(scene: &Scene) -> Vec<(usize, Vec<Triangle>)> {
+/// the viewer can switch to any of them), as (object index, object), in
+/// object order: the order of the curved-triangle buffer.
+fn curved_objects(scene: &Scene) -> impl Iterator<Item = (usize, &Object)> {
     scene
         .objects
         .iter()
         .enumerate()
         .filter(|(_, o)| o.reflect.is_some_and(|r| !r.technique.is_planar()))
+}
+
+/// Every curved reflector's triangles ([`curved_objects`] order).
+pub fn curved_triangles(scene: &Scene) -> Vec<(usize, Vec<Triangle>)> {
+    curved_objects(scene)
         .map(|(object, o)| {
             let m = &o.mesh;
             let tris = m
@@ -64,15 +68,11 @@ pub fn triangle_bytes(reflectors: &[(usize, Vec<Triangle>)]) -> Vec<u8> {
 /// renderer's portals; `envmap` reflectors are probes instead (`probe.rs`),
 /// and keep their portal for a switch of technique.
 pub fn curved_portals(scene: &Scene) -> Vec<Portal> {
-    let (lo, hi) = scene.objects.iter().map(|o| o.mesh.bounds()).fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(lo, hi), (a, b)| (lo.min(a), hi.max(b)),
-    );
+    let scene_box = scene.bounds();
     let mut first = 0u32;
     let mut out = Vec::new();
-    for (object, tris) in curved_triangles(scene) {
-        let o = &scene.objects[object];
-        let count = tris.len() as u32;
+    for (object, o) in curved_objects(scene) {
+        let count = o.mesh.triangle_count() as u32;
         let start = first;
         first += count;
         let Some(reflect) = o.reflect else { continue };
@@ -80,15 +80,9 @@ pub fn curved_portals(scene: &Scene) -> Vec<Portal> {
         let centre = (bounds.0 + bounds.1) * 0.5;
         let near = ((bounds.1 - bounds.0).length() * 0.5).max(1e-4);
         // The far sphere reaches every corner of the scene's bounds.
-        let far = (0..8)
-            .map(|i| {
-                let c = Vec3::new(
-                    if i & 1 == 0 { lo.x } else { hi.x },
-                    if i & 2 == 0 { lo.y } else { hi.y },
-                    if i & 4 == 0 { lo.z } else { hi.z },
-                );
-                (c - centre).length()
-            })
+        let far = corners(scene_box)
+            .iter()
+            .map(|c| (*c - centre).length())
             .fold(near * 2.0, f32::max);
         out.push(Portal {
             object,

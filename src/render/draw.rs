@@ -163,9 +163,26 @@ impl Recorder<'_> {
             material: draw.material,
             extra,
         };
-        // SAFETY: a scene pipeline of `layout` is bound; set 1 and the push
-        // block match it, and the offset lies inside the view buffer (the
-        // frame's targets were sized for every node of the path tree).
+        self.bind_view(layout, node, push);
+        // SAFETY: a scene pipeline of `layout` is bound with its sets and push block.
+        unsafe {
+            self.device.cmd_draw_indexed(
+                self.cmd,
+                draw.index_count,
+                node.view.instances(),
+                draw.first_index,
+                draw.vertex_offset,
+                0,
+            );
+        }
+        self.draws.set(self.draws.get() + 1);
+    }
+
+    /// Binds set 1 at `node`'s view and pushes `push`, for a pipeline of `layout`.
+    fn bind_view(&self, layout: &PipelineLayout, node: &PathNode, push: Push) {
+        // SAFETY: a pipeline of `layout` is bound; set 1 and the push block
+        // match it, and the offset lies inside the view buffer (the frame's
+        // targets were sized for every node of the path tree).
         unsafe {
             self.device.cmd_bind_descriptor_sets(
                 self.cmd,
@@ -182,16 +199,7 @@ impl Recorder<'_> {
                 0,
                 &push.bytes(),
             );
-            self.device.cmd_draw_indexed(
-                self.cmd,
-                draw.index_count,
-                node.view.instances(),
-                draw.first_index,
-                draw.vertex_offset,
-                0,
-            );
         }
-        self.draws.set(self.draws.get() + 1);
     }
 
     /// Draws `vertices` vertices that `pipeline` (of the scene layout, no
@@ -204,33 +212,10 @@ impl Recorder<'_> {
         vertices: u32,
     ) {
         let layout = &self.pipelines.scene_layout;
-        let push = Push { material: 0, extra };
-        // SAFETY: cmd is recording inside a rendering scope compatible with
-        // `pipeline`, whose layout is the scene layout; the view offset lies
-        // inside the view buffer.
-        unsafe {
-            self.device.cmd_bind_pipeline(
-                self.cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                pipeline.handle(),
-            );
-            self.device.cmd_bind_descriptor_sets(
-                self.cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                layout.handle(),
-                0,
-                &[self.resources.set.handle(), self.views.handle()],
-                &[node.slot * self.view_stride],
-            );
-            self.device.cmd_push_constants(
-                self.cmd,
-                layout.handle(),
-                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                0,
-                &push.bytes(),
-            );
-            self.device.cmd_draw(self.cmd, vertices, 1, 0, 0);
-        }
+        self.bind(pipeline, layout);
+        self.bind_view(layout, node, Push { material: 0, extra });
+        // SAFETY: `pipeline` is bound with its sets and push block; it reads no vertex buffer.
+        unsafe { self.device.cmd_draw(self.cmd, vertices, 1, 0, 0) };
         self.draws.set(self.draws.get() + 1);
     }
 

@@ -384,7 +384,8 @@ pub fn split_piece(
     Some(pieces.len() - 1)
 }
 
-fn corners((lo, hi): (Vec3, Vec3)) -> [Vec3; 8] {
+/// The eight corners of a box.
+pub fn corners((lo, hi): (Vec3, Vec3)) -> [Vec3; 8] {
     std::array::from_fn(|i| {
         Vec3::new(
             if i & 1 == 0 { lo.x } else { hi.x },

@@ -6,7 +6,7 @@
 
 use glam::Vec3;
 
-use super::portal::Kind;
+use super::portal::{Kind, Portal, PortalTransform};
 use crate::scene::{ReflectTechnique, RefractTechnique, Scene};
 
 /// `refract.resolution` / `reflect.resolution` when the scene gives none.
@@ -32,6 +32,27 @@ pub struct Probe {
 }
 
 impl Probe {
+    /// The cube-map probe of a curved reflector's portal (`envmap`): the
+    /// same centre and radius, a cube of its map size.
+    pub fn of_curved(portal: &Portal) -> Probe {
+        let (centre, radius, resolution) = match portal.transform {
+            PortalTransform::Curved(c) => (c.centre, c.near, c.map_size),
+            _ => {
+                let (lo, hi) = portal.bounds;
+                ((lo + hi) * 0.5, (hi - lo).length() * 0.5, DEFAULT_CUBE_SIZE)
+            }
+        };
+        Probe {
+            object: portal.object,
+            piece: portal.piece,
+            technique: portal.technique,
+            centre,
+            radius,
+            resolution,
+            ior: 1.0,
+        }
+    }
+
     /// Whether what it shows is a reflection (and so needs a bounce).
     pub fn reflects(&self) -> bool {
         matches!(self.technique, Kind::Reflect(_))

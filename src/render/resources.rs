@@ -205,10 +205,7 @@ fn check_textures(ctx: &Context, scene: &Scene) -> Result<()> {
 /// 1/64 of the scene's bounding-box diagonal: at the showcase's size about
 /// 15 cm, and the pool's floor of 4 m becomes a 27 × 27 grid per triangle.
 fn default_max_edge(scene: &Scene) -> f32 {
-    let (lo, hi) = scene.objects.iter().map(|o| o.mesh.bounds()).fold(
-        (glam::Vec3::splat(f32::MAX), glam::Vec3::splat(f32::MIN)),
-        |(lo, hi), (a, b)| (lo.min(a), hi.max(b)),
-    );
+    let (lo, hi) = scene.bounds();
     ((hi - lo).length() / 64.0).max(1e-3)
 }
 

@@ -2,7 +2,7 @@
 //! techniques and their parameters — and what it can ask about the scene's
 //! portals and cube-map objects. Every change applies from the next frame.
 
-use super::portal::{self, Kind, Portal, PortalTransform};
+use super::portal::{self, Kind, PortalTransform};
 use super::probe::Probe;
 use super::{FrameStats, MirrorCorrections, Renderer, Slot};
 use crate::error::{Error, Result};
@@ -59,10 +59,9 @@ impl Renderer {
     pub fn mirrors(&self) -> Vec<(usize, ReflectTechnique, Option<u32>)> {
         self.portals
             .iter()
-            .filter(|m| m.is_planar_mirror())
             .filter_map(|m| match m.technique {
-                Kind::Reflect(t) => Some((m.object, t, m.resolution)),
-                Kind::Refract(_) => None,
+                Kind::Reflect(t) if t.is_planar() => Some((m.object, t, m.resolution)),
+                _ => None,
             })
             .collect()
     }
@@ -225,54 +224,38 @@ impl Renderer {
     pub fn curved_reflectors(&self) -> Vec<(usize, ReflectTechnique, u32)> {
         self.curved
             .iter()
-            .filter_map(|template| {
-                let object = template.object;
-                if let Some(p) = self.probes.iter().find(|p| p.object == object) {
-                    let Kind::Reflect(t) = p.technique else {
-                        return None;
-                    };
-                    return Some((object, t, p.resolution));
-                }
-                let p = self.portals.iter().find(|p| p.object == object)?;
-                match (p.technique, p.transform) {
-                    (Kind::Reflect(t), PortalTransform::Curved(c)) => Some((object, t, c.map_size)),
-                    _ => None,
-                }
+            .filter_map(|p| match (p.technique, p.transform) {
+                (Kind::Reflect(t), PortalTransform::Curved(c)) => Some((p.object, t, c.map_size)),
+                _ => None,
             })
             .collect()
     }
 
-    /// Draws curved reflector `object` with `technique` (any of the four)
-    /// and a map (explosion) or cube (envmap) of side `size` in later frames.
+    /// Draws curved reflector `object` with `technique` (any of the four;
+    /// a planar technique is ignored) and a map (explosion) or cube
+    /// (envmap) of side `size` in later frames.
     pub fn set_curved(&mut self, object: usize, technique: ReflectTechnique, size: u32) {
-        let Some(template) = self.curved.iter().find(|p| p.object == object).copied() else {
+        let Some(current) = self.curved.iter_mut().find(|p| p.object == object) else {
             return;
         };
-        let PortalTransform::Curved(mut c) = template.transform else {
+        let PortalTransform::Curved(c) = &mut current.transform else {
             return;
         };
-        let size = size.clamp(1, 4096);
+        if technique.is_planar() {
+            return;
+        }
+        c.map_size = size.clamp(1, 4096);
+        current.technique = Kind::Reflect(technique);
+        let current = *current;
+        // It is drawn either as a portal or through a cube map (a probe).
         self.portals
             .retain(|p| !(p.object == object && matches!(p.transform, PortalTransform::Curved(_))));
         self.probes
             .retain(|p| !(p.object == object && p.reflects()));
         if technique == ReflectTechnique::Envmap {
-            self.probes.push(Probe {
-                object,
-                piece: template.piece,
-                technique: Kind::Reflect(technique),
-                centre: c.centre,
-                radius: c.near,
-                resolution: size,
-                ior: 1.0,
-            });
-        } else if !technique.is_planar() {
-            c.map_size = size;
-            self.portals.push(Portal {
-                technique: Kind::Reflect(technique),
-                transform: PortalTransform::Curved(c),
-                ..template
-            });
+            self.probes.push(Probe::of_curved(&current));
+        } else {
+            self.portals.push(current);
         }
         self.remake_targets();
     }

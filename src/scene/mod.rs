@@ -188,23 +188,23 @@ impl Scene {
         Ok(())
     }
 
-    /// Draws every planar reflector with `technique` (as `--reflect` does).
-    pub fn set_planar_technique(&mut self, technique: ReflectTechnique) {
+    /// Draws every reflector `technique` fits with it (as `--reflect`
+    /// does): a planar technique applies to the planar reflectors, a curved
+    /// one to the curved reflectors.
+    pub fn set_reflect_technique(&mut self, technique: ReflectTechnique) {
         for reflect in self.objects.iter_mut().filter_map(|o| o.reflect.as_mut()) {
-            if reflect.plane.is_some() {
+            if reflect.plane.is_some() == technique.is_planar() {
                 reflect.technique = technique;
             }
         }
     }
 
-    /// Draws every curved reflector with `technique` (as `--reflect` does
-    /// with `envmap`, `facets`, `interpolated` or `explosion`).
-    pub fn set_curved_technique(&mut self, technique: ReflectTechnique) {
-        for reflect in self.objects.iter_mut().filter_map(|o| o.reflect.as_mut()) {
-            if reflect.plane.is_none() {
-                reflect.technique = technique;
-            }
-        }
+    /// The box around every object.
+    pub fn bounds(&self) -> (glam::Vec3, glam::Vec3) {
+        self.objects.iter().map(|o| o.mesh.bounds()).fold(
+            (glam::Vec3::splat(f32::MAX), glam::Vec3::splat(f32::MIN)),
+            |(lo, hi), (a, b)| (lo.min(a), hi.max(b)),
+        )
     }
 
     /// Draws every planar refractor with `technique` (as `--refract` does).

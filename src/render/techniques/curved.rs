@@ -24,12 +24,14 @@ use crate::gpu::rendering::{self, AttachmentSet, ColorAttachment, ColorLoad, Dep
 use crate::gpu::shaders::spirv;
 use crate::gpu::{Context, Image, ImageDesc};
 use crate::render::curved::is_virtual_object;
+use crate::render::draw::Recorder;
 use crate::render::paths::PathNode;
 use crate::render::pipelines::Pipelines;
 use crate::render::portal::{Kind, Portal, PortalTransform};
 use crate::render::probe::Probe;
 use crate::render::state::{Depth, Stencil};
 use crate::render::view::VertexProgram;
+use crate::scene::ReflectTechnique;
 
 /// The curved-reflector techniques and the explosion-map pipeline.
 pub struct Curved {
@@ -79,15 +81,19 @@ impl Technique for Curved {
         _probes: &[(usize, &Probe)],
         _extent: vk::Extent2D,
     ) -> Result<Option<Box<dyn Any>>> {
-        let size = portals
+        // Only `explosion` has maps; `facets` and `interpolated` need nothing.
+        let Some(size) = portals
             .iter()
-            .filter_map(|(_, p)| match p.transform {
-                PortalTransform::Curved(c) => Some(c.map_size),
+            .filter_map(|(_, p)| match (p.technique, p.transform) {
+                (Kind::Reflect(ReflectTechnique::Explosion), PortalTransform::Curved(c)) => {
+                    Some(c.map_size.max(1))
+                }
                 _ => None,
             })
             .max()
-            .unwrap_or(1)
-            .max(1);
+        else {
+            return Ok(None);
+        };
         let ids = Image::new(ctx, "explosion maps", ImageDesc::id_target(2 * size, size))?;
         let depth = Image::new(
             ctx,
@@ -140,8 +146,7 @@ impl Curved {
     fn render_maps(&self, frame: &Frame, t: &Targets, node: &PathNode) {
         let rec = &frame.rec;
         let (device, cmd) = (rec.device, rec.cmd);
-        let [first, count, base, size] = node.view.curved;
-        let _ = first;
+        let [_, count, base, size] = node.view.curved;
         // Earlier copies out of the image (the previous view's maps) finish
         // before it is drawn again.
         let ids = (t.ids.handle(), t.ids.desc().full_range());
@@ -162,7 +167,7 @@ impl Curved {
             .with_depth(DepthAttachment::cleared(t.depth.view()));
         rendering::begin_rendering(device, cmd, &set);
         for which in 0..2u32 {
-            let area = crate::render::draw::Recorder {
+            let area = Recorder {
                 origin: vk::Offset2D {
                     x: (which * size) as i32,
                     y: 0,
