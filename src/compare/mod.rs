@@ -77,6 +77,35 @@ fn flip_map(reference: &RgbImage, test: &RgbImage) -> nv_flip::FlipImageFloat {
     nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE)
 }
 
+/// Mean FLIP of `test` against `reference` over the pixels where `mask`
+/// (row-major, one entry per pixel) is true; 0 for an empty mask. FLIP is
+/// computed on the whole images first, so a masked pixel's error still sees
+/// its neighbours, as in [`compare`].
+pub fn masked_flip(reference: &RgbImage, test: &RgbImage, mask: &[bool]) -> Result<f32> {
+    same_size(reference, test)?;
+    if mask.len() != reference.pixels().len() {
+        return Err(Error::Usage(format!(
+            "the mask has {} entries for {} pixels",
+            mask.len(),
+            reference.pixels().len()
+        )));
+    }
+    let map = flip_map(reference, test).to_vec();
+    if map.len() != mask.len() {
+        return Err(Error::Usage("FLIP returned a map of the wrong size".into()));
+    }
+    let (sum, count) = map
+        .iter()
+        .zip(mask)
+        .filter(|(_, &m)| m)
+        .fold((0.0f64, 0u64), |(s, n), (v, _)| (s + f64::from(*v), n + 1));
+    Ok(if count == 0 {
+        0.0
+    } else {
+        (sum / count as f64) as f32
+    })
+}
+
 /// The FLIP error map coloured with the magma look-up table.
 pub fn heatmap(reference: &RgbImage, test: &RgbImage) -> Result<RgbImage> {
     same_size(reference, test)?;
@@ -112,6 +141,28 @@ mod tests {
 
     fn flat(w: u32, h: u32, c: [u8; 3]) -> RgbImage {
         RgbImage::from_pixel(w, h, image::Rgb(c))
+    }
+
+    #[test]
+    fn masked_flip_averages_the_masked_pixels_only() {
+        let a = flat(16, 8, [10, 20, 30]);
+        let mut b = a.clone();
+        for x in 0..8 {
+            for y in 0..8 {
+                b.put_pixel(x, y, image::Rgb([250, 250, 250]));
+            }
+        }
+        let left: Vec<bool> = (0..128).map(|i| i % 16 < 8).collect();
+        let right: Vec<bool> = left.iter().map(|m| !m).collect();
+        let all = compare(&a, &b).unwrap().flip_mean;
+        let (l, r) = (
+            masked_flip(&a, &b, &left).unwrap(),
+            masked_flip(&a, &b, &right).unwrap(),
+        );
+        assert!(l > all && all > r, "{l} {all} {r}");
+        assert!(((l + r) * 0.5 - all).abs() < 1e-4);
+        assert_eq!(masked_flip(&a, &b, &[false; 128]).unwrap(), 0.0);
+        assert!(masked_flip(&a, &b, &[true; 3]).is_err());
     }
 
     #[test]

@@ -2,8 +2,9 @@
 //! `explosion`): their triangles, uploaded once for the vertex programs
 //! that reflect the scene in them, and their portals.
 
-use super::portal::{corners, Kind, Portal, PortalTransform};
+use super::portal::{corners, split_piece, Kind, Portal, PortalTransform};
 use super::probe::DEFAULT_CUBE_SIZE;
+use super::resources::Piece;
 use super::view::CurvedReflector;
 use crate::optics::curved::Triangle;
 use crate::scene::{Object, Scene};
@@ -63,45 +64,61 @@ pub fn triangle_bytes(reflectors: &[(usize, Vec<Triangle>)]) -> Vec<u8> {
     out
 }
 
-/// The portal of every curved reflector, whatever its technique: those
-/// whose technique draws virtual objects ([`is_virtual_object`]) are the
-/// renderer's portals; `envmap` reflectors are probes instead (`probe.rs`),
-/// and keep their portal for a switch of technique.
-pub fn curved_portals(scene: &Scene) -> Vec<Portal> {
+/// The portals of every curved reflector, whatever its technique: one per
+/// sheet (`Object::sheets`: a part of one curvature sign, where a point has
+/// one reflection point), each a piece of its own split off `pieces`, so
+/// that the sheets of a gourd or a torus each show their own image and see
+/// each other. Those whose technique draws virtual objects
+/// ([`is_virtual_object`]) are the renderer's portals; `envmap` reflectors
+/// are probes instead (`probe.rs`) and keep their portals for a switch of
+/// technique.
+pub fn curved_portals(scene: &Scene, pieces: &mut Vec<Piece>) -> Vec<Portal> {
     let scene_box = scene.bounds();
     let mut first = 0u32;
     let mut out = Vec::new();
     for (object, o) in curved_objects(scene) {
-        let count = o.mesh.triangle_count() as u32;
-        let start = first;
-        first += count;
+        let base = first;
+        first += o.mesh.triangle_count() as u32;
         let Some(reflect) = o.reflect else { continue };
-        let bounds = o.mesh.bounds();
-        let centre = (bounds.0 + bounds.1) * 0.5;
-        let near = ((bounds.1 - bounds.0).length() * 0.5).max(1e-4);
-        // The far sphere reaches every corner of the scene's bounds.
-        let far = corners(scene_box)
-            .iter()
-            .map(|c| (*c - centre).length())
-            .fold(near * 2.0, f32::max);
-        out.push(Portal {
-            object,
-            piece: object,
-            transform: PortalTransform::Curved(CurvedReflector {
-                centre,
-                near,
-                far,
-                first: start,
-                count,
-                map_size: reflect.resolution.unwrap_or(DEFAULT_MAP_SIZE),
-            }),
-            weight: scene.materials[o.material].reflectance,
-            technique: Kind::Reflect(reflect.technique),
-            two_sided: false,
-            camera_only: false,
-            bounds,
-            resolution: reflect.resolution,
-        });
+        let whole = pieces[object];
+        // Last sheet first, so that each split leaves the object's own
+        // piece holding the sheets before it, and finally the first.
+        let mut sheets = Vec::with_capacity(o.sheets.len());
+        for (k, sheet) in o.sheets.iter().enumerate().rev() {
+            let piece = match k {
+                0 => Some(object),
+                _ => split_piece(pieces, whole, sheet.clone(), &[]),
+            };
+            sheets.push((piece.unwrap_or(object), sheet.clone()));
+        }
+        for (piece, sheet) in sheets.into_iter().rev() {
+            let bounds = o.mesh.triangle_range(sheet.clone()).bounds();
+            let centre = (bounds.0 + bounds.1) * 0.5;
+            let near = ((bounds.1 - bounds.0).length() * 0.5).max(1e-4);
+            // The far sphere reaches every corner of the scene's bounds.
+            let far = corners(scene_box)
+                .iter()
+                .map(|c| (*c - centre).length())
+                .fold(near * 2.0, f32::max);
+            out.push(Portal {
+                object,
+                piece,
+                transform: PortalTransform::Curved(CurvedReflector {
+                    centre,
+                    near,
+                    far,
+                    first: base + sheet.start as u32,
+                    count: sheet.len() as u32,
+                    map_size: reflect.resolution.unwrap_or(DEFAULT_MAP_SIZE),
+                }),
+                weight: scene.materials[o.material].reflectance,
+                technique: Kind::Reflect(reflect.technique),
+                two_sided: false,
+                camera_only: false,
+                bounds,
+                resolution: reflect.resolution,
+            });
+        }
     }
     out
 }

@@ -133,13 +133,18 @@ impl Recorder<'_> {
     }
 
     /// The range of the index buffer bound for `node` that draws `piece`:
-    /// through a view whose program bends edges, the subdivided copy of the whole object
-    /// (pieces a triangle-range portal split off are not drawn there).
+    /// through a view whose program bends edges, its subdivided copy.
     fn range(&self, piece: usize, node: &PathNode) -> Option<Piece> {
+        let coarse = self.pieces[piece];
         match (node.view.program.uses_fine_geometry(), &self.resources.fine) {
-            (true, Some(fine)) => (piece < fine.objects.len()).then(|| fine.objects[piece]),
-            _ => Some(self.pieces[piece]),
+            (true, Some(fine)) => Some(fine.piece(&self.resources.objects[coarse.object], &coarse)),
+            _ => Some(coarse),
         }
+    }
+
+    /// The pieces of object `object` (several where portals split it).
+    pub fn pieces_of(&self, object: usize) -> impl Iterator<Item = usize> + '_ {
+        (0..self.pieces.len()).filter(move |&p| self.pieces[p].object == object)
     }
 
     /// Draws piece `piece` as `node`'s view sees it, with the bound pipeline

@@ -41,7 +41,7 @@ impl Renderer {
             &self.portals,
             &self.techniques,
             &self.probes,
-            self.pieces.len(),
+            &self.pieces,
             self.bounces,
         );
         let frame = Frame {

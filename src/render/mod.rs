@@ -135,22 +135,23 @@ impl Renderer {
         let mut portals = portal::planar_mirrors(scene);
         let mirrors = portals.len();
         portals.extend(portal::planar_refractors(scene));
-        let curved = curved::curved_portals(scene);
+        scene::check_bounces(scene.render.bounces, mirrors)
+            .map_err(|m| Error::input(&scene.source, "render.bounces", m))?;
+        let resources = SceneResources::new(&ctx, scene)?;
+        let mut pieces = resources.objects.clone();
+        let curved = curved::curved_portals(scene, &mut pieces);
         portals.extend(
             curved
                 .iter()
                 .filter(|p| curved::is_virtual_object(p.technique))
                 .copied(),
         );
-        scene::check_bounces(scene.render.bounces, mirrors)
-            .map_err(|m| Error::input(&scene.source, "render.bounces", m))?;
-        let resources = SceneResources::new(&ctx, scene)?;
         let pipelines = Pipelines::new(&ctx, &resources)?;
         let techniques = Techniques::new(&ctx, &resources, &pipelines)?;
         let encoder = Encoder::new(&ctx, ImageDesc::output_target(1, 1).format)?;
         Ok(Renderer {
             ctx,
-            pieces: resources.objects.clone(),
+            pieces,
             resources,
             pipelines,
             techniques,

@@ -22,9 +22,9 @@ pub const MAX_PATHS: u32 = 20_000;
 pub struct PathNode {
     /// The last portal of the path (`None` at a root: the camera, a cube face).
     pub portal: Option<usize>,
-    /// The piece this view never draws: its portal's (a portal never shows
-    /// itself), or a cube map's object.
-    pub excluded: Option<usize>,
+    /// What this view never draws: its portal's piece (a portal never
+    /// shows itself), or a cube map's whole object.
+    pub excluded: Excluded,
     /// What is seen through it.
     pub view: View,
     /// The view's slot in the frame's view buffer.
@@ -51,6 +51,28 @@ pub struct PathTree {
     pub map_words: u64,
 }
 
+/// What a view leaves out of its scene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Excluded {
+    /// Nothing (the camera).
+    Nothing,
+    /// One piece (a portal's own).
+    Piece(usize),
+    /// Every piece of one object (a cube map's object).
+    Object(usize),
+}
+
+impl Excluded {
+    /// Whether piece `piece`, of object `object`, is left out.
+    pub fn hides(self, piece: usize, object: usize) -> bool {
+        match self {
+            Excluded::Nothing => false,
+            Excluded::Piece(p) => p == piece,
+            Excluded::Object(o) => o == object,
+        }
+    }
+}
+
 /// Too many paths: how many were found before counting stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TooManyPaths(pub u32);
@@ -74,7 +96,7 @@ impl PathTree {
             limit,
             map_words: 0,
         };
-        let children = builder.children(&camera, None, 1, bounces)?;
+        let children = builder.children(&camera, Excluded::Nothing, 1, bounces)?;
         let mut faces = Vec::with_capacity(probes.len());
         for probe in probes {
             // A reflection seen in the map uses a bounce; a refraction none.
@@ -92,10 +114,11 @@ impl PathTree {
             for face in 0..6 {
                 let view = View::cube_face(probe.centre, face, near.max(1e-4), far);
                 let slot = builder.push(view)?;
-                let children = builder.children(&view, Some(probe.piece), 1, remaining)?;
+                let excluded = Excluded::Object(probe.object);
+                let children = builder.children(&view, excluded, 1, remaining)?;
                 six.push(PathNode {
                     portal: None,
-                    excluded: Some(probe.piece),
+                    excluded,
                     view,
                     slot,
                     depth: 0,
@@ -109,7 +132,7 @@ impl PathTree {
             map_words,
             root: PathNode {
                 portal: None,
-                excluded: None,
+                excluded: Excluded::Nothing,
                 view: camera,
                 slot: 0,
                 depth: 0,
@@ -140,8 +163,8 @@ impl Builder<'_> {
         Ok(slot)
     }
 
-    /// The portals `view` sees, nearest first, with their subtrees: not on
-    /// the piece `exclude` (a portal never shows itself), facing the eye
+    /// The portals `view` sees, nearest first, with their subtrees: not
+    /// what `exclude` leaves out (a portal never shows itself), facing the eye
     /// (paths that meet a one-sided portal's back are pruned), at least
     /// partly on the kept side of the view's clip plane, and inside the view
     /// volume. A reflection needs one of the `remaining` bounces; a
@@ -149,7 +172,7 @@ impl Builder<'_> {
     fn children(
         &mut self,
         view: &View,
-        exclude: Option<usize>,
+        exclude: Excluded,
         depth: u32,
         remaining: u32,
     ) -> Result<Vec<PathNode>, TooManyPaths> {
@@ -159,7 +182,7 @@ impl Builder<'_> {
         let mut found: Vec<usize> = (0..self.portals.len())
             .filter(|&i| {
                 let p = &self.portals[i];
-                Some(p.piece) != exclude
+                !exclude.hides(p.piece, p.object)
                     && (remaining > 0 || !p.reflects())
                     && (depth == 1 || !p.camera_only)
                     && p.visible(view)
@@ -192,10 +215,11 @@ impl Builder<'_> {
             }
             let slot = self.push(virtual_view)?;
             let left = remaining - u32::from(portal.reflects());
-            let children = self.children(&virtual_view, Some(portal.piece), depth + 1, left)?;
+            let excluded = Excluded::Piece(portal.piece);
+            let children = self.children(&virtual_view, excluded, depth + 1, left)?;
             nodes.push(PathNode {
                 portal: Some(i),
-                excluded: Some(portal.piece),
+                excluded,
                 view: virtual_view,
                 slot,
                 depth,

@@ -15,10 +15,9 @@ pub const DEFAULT_CUBE_SIZE: u32 = 256;
 /// An object drawn through its cube map.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Probe {
-    /// Its index in `Scene::objects`.
+    /// Its index in `Scene::objects`; it is drawn as every piece of that
+    /// object (a curved reflector's sheets are pieces of their own).
     pub object: usize,
-    /// Its piece (the whole object).
-    pub piece: usize,
     /// The technique that draws it.
     pub technique: Kind,
     /// Where the cube map is taken from: the centre of its bounds.
@@ -32,20 +31,22 @@ pub struct Probe {
 }
 
 impl Probe {
-    /// The cube-map probe of a curved reflector's portal (`envmap`): the
-    /// same centre and radius, a cube of its map size.
-    pub fn of_curved(portal: &Portal) -> Probe {
-        let (centre, radius, resolution) = match portal.transform {
-            PortalTransform::Curved(c) => (c.centre, c.near, c.map_size),
-            _ => {
-                let (lo, hi) = portal.bounds;
-                ((lo + hi) * 0.5, (hi - lo).length() * 0.5, DEFAULT_CUBE_SIZE)
-            }
+    /// The cube-map probe (`envmap`) of a curved reflector, from the portals
+    /// of its sheets (at least one): centred in their bounds as
+    /// [`probes`] centres one, a cube of their map size.
+    pub fn of_curved(sheets: &[Portal]) -> Probe {
+        let first = &sheets[0];
+        let (lo, hi) = sheets.iter().fold(first.bounds, |(lo, hi), p| {
+            (lo.min(p.bounds.0), hi.max(p.bounds.1))
+        });
+        let resolution = match first.transform {
+            PortalTransform::Curved(c) => c.map_size,
+            _ => DEFAULT_CUBE_SIZE,
         };
+        let (centre, radius) = ((lo + hi) * 0.5, (hi - lo).length() * 0.5);
         Probe {
-            object: portal.object,
-            piece: portal.piece,
-            technique: portal.technique,
+            object: first.object,
+            technique: first.technique,
             centre,
             radius,
             resolution,
@@ -83,7 +84,6 @@ pub fn probes(scene: &Scene) -> Vec<Probe> {
             let (lo, hi) = o.mesh.bounds();
             Some(Probe {
                 object,
-                piece: object,
                 technique,
                 centre: (lo + hi) * 0.5,
                 radius: (hi - lo).length() * 0.5,

@@ -51,8 +51,27 @@ pub struct FineGeometry {
     pub indices: Buffer,
     /// One piece per scene object, in scene order.
     pub objects: Vec<Piece>,
+    /// Per object, where each of its triangles' grids starts in its piece
+    /// (and, last, the piece's index count).
+    starts: Vec<Vec<u32>>,
     /// The longest edge they were split to.
     pub max_edge: f32,
+}
+
+impl FineGeometry {
+    /// The subdivided copy of `piece`, a run of whole triangles of an
+    /// object whose unsplit piece is `whole`.
+    pub fn piece(&self, whole: &Piece, piece: &Piece) -> Piece {
+        let object = self.objects[piece.object];
+        let starts = &self.starts[piece.object];
+        let first = ((piece.first_index - whole.first_index) / 3) as usize;
+        let end = first + (piece.index_count / 3) as usize;
+        Piece {
+            first_index: object.first_index + starts[first],
+            index_count: starts[end] - starts[first],
+            ..object
+        }
+    }
 }
 
 /// Everything a scene needs on the GPU.
@@ -84,7 +103,12 @@ impl SceneResources {
     /// Uploads `scene`.
     pub fn new(ctx: &Arc<Context>, scene: &Scene) -> Result<SceneResources> {
         check_textures(ctx, scene)?;
-        let (vertices, indices, objects) = geometry(ctx, scene, None)?;
+        let Geometry {
+            vertices,
+            indices,
+            pieces: objects,
+            ..
+        } = geometry(ctx, scene, None)?;
         // Planar refractors (`exact`) and curved reflectors (`interpolated`,
         // `explosion`; any of them, as the viewer can switch) bend edges.
         let bends = scene.objects.iter().any(|o| {
@@ -96,11 +120,12 @@ impl SceneResources {
                 .render
                 .max_edge
                 .unwrap_or_else(|| default_max_edge(scene));
-            let (vertices, indices, objects) = geometry(ctx, scene, Some(max_edge))?;
+            let g = geometry(ctx, scene, Some(max_edge))?;
             Some(FineGeometry {
-                vertices,
-                indices,
-                objects,
+                vertices: g.vertices,
+                indices: g.indices,
+                objects: g.pieces,
+                starts: g.starts,
                 max_edge,
             })
         } else {
@@ -209,13 +234,20 @@ fn default_max_edge(scene: &Scene) -> f32 {
     ((hi - lo).length() / 64.0).max(1e-3)
 }
 
+/// What [`geometry`] uploads.
+struct Geometry {
+    vertices: Buffer,
+    indices: Buffer,
+    /// One per object.
+    pieces: Vec<Piece>,
+    /// Per object, where each triangle's grid starts (empty when not split).
+    starts: Vec<Vec<u32>>,
+}
+
 /// Vertex and index buffers of every object, each mesh split to
 /// `max_edge` when given.
-fn geometry(
-    ctx: &Arc<Context>,
-    scene: &Scene,
-    max_edge: Option<f32>,
-) -> Result<(Buffer, Buffer, Vec<Piece>)> {
+fn geometry(ctx: &Arc<Context>, scene: &Scene, max_edge: Option<f32>) -> Result<Geometry> {
+    let mut starts = Vec::new();
     let (mut vertex_bytes, mut index_bytes) = (Std430::default(), Std430::default());
     let mut draws = Vec::with_capacity(scene.objects.len());
     let (mut base_vertex, mut first_index) = (0u32, 0u32);
@@ -223,7 +255,9 @@ fn geometry(
         let split;
         let mesh = match max_edge {
             Some(e) => {
-                split = object.mesh.subdivided(e);
+                let (mesh, first) = object.mesh.subdivided_with_starts(e);
+                split = mesh;
+                starts.push(first);
                 &split
             }
             None => &object.mesh,
@@ -255,5 +289,10 @@ fn geometry(
         &index_bytes.0,
         vk::BufferUsageFlags::INDEX_BUFFER,
     )?;
-    Ok((vertices, indices, draws))
+    Ok(Geometry {
+        vertices,
+        indices,
+        pieces: draws,
+        starts,
+    })
 }

@@ -224,7 +224,10 @@ impl Renderer {
     pub fn curved_reflectors(&self) -> Vec<(usize, ReflectTechnique, u32)> {
         self.curved
             .iter()
-            .filter_map(|p| match (p.technique, p.transform) {
+            .enumerate()
+            // One entry per object, not per sheet: its sheets agree.
+            .filter(|(i, p)| *i == 0 || self.curved[i - 1].object != p.object)
+            .filter_map(|(_, p)| match (p.technique, p.transform) {
                 (Kind::Reflect(t), PortalTransform::Curved(c)) => Some((p.object, t, c.map_size)),
                 _ => None,
             })
@@ -235,27 +238,29 @@ impl Renderer {
     /// a planar technique is ignored) and a map (explosion) or cube
     /// (envmap) of side `size` in later frames.
     pub fn set_curved(&mut self, object: usize, technique: ReflectTechnique, size: u32) {
-        let Some(current) = self.curved.iter_mut().find(|p| p.object == object) else {
-            return;
-        };
-        let PortalTransform::Curved(c) = &mut current.transform else {
-            return;
-        };
         if technique.is_planar() {
             return;
         }
-        c.map_size = size.clamp(1, 4096);
-        current.technique = Kind::Reflect(technique);
-        let current = *current;
-        // It is drawn either as a portal or through a cube map (a probe).
+        let mut sheets = Vec::new();
+        for sheet in self.curved.iter_mut().filter(|p| p.object == object) {
+            if let PortalTransform::Curved(c) = &mut sheet.transform {
+                c.map_size = size.clamp(1, 4096);
+                sheet.technique = Kind::Reflect(technique);
+                sheets.push(*sheet);
+            }
+        }
+        if sheets.is_empty() {
+            return;
+        }
+        // It is drawn either as portals or through a cube map (a probe).
         self.portals
             .retain(|p| !(p.object == object && matches!(p.transform, PortalTransform::Curved(_))));
         self.probes
             .retain(|p| !(p.object == object && p.reflects()));
         if technique == ReflectTechnique::Envmap {
-            self.probes.push(Probe::of_curved(&current));
+            self.probes.push(Probe::of_curved(&sheets));
         } else {
-            self.portals.push(current);
+            self.portals.extend(sheets);
         }
         self.remake_targets();
     }

@@ -38,8 +38,17 @@ impl Mesh {
     /// straight here; the point is that passes which move each vertex on
     /// its own (exact refraction) then bend them.
     pub fn subdivided(&self, max_edge: f32) -> Mesh {
+        self.subdivided_with_starts(max_edge).0
+    }
+
+    /// [`Mesh::subdivided`], and where each triangle's grid starts in its
+    /// indices (one more entry at the end: their count), so that a run of
+    /// triangles maps to a run of the subdivided mesh.
+    pub fn subdivided_with_starts(&self, max_edge: f32) -> (Mesh, Vec<u32>) {
         let mut out = Mesh::default();
+        let mut starts = Vec::with_capacity(self.triangle_count() + 1);
         for t in 0..self.triangle_count() {
+            starts.push(out.indices.len() as u32);
             let i: Vec<usize> = self.indices[3 * t..3 * t + 3]
                 .iter()
                 .map(|&i| i as usize)
@@ -80,7 +89,8 @@ impl Mesh {
                 }
             }
         }
-        out
+        starts.push(out.indices.len() as u32);
+        (out, starts)
     }
 
     /// Triangles `range` alone, with only the vertices they use.
@@ -224,6 +234,21 @@ mod tests {
         let [a, b, c] = flipped.triangle(0);
         let face = (b - a).cross(c - a);
         assert!(face.dot(flipped.normals[2]) > 0.0);
+    }
+
+    #[test]
+    fn subdivision_starts_map_each_triangle_to_its_grid() {
+        // Two triangles of different sizes, so their grids differ.
+        let mut m = quad();
+        m.positions[2] *= 2.0;
+        let (fine, starts) = m.subdivided_with_starts(0.75);
+        assert_eq!(starts.len(), m.triangle_count() + 1);
+        assert_eq!(starts[0], 0);
+        assert_eq!(*starts.last().unwrap() as usize, fine.indices.len());
+        for t in 0..m.triangle_count() {
+            let own = m.triangle_range(t..t + 1).subdivided(0.75);
+            assert_eq!((starts[t + 1] - starts[t]) as usize, own.indices.len());
+        }
     }
 
     #[test]

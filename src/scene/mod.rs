@@ -8,6 +8,7 @@ mod obj;
 mod objects;
 pub mod primitives;
 mod schema;
+mod sheets;
 pub mod technique;
 pub mod texture;
 mod validate;
@@ -122,6 +123,10 @@ pub struct Object {
     pub reflect: Option<Reflect>,
     /// Present: the object is a refractor.
     pub refract: Option<Refract>,
+    /// Its triangles in runs, in order: the sheets of a curved reflector
+    /// (parts of one curvature sign, which the loader makes contiguous), one
+    /// run of every triangle for any other object.
+    pub sheets: Vec<std::ops::Range<usize>>,
 }
 
 /// A validated scene.

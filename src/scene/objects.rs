@@ -123,9 +123,16 @@ impl Builder<'_> {
             } else {
                 name.clone()
             };
+            let mut mesh = mesh;
+            let sheets = if reflect.is_some() && plane.is_none() {
+                mesh.sort_into_sheets()
+            } else {
+                std::iter::once(0..mesh.triangle_count()).collect()
+            };
             objects.push(Object {
                 name,
                 mesh,
+                sheets,
                 material,
                 reflect,
                 refract,

@@ -228,7 +228,7 @@ impl Envmap {
 
     /// Step 1 for `envmap-pixel`: the object's back faces from the camera,
     /// nearest first: where the refracted ray leaves, and the normal there.
-    fn record_back_faces(&self, frame: &Frame, t: &ProbeTarget, piece: usize) {
+    fn record_back_faces(&self, frame: &Frame, t: &ProbeTarget, object: usize) {
         let rec = &frame.rec;
         let (device, cmd) = (rec.device, rec.cmd);
         to_attachment(rec, &t.back_position, Transition::COLOR_ATTACHMENT);
@@ -246,7 +246,9 @@ impl Envmap {
         rec.state(camera.view.front_face, Depth::OPAQUE, Stencil::OFF);
         rec.cull(vk::CullModeFlags::FRONT);
         rec.bind(&self.backface, &rec.pipelines.scene_layout);
-        rec.draw(&rec.pipelines.scene_layout, piece, camera);
+        for piece in rec.pieces_of(object) {
+            rec.draw(&rec.pipelines.scene_layout, piece, camera);
+        }
         // SAFETY: rendering began above.
         unsafe { device.cmd_end_rendering(cmd) };
         to_sampled(rec, &t.back_position);
@@ -321,7 +323,7 @@ impl Technique for Envmap {
                 to_sampled(&frame.rec, &t.cube);
             }
             if mode(probe.technique) == 2 {
-                self.record_back_faces(frame, t, probe.piece);
+                self.record_back_faces(frame, t, probe.object);
             } else {
                 for image in [&t.back_position, &t.back_normal] {
                     to_attachment(&frame.rec, image, Transition::COLOR_ATTACHMENT);
@@ -339,7 +341,11 @@ impl Technique for Envmap {
             let Some(probe) = frame.probes.get(t.probe) else {
                 continue;
             };
-            if frame.roles.get(probe.piece) != Some(&Role::Custom) {
+            let mut pieces = frame.rec.pieces_of(probe.object).peekable();
+            if pieces
+                .peek()
+                .is_none_or(|&p| frame.roles.get(p) != Some(&Role::Custom))
+            {
                 continue;
             }
             // The reflected term is a reflection: it needs a bounce.
@@ -369,7 +375,9 @@ impl Technique for Envmap {
                 probe.ior.to_bits(),
                 u32::from(bounce_left),
             ];
-            rec.draw_with(&self.layout, probe.piece, camera, extra);
+            for piece in pieces {
+                rec.draw_with(&self.layout, piece, camera, extra);
+            }
         }
     }
 }

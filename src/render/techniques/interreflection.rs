@@ -38,7 +38,10 @@ pub fn draw_region(frame: &Frame, node: &PathNode, level: u32, roles: Option<&[R
     let own = node.excluded;
     let hidden = |piece: usize| match roles {
         Some(r) => r[piece] != Role::Real,
-        None => Some(piece) == own || children.iter().any(|c| portal_piece(c) == Some(piece)),
+        None => {
+            own.hides(piece, frame.rec.pieces[piece].object)
+                || children.iter().any(|c| portal_piece(c) == Some(piece))
+        }
     };
     let region = if level == 0 {
         Stencil::OFF

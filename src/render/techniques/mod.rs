@@ -34,6 +34,7 @@ use super::paths::{PathNode, PathTree};
 use super::pipelines::Pipelines;
 use super::portal::{Kind, Portal};
 use super::probe::Probe;
+use super::resources::Piece;
 use super::resources::SceneResources;
 use crate::error::Result;
 use crate::gpu::Context;
@@ -204,16 +205,22 @@ pub fn decide_roles(
     portals: &[Portal],
     techniques: &Techniques,
     probes: &[Probe],
-    pieces: usize,
+    pieces: &[Piece],
     bounces: u32,
 ) -> Vec<Role> {
-    let mut roles = vec![Role::Real; pieces];
+    let mut roles = vec![Role::Real; pieces.len()];
     // A probe is drawn by its technique wherever the camera sees it — if
     // this frame has it (with virtual scenes off, the tree has no probes
     // and their objects are ordinary geometry).
     for probe in probes.iter().take(tree.probes.len()) {
         if techniques.index_of(probe.technique).is_some() {
-            roles[probe.piece] = Role::Custom;
+            for (role, _) in roles
+                .iter_mut()
+                .zip(pieces)
+                .filter(|(_, p)| p.object == probe.object)
+            {
+                *role = Role::Custom;
+            }
         }
     }
     for node in &tree.root.children {
