@@ -2,7 +2,9 @@
 //! Vulkan, measured against a ray-traced ground truth.
 
 pub mod bench;
+pub mod capture;
 pub mod compare;
+pub mod diff;
 pub mod error;
 pub mod gpu;
 pub mod optics;

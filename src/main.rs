@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+mod commands;
+
 use clap::{Parser, Subcommand};
 use mirage::gpu::validation::validation_requested_by_env;
 use mirage::gpu::{Context, ContextOptions};
@@ -92,6 +94,51 @@ enum Command {
         /// Image size WxH, overriding [render] width and height.
         #[arg(long, value_parser = parse_size)]
         size: Option<(u32, u32)>,
+    },
+    /// Render every image of a capture set (scenes × techniques × bounces ×
+    /// sizes × camera paths, docs/capture.md) into a directory, with an
+    /// index.json and metadata in each PNG. A rerun renders only what changed.
+    /// Exits 1 when a capture failed (the others are still written).
+    Capture {
+        /// The capture-set file (TOML).
+        set: PathBuf,
+        /// The output directory (made if missing).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Threads that encode and write PNGs [default: the CPU count].
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
+        jobs: Option<u32>,
+        /// Capture only the K-th of N stable shares of the set (for a CI matrix).
+        #[arg(long, value_name = "K/N", value_parser = mirage::capture::parse_shard)]
+        shard: Option<(u32, u32)>,
+        /// Turn on the Vulkan validation layer (as MIRAGE_VALIDATION=1 does).
+        #[arg(long)]
+        validate: bool,
+    },
+    /// Compare two capture runs image by image (paired by name): FLIP mean and
+    /// percentiles, largest channel difference, share over 2, 8 and 32 steps.
+    /// Exits 1 when an image is over its threshold, missing, new, or failed.
+    Diff {
+        /// The baseline: a capture directory or its index.json.
+        base: PathBuf,
+        /// The new run: a capture directory or index.json, or several (the
+        /// shards of one set).
+        #[arg(required = true)]
+        new: Vec<PathBuf>,
+        /// Write a self-contained HTML report here, worst first.
+        #[arg(long, value_name = "FILE.html")]
+        report: Option<PathBuf>,
+        /// Write a JUnit XML report here.
+        #[arg(long, value_name = "FILE.xml")]
+        junit: Option<PathBuf>,
+        /// The FLIP mean allowed per image, instead of the capture set's
+        /// max_flip (without either, any change fails).
+        #[arg(long)]
+        max_flip: Option<f32>,
+        /// Copy the new images that changed (and the new ones) over the base,
+        /// once the report has been looked at; exits 0.
+        #[arg(long)]
+        bless: bool,
     },
     /// Compare two images: FLIP mean, largest channel difference, share of
     /// pixels over 2, 8 and 32 steps of 255. Exits 1 when over --max-flip.
@@ -212,6 +259,34 @@ fn main() -> ExitCode {
             heatmap,
             max_flip,
         }) => compare(&reference, &test, heatmap.as_deref(), max_flip),
+        Some(Command::Capture {
+            set,
+            output,
+            jobs,
+            shard,
+            validate,
+        }) => {
+            let jobs = jobs.map_or_else(
+                || std::thread::available_parallelism().map_or(1, |n| n.get()),
+                |j| j as usize,
+            );
+            commands::capture(&set, &output, jobs, shard, validate)
+        }
+        Some(Command::Diff {
+            base,
+            new,
+            report,
+            junit,
+            max_flip,
+            bless,
+        }) => commands::diff(
+            &base,
+            &new,
+            report.as_deref(),
+            junit.as_deref(),
+            max_flip,
+            bless,
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -60,3 +60,66 @@ pub fn write_png(image: &RgbImage, path: &Path) -> Result<()> {
     }
     result
 }
+
+/// Writes `bytes` to a temporary file next to `path`, flushes it to disk and
+/// renames it into place: readers see the old file or the whole new one, and
+/// a full disk is an error, not a truncated file.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    use std::io::Write;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let result = std::fs::File::create(&tmp)
+        .and_then(|mut f| {
+            f.write_all(bytes)?;
+            f.sync_all()
+        })
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(io);
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Reads the regular file `path`, refusing anything larger than `max` bytes
+/// (and anything that is not a regular file, such as a FIFO, which could
+/// block for ever).
+pub fn read_bounded(path: &Path, max: u64) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(Error::input(path, "file", "not a regular file"));
+    }
+    if meta.len() > max {
+        return Err(Error::input(
+            path,
+            "file",
+            format!("{} bytes is more than the {max} allowed", meta.len()),
+        ));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)
+        .map_err(io)?
+        .take(max + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > max {
+        return Err(Error::input(
+            path,
+            "file",
+            format!("more than the {max} bytes allowed"),
+        ));
+    }
+    Ok(bytes)
+}

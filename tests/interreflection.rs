@@ -177,7 +177,7 @@ fn too_many_paths_are_refused_with_a_clear_error() {
             -c * 0.6
         );
     }
-    let scene = Scene::from_toml(&text, Path::new("square.toml"), Files::Disk(".".into())).unwrap();
+    let scene = Scene::from_toml(&text, Path::new("square.toml"), Files::disk(".")).unwrap();
     let Some(ctx) = gpu() else { return };
     let mut renderer = Renderer::with_context(ctx, &scene).unwrap();
     let err = renderer.render().unwrap_err().to_string();

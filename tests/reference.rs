@@ -49,7 +49,7 @@ translate = [0.6, 0.3, 1.0]
 scale = 0.2
 "#
     );
-    Scene::from_toml(&text, Path::new("mirror.toml"), Files::Disk(".".into())).unwrap()
+    Scene::from_toml(&text, Path::new("mirror.toml"), Files::disk(".")).unwrap()
 }
 
 /// The pixel whose centre ray is closest to the ray from the eye towards `p`.

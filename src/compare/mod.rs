@@ -77,12 +77,17 @@ fn flip_map(reference: &RgbImage, test: &RgbImage) -> nv_flip::FlipImageFloat {
     nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE)
 }
 
+/// The per-pixel FLIP error of `test` against `reference`, row-major.
+pub fn flip_values(reference: &RgbImage, test: &RgbImage) -> Result<Vec<f32>> {
+    same_size(reference, test)?;
+    Ok(flip_map(reference, test).to_vec())
+}
+
 /// Mean FLIP of `test` against `reference` over the pixels where `mask`
 /// (row-major, one entry per pixel) is true; 0 for an empty mask. FLIP is
 /// computed on the whole images first, so a masked pixel's error still sees
 /// its neighbours, as in [`compare`].
 pub fn masked_flip(reference: &RgbImage, test: &RgbImage, mask: &[bool]) -> Result<f32> {
-    same_size(reference, test)?;
     if mask.len() != reference.pixels().len() {
         return Err(Error::Usage(format!(
             "the mask has {} entries for {} pixels",
@@ -90,7 +95,7 @@ pub fn masked_flip(reference: &RgbImage, test: &RgbImage, mask: &[bool]) -> Resu
             reference.pixels().len()
         )));
     }
-    let map = flip_map(reference, test).to_vec();
+    let map = flip_values(reference, test)?;
     if map.len() != mask.len() {
         return Err(Error::Usage("FLIP returned a map of the wrong size".into()));
     }

@@ -9,7 +9,8 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 
 use super::device::{
-    create_device, create_instance, device_name, pick_depth_format, pick_device, pick_hdr_format,
+    create_device, create_instance, device_name, driver_description, pick_depth_format,
+    pick_device, pick_hdr_format,
 };
 use super::validation::{messenger_info, ValidationCounts};
 use crate::error::{Error, Result, VkContext};
@@ -56,6 +57,7 @@ pub struct Context {
     depth_format: vk::Format,
     hdr_format: vk::Format,
     device_name: String,
+    driver: String,
     multiview_feature: bool,
     multiview_trusted: bool,
     multiview: bool,
@@ -163,6 +165,7 @@ impl Context {
             .device_name_as_c_str()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
+        let driver = driver_description(&instance, physical);
         let (instance, debug, surface) = partial.take();
         let Some(depth_format) = depth_format else {
             // SAFETY: tearing down what was created above, children first.
@@ -191,6 +194,7 @@ impl Context {
             depth_format,
             hdr_format,
             device_name,
+            driver,
             multiview_feature: created.multiview,
             multiview_trusted,
             multiview,
@@ -285,6 +289,12 @@ impl Context {
     /// Human-readable device name.
     pub fn device_name(&self) -> &str {
         &self.device_name
+    }
+
+    /// The device, driver and Vulkan version in one line (see
+    /// `device::driver_description`).
+    pub fn driver(&self) -> &str {
+        &self.driver
     }
 }
 

@@ -87,6 +87,33 @@ pub(super) fn device_name(instance: &ash::Instance, physical: vk::PhysicalDevice
         .unwrap_or_default()
 }
 
+/// The device, its driver and the Vulkan version it offers, in one line,
+/// e.g. `llvmpipe (LLVM 15.0.6, 256 bits); llvmpipe Mesa 22.3.6; Vulkan 1.3.230`
+/// (what a capture records, since the driver decides the pixels).
+pub(super) fn driver_description(instance: &ash::Instance, physical: vk::PhysicalDevice) -> String {
+    let mut driver = vk::PhysicalDeviceDriverProperties::default();
+    let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+    // SAFETY: plain query on a valid handle of a Vulkan 1.3 instance, with a
+    // chain of one struct that lives across the call.
+    unsafe { instance.get_physical_device_properties2(physical, &mut props) };
+    let p = props.properties;
+    let text = |s: Result<&std::ffi::CStr, _>| {
+        s.map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    let name = text(p.device_name_as_c_str());
+    let (driver_name, info) = (
+        text(driver.driver_name_as_c_str()),
+        text(driver.driver_info_as_c_str()),
+    );
+    format!(
+        "{name}; {driver_name} {info}; Vulkan {}.{}.{}",
+        vk::api_version_major(p.api_version),
+        vk::api_version_minor(p.api_version),
+        vk::api_version_patch(p.api_version)
+    )
+}
+
 /// Picks a device: the `selector` (index or name substring) when given, else a
 /// discrete GPU, else the first Vulkan 1.3 device with a graphics queue.
 pub(super) fn pick_device(

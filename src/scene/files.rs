@@ -3,6 +3,9 @@
 //! `mirage` works from any directory.
 
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use sha2::{Digest, Sha256};
 
 /// The showcase scene file, compiled in.
 pub const SHOWCASE_TOML: &str = include_str!("../../scenes/showcase.toml");
@@ -30,29 +33,74 @@ const EMBEDDED: &[(&str, &[u8])] = &[
     ),
 ];
 
-/// A source of the files a scene refers to.
+/// A source of the files a scene refers to, which remembers what was read
+/// from it (clones share the record), so that a scene's digest covers every
+/// file it depends on.
 #[derive(Debug, Clone)]
-pub enum Files {
-    /// Paths relative to this directory on disk.
+pub struct Files {
+    source: Source,
+    read: Arc<Mutex<Vec<(String, [u8; 32])>>>,
+}
+
+#[derive(Debug, Clone)]
+enum Source {
     Disk(PathBuf),
-    /// The files compiled into the binary.
     Embedded,
 }
 
 impl Files {
-    /// The path to show in messages for `rel`.
-    pub(super) fn display(&self, rel: &str) -> PathBuf {
-        match self {
-            Files::Disk(dir) => dir.join(rel),
-            Files::Embedded => Path::new("scenes").join(rel),
+    /// Paths relative to `dir` on disk.
+    pub fn disk(dir: impl Into<PathBuf>) -> Files {
+        Files::from(Source::Disk(dir.into()))
+    }
+
+    /// The files compiled into the binary (the showcase's).
+    pub fn embedded() -> Files {
+        Files::from(Source::Embedded)
+    }
+
+    fn from(source: Source) -> Files {
+        Files {
+            source,
+            read: Arc::default(),
         }
     }
 
-    /// Reads `rel`.
+    /// SHA-256 (hex) of `text` and of every file read so far, with its
+    /// path, in the order read: what a scene's pixels can depend on.
+    pub(super) fn digest(&self, text: &str) -> String {
+        let mut h = Sha256::new();
+        h.update((text.len() as u64).to_le_bytes());
+        h.update(text.as_bytes());
+        for (rel, hash) in self.read.lock().map(|r| r.clone()).unwrap_or_default() {
+            h.update((rel.len() as u64).to_le_bytes());
+            h.update(rel.as_bytes());
+            h.update(hash);
+        }
+        h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// The path to show in messages for `rel`.
+    pub(super) fn display(&self, rel: &str) -> PathBuf {
+        match &self.source {
+            Source::Disk(dir) => dir.join(rel),
+            Source::Embedded => Path::new("scenes").join(rel),
+        }
+    }
+
+    /// Reads `rel`, and notes its hash for [`Files::digest`].
     pub(super) fn read(&self, rel: &str) -> std::io::Result<Vec<u8>> {
-        match self {
-            Files::Disk(dir) => std::fs::read(dir.join(rel)),
-            Files::Embedded => {
+        let bytes = self.read_uncounted(rel)?;
+        if let Ok(mut read) = self.read.lock() {
+            read.push((rel.to_string(), Sha256::digest(&bytes).into()));
+        }
+        Ok(bytes)
+    }
+
+    fn read_uncounted(&self, rel: &str) -> std::io::Result<Vec<u8>> {
+        match &self.source {
+            Source::Disk(dir) => std::fs::read(dir.join(rel)),
+            Source::Embedded => {
                 let wanted = normalize(rel);
                 EMBEDDED
                     .iter()

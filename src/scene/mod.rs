@@ -12,6 +12,7 @@ mod sheets;
 pub mod technique;
 pub mod texture;
 mod validate;
+pub use validate::deserialize_toml;
 
 use std::path::{Path, PathBuf};
 
@@ -129,11 +130,21 @@ pub struct Object {
     pub sheets: Vec<std::ops::Range<usize>>,
 }
 
+/// Reads the text file `path` (a `what`: scene, capture set), or says why
+/// not, naming the file.
+pub fn read_text_file(path: &Path, what: &str) -> Result<String> {
+    std::fs::read_to_string(path)
+        .map_err(|e| Error::input(path, "file", format!("cannot read the {what}: {e}")))
+}
+
 /// A validated scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
     /// The file it came from (for messages).
     pub source: PathBuf,
+    /// SHA-256 (hex) of the scene text and every file it read: equal
+    /// digests, equal inputs (overrides such as `set_size` not included).
+    pub digest: String,
     /// `[render]`.
     pub render: RenderSettings,
     /// `[camera]`.
@@ -151,10 +162,9 @@ pub struct Scene {
 impl Scene {
     /// Loads a scene file; relative paths inside it are resolved next to it.
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::input(path, "file", format!("cannot read the scene: {e}")))?;
+        let text = read_text_file(path, "scene")?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Scene::from_toml(&text, path, Files::Disk(dir))
+        Scene::from_toml(&text, path, Files::disk(dir))
     }
 
     /// The built-in showcase scene (compiled into the binary).
@@ -162,7 +172,7 @@ impl Scene {
         Scene::from_toml(
             files::SHOWCASE_TOML,
             Path::new(files::SHOWCASE_NAME),
-            Files::Embedded,
+            Files::embedded(),
         )
     }
 

@@ -48,6 +48,7 @@ pub(super) fn build(text: &str, source: &Path, files: &Files) -> Result<Scene> {
     super::check_bounces(render.bounces, super::planar_mirror_count(&objects))
         .map_err(|m| b.err("render.bounces", m))?;
     Ok(Scene {
+        digest: files.digest(text),
         source: source.to_path_buf(),
         render,
         camera,
@@ -61,6 +62,12 @@ pub(super) fn build(text: &str, source: &Path, files: &Files) -> Result<Scene> {
 /// Deserializes with `serde_path_to_error` so a type error names its key, and
 /// adds the line the TOML parser points at.
 fn parse(text: &str, source: &Path) -> Result<SceneFile> {
+    deserialize_toml(text, source)
+}
+
+/// Deserializes TOML `text` (from `source`) into `T`; errors name the file,
+/// the key and the line (scene files, capture sets).
+pub fn deserialize_toml<T: serde::de::DeserializeOwned>(text: &str, source: &Path) -> Result<T> {
     let de = toml::Deserializer::new(text);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
@@ -307,7 +314,7 @@ mod tests {
 
     fn scene(body: &str) -> Result<Scene> {
         let text = format!("[camera]\neye = [0.0, 1.0, 4.0]\ntarget = [0.0, 0.0, 0.0]\n{body}");
-        build(&text, Path::new("t.toml"), &Files::Disk(PathBuf::from(".")))
+        build(&text, Path::new("t.toml"), &Files::disk("."))
     }
 
     #[test]

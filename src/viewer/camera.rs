@@ -146,7 +146,7 @@ mod tests {
         let scene = crate::Scene::from_toml(
             &text,
             std::path::Path::new("cam.toml"),
-            crate::scene::Files::Disk(".".into()),
+            crate::scene::Files::disk("."),
         )
         .unwrap();
         assert!((scene.camera.eye - cam().eye).length() < 1e-3);

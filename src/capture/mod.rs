@@ -1,0 +1,347 @@
+//! `mirage capture`: renders every image of a capture set into a directory,
+//! with an `index.json` and metadata in each PNG; a rerun renders only what
+//! changed (docs/capture.md).
+
+pub mod index;
+pub mod png_text;
+pub mod set;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{mpsc, Arc, Mutex};
+use std::time::Instant;
+
+use image::RgbImage;
+use sha2::{Digest, Sha256};
+
+use crate::error::{Error, Result};
+use crate::gpu::Context;
+use crate::{Renderer, Scene};
+use index::{Entry, Failure, Index};
+use set::{in_shard, Capture, CaptureSet, SceneSpec};
+
+/// What to capture and how.
+#[derive(Debug, Clone)]
+pub struct CaptureOptions {
+    /// The capture-set file.
+    pub set: PathBuf,
+    /// The output directory (made if missing).
+    pub out: PathBuf,
+    /// Threads that encode and write PNGs while the GPU renders the next.
+    pub jobs: usize,
+    /// Shard `K/N` (1-based) of the set; `(1, 1)` for all of it.
+    pub shard: (u32, u32),
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Default)]
+pub struct CaptureReport {
+    /// Images rendered and written.
+    pub rendered: usize,
+    /// Images whose inputs had not changed since the index was written.
+    pub up_to_date: usize,
+    /// Captures that failed: name (or scene file) and why.
+    pub failures: Vec<Failure>,
+    /// The index written.
+    pub index: PathBuf,
+}
+
+/// The index file of output directory `dir`.
+pub fn index_path(dir: &Path) -> PathBuf {
+    dir.join("index.json")
+}
+
+/// Parses `K/N` with 1 ≤ K ≤ N.
+pub fn parse_shard(s: &str) -> std::result::Result<(u32, u32), String> {
+    let bad = || format!("`{s}` is not a shard K/N with 1 <= K <= N, e.g. 2/4");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n): (u32, u32) = (k.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
+    if k == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+/// Runs capture set `options.set` on `ctx`'s device. Bad sets and output
+/// directories are errors (exit 2) before anything renders; a capture that
+/// fails is reported and the others still written.
+pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport> {
+    let set = CaptureSet::load(&options.set)?;
+    let out = &options.out;
+    if out.exists() && !out.is_dir() {
+        return Err(Error::Usage(format!(
+            "{}: the output directory is a file",
+            out.display()
+        )));
+    }
+    std::fs::create_dir_all(out).map_err(|source| Error::Io {
+        path: out.clone(),
+        source,
+    })?;
+    let index_file = index_path(out);
+    let previous: HashMap<String, Entry> = match Index::load(&index_file) {
+        Ok(i) => i
+            .captures
+            .into_iter()
+            .map(|e| (e.name.clone(), e))
+            .collect(),
+        Err(_) => HashMap::new(), // none yet, or unreadable: render everything
+    };
+    let driver = ctx.driver().to_string();
+    let mut plan: Vec<(usize, Scene, Vec<Capture>)> = Vec::new();
+    let mut failures = Vec::new();
+    for (i, spec) in set.scenes.iter().enumerate() {
+        match Scene::load(&spec.file) {
+            Ok(scene) => {
+                let captures: Vec<Capture> = spec
+                    .captures(i, &scene)
+                    .into_iter()
+                    .filter(|c| in_shard(&c.name, options.shard))
+                    .collect();
+                plan.push((i, scene, captures));
+            }
+            Err(e) => failures.push(Failure {
+                name: spec.file.display().to_string(),
+                error: e.to_string(),
+            }),
+        }
+    }
+    let total: usize = plan.iter().map(|p| p.2.len()).sum();
+    let bar = progress_bar(options.progress, total as u64);
+    let mut entries = Vec::new();
+    let mut report = CaptureReport::default();
+    let (work, results) = encoders(options.jobs.max(1), out.clone());
+    for (i, scene, captures) in plan {
+        let spec = &set.scenes[i];
+        let mut renderers: HashMap<String, Renderer> = HashMap::new();
+        for c in captures {
+            let mut entry = describe(spec, &set, &scene, &c, &driver);
+            let done = previous.get(&c.name).filter(|p| {
+                p.inputs == entry.inputs
+                    && file_hash(&out.join(&c.name)).as_deref() == Some(&p.hash)
+            });
+            if let Some(p) = done {
+                entries.push(p.clone());
+                report.up_to_date += 1;
+                bar.inc(1);
+                continue;
+            }
+            bar.set_message(c.name.clone());
+            match render_one(ctx, &mut renderers, &scene, &c) {
+                Ok((image, ms)) => {
+                    entry.render_ms = ms;
+                    let text = metadata(&entry);
+                    let _ = work.send((entry, image, text));
+                }
+                Err(e) => failures.push(Failure {
+                    name: c.name.clone(),
+                    error: e.to_string(),
+                }),
+            }
+            bar.inc(1);
+        }
+    }
+    drop(work);
+    for result in results {
+        match result {
+            Ok(entry) => {
+                entries.push(entry);
+                report.rendered += 1;
+            }
+            Err(f) => failures.push(f),
+        }
+    }
+    bar.finish_and_clear();
+    entries.sort_by(|a, b| a.name.cmp(&b.name));
+    let index = Index {
+        set: set.source.display().to_string(),
+        shard: (options.shard.1 > 1).then(|| format!("{}/{}", options.shard.0, options.shard.1)),
+        captures: entries,
+        failures: failures.clone(),
+    };
+    index.save(&index_file)?;
+    report.failures = failures;
+    report.index = index_file;
+    Ok(report)
+}
+
+/// Renders capture `c`, with one renderer per (reflect, refract) choice of
+/// the scene kept for its other captures (bounces, size and camera are
+/// set on it).
+fn render_one(
+    ctx: &Arc<Context>,
+    renderers: &mut HashMap<String, Renderer>,
+    scene: &Scene,
+    c: &Capture,
+) -> Result<(RgbImage, f64)> {
+    let key = format!("{:?}/{:?}", c.reflect, c.refract);
+    let mut s = scene.clone();
+    if let Some((w, h)) = c.size {
+        s.set_size(w, h)?;
+    }
+    if let Some(b) = c.bounces {
+        s.set_bounces(b)?;
+    }
+    if !renderers.contains_key(&key) {
+        let mut base = scene.clone();
+        if let Some(t) = c.reflect {
+            base.set_reflect_technique(t);
+        }
+        if let Some(t) = c.refract {
+            base.set_planar_refraction(t);
+        }
+        renderers.insert(key.clone(), Renderer::with_context(ctx.clone(), &base)?);
+    }
+    let renderer = renderers.get_mut(&key).expect("inserted above");
+    renderer.set_size(s.render.width, s.render.height);
+    renderer.set_bounces(s.render.bounces)?;
+    renderer.set_camera(c.camera);
+    let counts = ctx.validation();
+    let before = counts.total();
+    let start = Instant::now();
+    let image = renderer.render()?;
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    if counts.total() > before {
+        return Err(Error::NoVulkan(
+            "the Vulkan validation layer reported problems (see above)".into(),
+        ));
+    }
+    Ok((image, ms))
+}
+
+/// The index entry of capture `c`, less its render time and file hash.
+fn describe(spec: &SceneSpec, set: &CaptureSet, scene: &Scene, c: &Capture, driver: &str) -> Entry {
+    let (width, height) = c.size.unwrap_or((scene.render.width, scene.render.height));
+    let bounces = c.bounces.unwrap_or(scene.render.bounces);
+    let scene_name = relative(&spec.file, set.source.parent());
+    let cam = c.camera;
+    let mut h = Sha256::new();
+    for part in [
+        env!("CARGO_PKG_VERSION").to_string(),
+        driver.to_string(),
+        scene.digest.clone(),
+        format!("{:?} {:?} {bounces} {width}x{height}", c.reflect, c.refract),
+        format!(
+            "{:?} {:?} {:?} {} {} {}",
+            cam.eye, cam.target, cam.up, cam.fov_y, cam.near, cam.far
+        ),
+    ] {
+        h.update((part.len() as u64).to_le_bytes());
+        h.update(part.as_bytes());
+    }
+    Entry {
+        name: c.name.clone(),
+        scene: scene_name,
+        scene_digest: scene.digest.clone(),
+        reflect: c.reflect.map(|t| t.to_string()),
+        refract: c.refract.map(|t| t.to_string()),
+        bounces,
+        width,
+        height,
+        camera: c.camera_label.clone(),
+        render_ms: 0.0,
+        hash: String::new(),
+        inputs: hex(&h.finalize()),
+        max_flip: c.max_flip,
+        mirage: env!("CARGO_PKG_VERSION").to_string(),
+        driver: driver.to_string(),
+    }
+}
+
+/// The PNG text chunks of an entry (everything but timing and hashes,
+/// so that equal inputs give equal bytes).
+fn metadata(e: &Entry) -> Vec<(&'static str, String)> {
+    vec![
+        ("Software", format!("mirage {}", e.mirage)),
+        ("mirage:scene", e.scene.clone()),
+        ("mirage:scene-digest", e.scene_digest.clone()),
+        (
+            "mirage:reflect",
+            e.reflect.clone().unwrap_or_else(|| "scene".into()),
+        ),
+        (
+            "mirage:refract",
+            e.refract.clone().unwrap_or_else(|| "scene".into()),
+        ),
+        ("mirage:bounces", e.bounces.to_string()),
+        ("mirage:camera", e.camera.clone()),
+        ("mirage:driver", e.driver.clone()),
+    ]
+}
+
+type Job = (Entry, RgbImage, Vec<(&'static str, String)>);
+
+/// `jobs` threads that encode and write what is sent to them, each result
+/// (the finished entry, or why it failed) coming back on the receiver once
+/// the sender is dropped and the work is done.
+fn encoders(
+    jobs: usize,
+    dir: PathBuf,
+) -> (
+    mpsc::SyncSender<Job>,
+    mpsc::Receiver<std::result::Result<Entry, Failure>>,
+) {
+    let (send, receive) = mpsc::sync_channel::<Job>(jobs * 2);
+    let (done, results) = mpsc::channel();
+    let receive = Arc::new(Mutex::new(receive));
+    for _ in 0..jobs {
+        let (receive, done, dir) = (receive.clone(), done.clone(), dir.clone());
+        std::thread::spawn(move || loop {
+            let job = match receive.lock() {
+                Ok(r) => r.recv(),
+                Err(_) => return,
+            };
+            let Ok((mut entry, image, text)) = job else {
+                return;
+            };
+            let path = dir.join(&entry.name);
+            let written = png_text::encode(&image, &text).and_then(|bytes| {
+                crate::output::write_atomically(&path, &bytes)?;
+                Ok(hex(&Sha256::digest(&bytes)))
+            });
+            let _ = done.send(match written {
+                Ok(hash) => {
+                    entry.hash = hash;
+                    Ok(entry)
+                }
+                Err(e) => Err(Failure {
+                    name: entry.name.clone(),
+                    error: e.to_string(),
+                }),
+            });
+        });
+    }
+    (send, results)
+}
+
+/// SHA-256 (hex) of the file at `path`, if it can be read.
+fn file_hash(path: &Path) -> Option<String> {
+    let bytes = crate::output::read_bounded(path, 1 << 30).ok()?;
+    Some(hex(&Sha256::digest(&bytes)))
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// `path` relative to `base` when it is under it, else as given.
+fn relative(path: &Path, base: Option<&Path>) -> String {
+    base.and_then(|b| path.strip_prefix(b).ok())
+        .unwrap_or(path)
+        .display()
+        .to_string()
+}
+
+fn progress_bar(show: bool, len: u64) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("capture {bar:40} {pos}/{len} {elapsed} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}

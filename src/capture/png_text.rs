@@ -1,0 +1,55 @@
+//! PNGs that carry their capture's metadata in text chunks, so that an image
+//! found on its own still says what made it.
+
+use image::RgbImage;
+
+use crate::error::{Error, Result};
+
+/// Encodes `image` as an 8-bit sRGB PNG with one `tEXt` chunk per
+/// (keyword, value) pair; the same input gives the same bytes.
+pub fn encode(image: &RgbImage, text: &[(&str, String)]) -> Result<Vec<u8>> {
+    let fail = |e: png::EncodingError| Error::Usage(format!("cannot encode a PNG: {e}"));
+    let mut out = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut out, image.width(), image.height());
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        for (keyword, value) in text {
+            encoder
+                .add_text_chunk((*keyword).to_string(), latin1(value))
+                .map_err(fail)?;
+        }
+        let mut writer = encoder.write_header().map_err(fail)?;
+        writer.write_image_data(image.as_raw()).map_err(fail)?;
+        writer.finish().map_err(fail)?;
+    }
+    Ok(out)
+}
+
+/// The text chunks of PNG `bytes`, keyword and value.
+pub fn read(bytes: &[u8]) -> Result<Vec<(String, String)>> {
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let reader = decoder
+        .read_info()
+        .map_err(|e| Error::Usage(format!("not a PNG: {e}")))?;
+    Ok(reader
+        .info()
+        .uncompressed_latin1_text
+        .iter()
+        .map(|t| (t.keyword.clone(), t.text.clone()))
+        .collect())
+}
+
+/// `tEXt` is Latin-1: anything else becomes `?`.
+fn latin1(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if (c as u32) < 256 && c != '\0' {
+                c
+            } else {
+                '?'
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,320 @@
+//! `mirage diff`: pairs the images of two capture runs by name, measures
+//! how each pair differs, and says which are over their threshold, which
+//! are missing and which are new (docs/capture.md).
+
+pub mod junit;
+pub mod report;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use image::RgbImage;
+
+use crate::capture::index::{Entry, Index};
+use crate::capture::index_path;
+use crate::error::{Error, Result};
+
+/// Largest PNG read (a 16384² RGB image compresses to far less).
+const MAX_PNG_BYTES: u64 = 1 << 30;
+
+/// One side of a diff: images by name, with their index entries when there
+/// is an index.
+#[derive(Debug, Clone, Default)]
+pub struct Side {
+    /// Name -> (PNG path, index entry).
+    pub images: BTreeMap<String, (PathBuf, Option<Entry>)>,
+    /// Captures the index says failed: name and why.
+    pub failures: Vec<(String, String)>,
+}
+
+impl Side {
+    /// Reads one or more directories or `index.json` files (the shards of
+    /// one set) as one side. A directory without an index is every PNG in it.
+    pub fn load(paths: &[PathBuf]) -> Result<Side> {
+        let mut side = Side::default();
+        for path in paths {
+            let index = if path.is_dir() {
+                let i = index_path(path);
+                i.is_file().then_some(i)
+            } else if path.is_file() {
+                Some(path.clone())
+            } else {
+                return Err(Error::Usage(format!(
+                    "{}: neither a capture directory nor an index.json",
+                    path.display()
+                )));
+            };
+            match index {
+                Some(file) => {
+                    let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+                    let index = Index::load(&file)?;
+                    for e in index.captures {
+                        side.images
+                            .insert(e.name.clone(), (dir.join(&e.name), Some(e)));
+                    }
+                    side.failures
+                        .extend(index.failures.into_iter().map(|f| (f.name, f.error)));
+                }
+                None => {
+                    let entries = std::fs::read_dir(path).map_err(|source| Error::Io {
+                        path: path.clone(),
+                        source,
+                    })?;
+                    for entry in entries.flatten() {
+                        let p = entry.path();
+                        let name = entry.file_name().to_string_lossy().into_owned();
+                        if p.is_file() && name.to_ascii_lowercase().ends_with(".png") {
+                            side.images.insert(name, (p, None));
+                        }
+                    }
+                }
+            }
+        }
+        Ok(side)
+    }
+}
+
+/// How one pair of images differs.
+#[derive(Debug, Clone)]
+pub struct Row {
+    /// The image's name.
+    pub name: String,
+    /// Base and new files.
+    pub base: PathBuf,
+    /// The new file.
+    pub new: PathBuf,
+    /// FLIP mean, 0 to 1.
+    pub flip_mean: f32,
+    /// FLIP at the 50th, 95th and 99th percentile of pixels.
+    pub flip_percentiles: [f32; 3],
+    /// Largest channel difference, 0..=255.
+    pub max_delta: u8,
+    /// Share of pixels over 2, 8 and 32 steps.
+    pub over: [f64; 3],
+    /// The FLIP mean allowed.
+    pub threshold: f32,
+    /// Metadata that differs, e.g. `driver: A → B`.
+    pub changes: Vec<String>,
+    /// Why the pair could not be compared (sizes differ, unreadable file).
+    pub error: Option<String>,
+    /// The FLIP heatmap, when the pair was compared.
+    pub heatmap: Option<RgbImage>,
+}
+
+impl Row {
+    /// Whether this pair fails the diff.
+    pub fn failed(&self) -> bool {
+        self.error.is_some() || self.flip_mean > self.threshold
+    }
+
+    /// Whether the images differ at all.
+    pub fn changed(&self) -> bool {
+        self.error.is_some() || self.max_delta > 0
+    }
+}
+
+/// A whole diff.
+#[derive(Debug, Clone, Default)]
+pub struct Diff {
+    /// Compared pairs, worst (highest FLIP mean) first.
+    pub rows: Vec<Row>,
+    /// In the base only.
+    pub missing: Vec<String>,
+    /// In the new run only.
+    pub extra: Vec<String>,
+    /// Captures the new run's index says failed.
+    pub failures: Vec<(String, String)>,
+}
+
+impl Diff {
+    /// Compares every image of `base` with its namesake in `new`. A pair's
+    /// threshold is `max_flip` when given, else the capture set's (the new
+    /// index's `max_flip`), else 0: without a threshold any change fails.
+    pub fn run(base: &Side, new: &Side, max_flip: Option<f32>) -> Diff {
+        let mut diff = Diff {
+            failures: new.failures.clone(),
+            ..Diff::default()
+        };
+        for (name, (base_path, base_entry)) in &base.images {
+            let Some((new_path, new_entry)) = new.images.get(name) else {
+                diff.missing.push(name.clone());
+                continue;
+            };
+            let threshold = max_flip
+                .or(new_entry.as_ref().and_then(|e| e.max_flip))
+                .or(base_entry.as_ref().and_then(|e| e.max_flip))
+                .unwrap_or(0.0);
+            let mut row = Row {
+                name: name.clone(),
+                base: base_path.clone(),
+                new: new_path.clone(),
+                flip_mean: 0.0,
+                flip_percentiles: [0.0; 3],
+                max_delta: 0,
+                over: [0.0; 3],
+                threshold,
+                changes: changes(base_entry.as_ref(), new_entry.as_ref()),
+                error: None,
+                heatmap: None,
+            };
+            if let Err(e) = measure(&mut row) {
+                row.error = Some(e.to_string());
+            }
+            diff.rows.push(row);
+        }
+        diff.extra = new
+            .images
+            .keys()
+            .filter(|n| !base.images.contains_key(*n))
+            .cloned()
+            .collect();
+        diff.rows.sort_by(|a, b| {
+            b.error
+                .is_some()
+                .cmp(&a.error.is_some())
+                .then(b.flip_mean.total_cmp(&a.flip_mean))
+                .then(a.name.cmp(&b.name))
+        });
+        diff
+    }
+
+    /// Whether the diff fails: a pair over its threshold or not comparable,
+    /// an image missing or new, or a capture that failed.
+    pub fn failed(&self) -> bool {
+        self.rows.iter().any(Row::failed)
+            || !self.missing.is_empty()
+            || !self.extra.is_empty()
+            || !self.failures.is_empty()
+    }
+
+    /// A plain-text summary, worst first.
+    pub fn summary(&self) -> String {
+        let mut s = String::new();
+        for r in &self.rows {
+            let mark = if r.failed() { "FAIL" } else { "ok  " };
+            match &r.error {
+                Some(e) => s += &format!("{mark} {}: {e}\n", r.name),
+                None => {
+                    s += &format!(
+                        "{mark} {}: FLIP {:.5} (p95 {:.4}, allowed {}), max delta {}/255, >2: {:.3}% >8: {:.3}% >32: {:.3}%\n",
+                        r.name,
+                        r.flip_mean,
+                        r.flip_percentiles[1],
+                        r.threshold,
+                        r.max_delta,
+                        r.over[0] * 100.0,
+                        r.over[1] * 100.0,
+                        r.over[2] * 100.0
+                    )
+                }
+            }
+            for c in &r.changes {
+                s += &format!("       {c}\n");
+            }
+        }
+        for m in &self.missing {
+            s += &format!("MISSING {m}: in the base, not in the new run\n");
+        }
+        for e in &self.extra {
+            s += &format!("EXTRA {e}: in the new run, not in the base (bless it to keep it)\n");
+        }
+        for (n, e) in &self.failures {
+            s += &format!("FAILED {n}: {e}\n");
+        }
+        let failing = self.rows.iter().filter(|r| r.failed()).count();
+        s += &format!(
+            "{} compared, {} changed, {} over threshold, {} missing, {} extra, {} failed captures\n",
+            self.rows.len(),
+            self.rows.iter().filter(|r| r.changed()).count(),
+            failing,
+            self.missing.len(),
+            self.extra.len(),
+            self.failures.len()
+        );
+        s
+    }
+}
+
+/// Fills in `row`'s figures from its two files.
+fn measure(row: &mut Row) -> Result<()> {
+    let load = |p: &Path| -> Result<RgbImage> {
+        let bytes = crate::output::read_bounded(p, MAX_PNG_BYTES)?;
+        image::load_from_memory(&bytes)
+            .map(|i| i.to_rgb8())
+            .map_err(|e| Error::input(p, "image", format!("cannot decode: {e}")))
+    };
+    let (a, b) = (load(&row.base)?, load(&row.new)?);
+    let m = crate::compare::compare(&a, &b)?;
+    row.flip_mean = m.flip_mean;
+    row.max_delta = m.max_delta;
+    row.over = m.over;
+    let mut values = crate::compare::flip_values(&a, &b)?;
+    values.sort_by(f32::total_cmp);
+    let at = |q: f64| values[((values.len() - 1) as f64 * q).round() as usize];
+    if !values.is_empty() {
+        row.flip_percentiles = [at(0.5), at(0.95), at(0.99)];
+    }
+    row.heatmap = Some(crate::compare::heatmap(&a, &b)?);
+    Ok(())
+}
+
+/// The metadata fields that differ between two entries, in words.
+fn changes(base: Option<&Entry>, new: Option<&Entry>) -> Vec<String> {
+    let (Some(a), Some(b)) = (base, new) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    let mut field = |name: &str, x: String, y: String| {
+        if x != y {
+            out.push(format!("{name} changed: {x} → {y}"));
+        }
+    };
+    field("driver", a.driver.clone(), b.driver.clone());
+    field("mirage", a.mirage.clone(), b.mirage.clone());
+    field(
+        "scene",
+        a.scene_digest[..12.min(a.scene_digest.len())].to_string(),
+        b.scene_digest[..12.min(b.scene_digest.len())].to_string(),
+    );
+    field(
+        "size",
+        format!("{}x{}", a.width, a.height),
+        format!("{}x{}", b.width, b.height),
+    );
+    field("bounces", a.bounces.to_string(), b.bounces.to_string());
+    field("camera", a.camera.clone(), b.camera.clone());
+    out
+}
+
+/// Copies the new image over the base for every pair that changed and every
+/// extra image, into `base_dir`, and updates its index when it has one.
+/// Returns how many were copied.
+pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<usize> {
+    let names: Vec<&String> = diff
+        .rows
+        .iter()
+        .filter(|r| r.changed())
+        .map(|r| &r.name)
+        .chain(&diff.extra)
+        .collect();
+    let index_file = index_path(base_dir);
+    let mut index = if index_file.is_file() {
+        Some(Index::load(&index_file)?)
+    } else {
+        None
+    };
+    for name in &names {
+        let (from, entry) = &new.images[*name];
+        let bytes = crate::output::read_bounded(from, MAX_PNG_BYTES)?;
+        crate::output::write_atomically(&base_dir.join(name), &bytes)?;
+        if let (Some(index), Some(entry)) = (index.as_mut(), entry) {
+            index.captures.retain(|e| &e.name != *name);
+            index.captures.push(entry.clone());
+        }
+    }
+    if let Some(mut index) = index {
+        index.captures.sort_by(|a, b| a.name.cmp(&b.name));
+        index.save(&index_file)?;
+    }
+    Ok(names.len())
+}
