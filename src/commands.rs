@@ -17,11 +17,6 @@ pub fn capture(
     shard: Option<(u32, u32)>,
     validate: bool,
 ) -> Result<(), Error> {
-    let ctx = Context::new(&ContextOptions {
-        validation: validate || validation_requested_by_env(),
-        device: None,
-        window: None,
-    })?;
     let options = CaptureOptions {
         set: set.to_path_buf(),
         out: output.to_path_buf(),
@@ -29,6 +24,12 @@ pub fn capture(
         shard: shard.unwrap_or((1, 1)),
         progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
     };
+    capture::check(&options)?;
+    let ctx = Context::new(&ContextOptions {
+        validation: validate || validation_requested_by_env(),
+        device: None,
+        window: None,
+    })?;
     let report = capture::run(&ctx, &options)?;
     println!(
         "{} rendered, {} up to date, {} failed; index: {}",

@@ -19,10 +19,14 @@ use mirage::{Error, RenderOptions, Renderer, Scene};
 /// ray-traced ground truth. With no command, renders the built-in showcase to
 /// showcase.png.
 #[derive(Parser)]
-#[command(name = "mirage", version, about)]
+#[command(name = "mirage", version, about, disable_version_flag = true)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// Print the version; with -v also the Vulkan device and driver that
+    /// would be used (what decides the pixels of a capture).
+    #[arg(short = 'V', long)]
+    version: bool,
     /// Log more (-v: info, -vv: debug). RUST_LOG overrides.
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
     verbose: u8,
@@ -213,6 +217,9 @@ fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level))
         .format_timestamp(None)
         .init();
+    if cli.version {
+        return version(cli.verbose > 0);
+    }
     let result = match cli.command {
         None => render(
             None,
@@ -290,6 +297,24 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+/// `mirage --version [-v]`.
+fn version(verbose: bool) -> ExitCode {
+    println!("mirage {}", env!("CARGO_PKG_VERSION"));
+    if !verbose {
+        return ExitCode::SUCCESS;
+    }
+    match Context::new(&ContextOptions::default()) {
+        Ok(ctx) => {
+            println!("Vulkan: {}", ctx.driver());
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code() as u8)

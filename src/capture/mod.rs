@@ -64,10 +64,9 @@ pub fn parse_shard(s: &str) -> std::result::Result<(u32, u32), String> {
     Ok((k, n))
 }
 
-/// Runs capture set `options.set` on `ctx`'s device. Bad sets and output
-/// directories are errors (exit 2) before anything renders; a capture that
-/// fails is reported and the others still written.
-pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport> {
+/// Reads and checks the capture set and the output directory, before any
+/// device is needed: errors here are bad input (exit 2).
+pub fn check(options: &CaptureOptions) -> Result<CaptureSet> {
     let set = CaptureSet::load(&options.set)?;
     let out = &options.out;
     if out.exists() && !out.is_dir() {
@@ -76,6 +75,15 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
             out.display()
         )));
     }
+    Ok(set)
+}
+
+/// Runs capture set `options.set` on `ctx`'s device. Bad sets and output
+/// directories are errors (exit 2) before anything renders; a capture that
+/// fails is reported and the others still written.
+pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport> {
+    let set = check(options)?;
+    let out = &options.out;
     std::fs::create_dir_all(out).map_err(|source| Error::Io {
         path: out.clone(),
         source,

@@ -39,8 +39,11 @@ const EMBEDDED: &[(&str, &[u8])] = &[
 #[derive(Debug, Clone)]
 pub struct Files {
     source: Source,
-    read: Arc<Mutex<Vec<(String, [u8; 32])>>>,
+    read: ReadLog,
 }
+
+/// Every file read, by its path in the scene, with its SHA-256.
+type ReadLog = Arc<Mutex<Vec<(String, [u8; 32])>>>;
 
 #[derive(Debug, Clone)]
 enum Source {

@@ -1,0 +1,500 @@
+//! `mirage capture` and `mirage diff`: reproducible captures, reruns that
+//! render only what changed, diffs that find exactly what changed, exit
+//! codes, the JUnit file and bad capture sets.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::gpu;
+
+const SCENES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+
+fn mirage(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(args)
+        .env("MIRAGE_VALIDATION", "1")
+        .output()
+        .expect("mirage runs")
+}
+
+fn text(o: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// A directory with copies of `floor_mirror` and `two_mirrors` (their own
+/// files, so a test can edit them) and a capture set over them.
+fn workspace() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for s in ["floor_mirror", "two_mirrors"] {
+        let text = std::fs::read_to_string(Path::new(SCENES).join(format!("{s}.toml"))).unwrap();
+        // Their textures and meshes stay where they are.
+        let text = text.replace("\"textures/", &format!("\"{SCENES}/textures/"));
+        std::fs::write(dir.path().join(format!("{s}.toml")), text).unwrap();
+    }
+    std::fs::write(
+        dir.path().join("set.toml"),
+        r#"
+[defaults]
+sizes = ["96x54"]
+max_flip = 0.001
+
+[[scene]]
+file = "floor_mirror.toml"
+reflect = ["stencil", "texture"]
+bounces = [1, 2]
+
+[[scene]]
+file = "two_mirrors.toml"
+cameras = ["scene", { orbit = 2 }]
+"#,
+    )
+    .unwrap();
+    dir
+}
+
+fn capture(ws: &Path, out: &str, extra: &[&str]) -> std::process::Output {
+    let set = ws.join("set.toml");
+    let out = ws.join(out);
+    let mut args = vec![
+        "capture",
+        set.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    mirage(&args)
+}
+
+fn pngs(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".png"))
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+fn mtimes(dir: &Path) -> Vec<(String, std::time::SystemTime)> {
+    let mut v: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".png"))
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                e.metadata().unwrap().modified().unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn captures_are_reproducible_and_reruns_render_only_what_changed() {
+    if gpu().is_none() {
+        return;
+    }
+    let ws = workspace();
+    let first = capture(ws.path(), "a", &["--jobs", "2"]);
+    assert!(first.status.success(), "{}", text(&first));
+    assert!(
+        text(&first).contains("7 rendered, 0 up to date"),
+        "{}",
+        text(&first)
+    );
+    let second = capture(ws.path(), "b", &["--jobs", "1"]);
+    assert!(second.status.success(), "{}", text(&second));
+    let (a, b) = (pngs(&ws.path().join("a")), pngs(&ws.path().join("b")));
+    let names: Vec<&str> = a.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "floor_mirror-stencil-b1-96x54.png",
+            "floor_mirror-stencil-b2-96x54.png",
+            "floor_mirror-texture-b1-96x54.png",
+            "floor_mirror-texture-b2-96x54.png",
+            "two_mirrors-96x54-orbit2-000.png",
+            "two_mirrors-96x54-orbit2-001.png",
+            "two_mirrors-96x54.png",
+        ],
+        "stable names"
+    );
+    assert_eq!(a, b, "the same set captures the same bytes");
+
+    // A rerun with nothing changed renders nothing and touches no image.
+    let before = mtimes(&ws.path().join("a"));
+    let rerun = capture(ws.path(), "a", &[]);
+    assert!(
+        text(&rerun).contains("0 rendered, 7 up to date"),
+        "{}",
+        text(&rerun)
+    );
+    assert_eq!(mtimes(&ws.path().join("a")), before);
+
+    // Changing one scene re-renders only its captures.
+    let scene = ws.path().join("two_mirrors.toml");
+    let edited =
+        std::fs::read_to_string(&scene)
+            .unwrap()
+            .replacen("fov_y", "fov_y = 41.0\n# was", 1);
+    std::fs::write(&scene, edited).unwrap();
+    let after_edit = capture(ws.path(), "a", &[]);
+    assert!(after_edit.status.success(), "{}", text(&after_edit));
+    assert!(
+        text(&after_edit).contains("3 rendered, 4 up to date"),
+        "{}",
+        text(&after_edit)
+    );
+}
+
+#[test]
+fn a_capture_matches_a_plain_render_and_carries_its_metadata() {
+    if gpu().is_none() {
+        return;
+    }
+    let ws = workspace();
+    let out = capture(ws.path(), "a", &[]);
+    assert!(out.status.success(), "{}", text(&out));
+    // Renderer reuse (size, bounces, camera set on a kept renderer) gives
+    // the pixels of a fresh `mirage render`.
+    let plain = ws.path().join("plain.png");
+    let scene = ws.path().join("floor_mirror.toml");
+    let r = mirage(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--size",
+        "96x54",
+        "--reflect",
+        "texture",
+        "--bounces",
+        "2",
+        "-o",
+        plain.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", text(&r));
+    let captured = ws.path().join("a/floor_mirror-texture-b2-96x54.png");
+    let (a, b) = (
+        image::open(&plain).unwrap().to_rgb8(),
+        image::open(&captured).unwrap().to_rgb8(),
+    );
+    assert!(a == b, "capture and plain render differ");
+    let chunks = mirage::capture::png_text::read(&std::fs::read(&captured).unwrap()).unwrap();
+    let get = |k: &str| {
+        chunks
+            .iter()
+            .find(|(key, _)| key == k)
+            .map(|(_, v)| v.clone())
+    };
+    assert_eq!(get("mirage:reflect").as_deref(), Some("texture"));
+    assert_eq!(get("mirage:bounces").as_deref(), Some("2"));
+    assert!(get("mirage:driver").is_some_and(|d| !d.is_empty()));
+    assert!(get("mirage:scene-digest").is_some_and(|d| d.len() == 64));
+    assert!(get("Software").is_some_and(|s| s.starts_with("mirage ")));
+}
+
+#[test]
+fn shards_split_the_set_and_diff_takes_them_as_one() {
+    if gpu().is_none() {
+        return;
+    }
+    let ws = workspace();
+    let whole = capture(ws.path(), "whole", &[]);
+    assert!(whole.status.success(), "{}", text(&whole));
+    let mut seen = Vec::new();
+    for k in 1..=3 {
+        let shard = format!("{k}/3");
+        let out = capture(ws.path(), &format!("s{k}"), &["--shard", &shard]);
+        assert!(out.status.success(), "{}", text(&out));
+        seen.extend(pngs(&ws.path().join(format!("s{k}"))));
+    }
+    seen.sort();
+    assert_eq!(
+        seen,
+        pngs(&ws.path().join("whole")),
+        "shards are disjoint and cover the set"
+    );
+    let whole = ws.path().join("whole");
+    let shards: Vec<PathBuf> = (1..=3)
+        .map(|k| ws.path().join(format!("s{k}/index.json")))
+        .collect();
+    let mut args = vec!["diff", whole.to_str().unwrap()];
+    args.extend(shards.iter().map(|p| p.to_str().unwrap()));
+    let d = mirage(&args);
+    assert!(d.status.success(), "{}", text(&d));
+    assert!(text(&d).contains("7 compared, 0 changed"), "{}", text(&d));
+}
+
+#[test]
+fn diff_finds_exactly_what_changed_worst_first() {
+    if gpu().is_none() {
+        return;
+    }
+    let ws = workspace();
+    assert!(capture(ws.path(), "base", &[]).status.success());
+    // A smaller texture-mirror image changes the `texture` captures only.
+    let scene = ws.path().join("floor_mirror.toml");
+    let edited = std::fs::read_to_string(&scene).unwrap().replace(
+        "technique = \"stencil\"",
+        "technique = \"stencil\"\nresolution = 24",
+    );
+    std::fs::write(&scene, edited).unwrap();
+    let new = capture(ws.path(), "new", &[]);
+    assert!(new.status.success(), "{}", text(&new));
+    let (base, newdir) = (ws.path().join("base"), ws.path().join("new"));
+    let report = ws.path().join("report.html");
+    let junit = ws.path().join("junit.xml");
+    let d = mirage(&[
+        "diff",
+        base.to_str().unwrap(),
+        newdir.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+        "--junit",
+        junit.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        d.status.code(),
+        Some(1),
+        "over the set's max_flip: {}",
+        text(&d)
+    );
+    let out = text(&d);
+    let failing: Vec<&str> = out.lines().filter(|l| l.starts_with("FAIL")).collect();
+    assert_eq!(failing.len(), 2, "{out}");
+    assert!(failing.iter().all(|l| l.contains("-texture-")), "{out}");
+    // Worst first: the failing rows lead, in falling FLIP.
+    let flips: Vec<f32> = out
+        .lines()
+        .filter_map(|l| l.split("FLIP ").nth(1))
+        .filter_map(|l| l.split(' ').next()?.parse().ok())
+        .collect();
+    assert!(flips.windows(2).all(|w| w[0] >= w[1]), "{flips:?}");
+    assert!(out.lines().next().unwrap().starts_with("FAIL"), "{out}");
+
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    let doc = roxmltree::Document::parse(&xml).expect("the JUnit file parses");
+    let suite = doc.root_element();
+    assert_eq!(suite.attribute("tests"), Some("7"));
+    assert_eq!(suite.attribute("failures"), Some("2"));
+    let html = std::fs::read_to_string(&report).unwrap();
+    assert_eq!(html.matches("<section class=\"fail\"").count(), 2);
+    assert!(
+        !html.contains("http://") && !html.contains("https://"),
+        "no network needed"
+    );
+
+    // A looser threshold passes; --bless makes the base the new run.
+    let loose = mirage(&[
+        "diff",
+        base.to_str().unwrap(),
+        newdir.to_str().unwrap(),
+        "--max-flip",
+        "0.5",
+    ]);
+    assert_eq!(loose.status.code(), Some(0), "{}", text(&loose));
+    let bless = mirage(&[
+        "diff",
+        base.to_str().unwrap(),
+        newdir.to_str().unwrap(),
+        "--bless",
+    ]);
+    assert!(bless.status.success(), "{}", text(&bless));
+    assert!(
+        text(&bless).contains("blessed 2 image(s)"),
+        "{}",
+        text(&bless)
+    );
+    let again = mirage(&["diff", base.to_str().unwrap(), newdir.to_str().unwrap()]);
+    assert_eq!(again.status.code(), Some(0), "{}", text(&again));
+
+    // Missing and extra images fail, and are named.
+    std::fs::remove_file(newdir.join("two_mirrors-96x54.png")).unwrap();
+    let idx = newdir.join("index.json");
+    let mut index = mirage::capture::index::Index::load(&idx).unwrap();
+    index.captures.retain(|e| e.name != "two_mirrors-96x54.png");
+    let mut extra = index.captures[0].clone();
+    extra.name = "extra.png".into();
+    std::fs::copy(
+        newdir.join(&index.captures[0].name),
+        newdir.join("extra.png"),
+    )
+    .unwrap();
+    index.captures.push(extra);
+    index.save(&idx).unwrap();
+    let d = mirage(&["diff", base.to_str().unwrap(), newdir.to_str().unwrap()]);
+    assert_eq!(d.status.code(), Some(1), "{}", text(&d));
+    assert!(
+        text(&d).contains("MISSING two_mirrors-96x54.png"),
+        "{}",
+        text(&d)
+    );
+    assert!(text(&d).contains("EXTRA extra.png"), "{}", text(&d));
+}
+
+#[test]
+fn bad_capture_sets_are_refused_with_their_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let floor = format!("{SCENES}/floor_mirror.toml");
+    let cases = [
+        (
+            "unknown scene",
+            "[[scene]]\nfile = \"nope.toml\"\n".to_string(),
+            "scene[0].file",
+        ),
+        (
+            "unknown technique",
+            format!("[[scene]]\nfile = \"{floor}\"\nreflect = [\"shiny\"]\n"),
+            "scene[0].reflect",
+        ),
+        (
+            "empty matrix",
+            format!("[[scene]]\nfile = \"{floor}\"\nbounces = []\n"),
+            "scene[0].bounces",
+        ),
+        (
+            "no scene",
+            "[defaults]\nsizes = [\"8x8\"]\n".to_string(),
+            "scene",
+        ),
+        (
+            "bad camera",
+            format!("[[scene]]\nfile = \"{floor}\"\ncameras = [{{ orbit = 0 }}]\n"),
+            "scene[0].cameras[0]",
+        ),
+        (
+            "unknown key",
+            format!("[[scene]]\nfile = \"{floor}\"\nsize = [\"8x8\"]\n"),
+            "size",
+        ),
+    ];
+    for (what, set, key) in cases {
+        let path = dir.path().join("set.toml");
+        std::fs::write(&path, set).unwrap();
+        let out = dir.path().join("out");
+        let o = mirage(&[
+            "capture",
+            path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{what}: {}", text(&o));
+        assert!(text(&o).contains(key), "{what}: {}", text(&o));
+        assert!(text(&o).contains("set.toml"), "{what}: {}", text(&o));
+        assert!(!out.join("index.json").exists(), "{what}: nothing written");
+    }
+    // An output directory that is a file.
+    let path = dir.path().join("set.toml");
+    std::fs::write(&path, format!("[[scene]]\nfile = \"{floor}\"\n")).unwrap();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let o = mirage(&[
+        "capture",
+        path.to_str().unwrap(),
+        "-o",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("is a file"), "{}", text(&o));
+}
+
+/// The browser to open the report in: Debian's `chromium` (`.ci/run`
+/// installs it). Missing: skipped locally, a failure under `CI`.
+fn browser() -> Option<&'static str> {
+    for b in ["chromium", "chromium-browser"] {
+        if Command::new(b)
+            .arg("--version")
+            .output()
+            .is_ok_and(|o| o.status.success())
+        {
+            return Some(b);
+        }
+    }
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "no chromium to open the HTML report in"
+    );
+    eprintln!("SKIPPED: no chromium (under CI this fails)");
+    None
+}
+
+/// The DOM of `page` after its scripts ran, as headless chromium sees it
+/// (no network: the page must carry everything).
+fn dom(browser: &str, page: &Path, hash: &str) -> String {
+    let profile = tempfile::tempdir().unwrap();
+    let url = format!("file://{}{hash}", page.display());
+    let out = Command::new(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-dev-shm-usage",
+            "--no-first-run",
+            "--virtual-time-budget=5000",
+        ])
+        .arg(format!("--user-data-dir={}", profile.path().display()))
+        .args(["--dump-dom", &url])
+        .output()
+        .expect("chromium runs");
+    assert!(out.status.success(), "{}", text(&out));
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn the_report_opens_in_a_browser_and_its_toggle_switches() {
+    if gpu().is_none() {
+        return;
+    }
+    let Some(browser) = browser() else {
+        return;
+    };
+    let ws = workspace();
+    assert!(capture(ws.path(), "base", &[]).status.success());
+    let scene = ws.path().join("floor_mirror.toml");
+    let edited = std::fs::read_to_string(&scene).unwrap().replace(
+        "technique = \"stencil\"",
+        "technique = \"stencil\"\nresolution = 24",
+    );
+    std::fs::write(&scene, edited).unwrap();
+    assert!(capture(ws.path(), "new", &[]).status.success());
+    let report = ws.path().join("report.html");
+    let (base, new) = (ws.path().join("base"), ws.path().join("new"));
+    let d = mirage(&[
+        "diff",
+        base.to_str().unwrap(),
+        new.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert_eq!(d.status.code(), Some(1), "{}", text(&d));
+    let pairs = 7;
+    let images = pairs * 3; // base, new, heatmap
+    let page = dom(browser, &report, "");
+    assert_eq!(
+        page.matches("data-loaded=\"yes\"").count(),
+        images,
+        "every image loads"
+    );
+    assert_eq!(page.matches("data-showing=\"new\"").count(), pairs);
+    let toggled = dom(browser, &report, "#toggle");
+    assert_eq!(toggled.matches("data-loaded=\"yes\"").count(), images);
+    assert_eq!(
+        toggled.matches("data-showing=\"base\"").count(),
+        pairs,
+        "the toggle shows the base"
+    );
+    assert!(toggled.contains("showing base"), "the button says so");
+}
