@@ -103,6 +103,23 @@ fn mtimes(dir: &Path) -> Vec<(String, std::time::SystemTime)> {
     v
 }
 
+/// A workspace with two runs of its set, `base` and `new`, between which
+/// only the `texture` captures changed (a smaller texture-mirror image).
+fn base_and_new_runs() -> tempfile::TempDir {
+    let ws = workspace();
+    let base = capture(ws.path(), "base", &[]);
+    assert!(base.status.success(), "{}", text(&base));
+    let scene = ws.path().join("floor_mirror.toml");
+    let edited = std::fs::read_to_string(&scene).unwrap().replace(
+        "technique = \"stencil\"",
+        "technique = \"stencil\"\nresolution = 24",
+    );
+    std::fs::write(&scene, edited).unwrap();
+    let new = capture(ws.path(), "new", &[]);
+    assert!(new.status.success(), "{}", text(&new));
+    ws
+}
+
 #[test]
 fn captures_are_reproducible_and_reruns_render_only_what_changed() {
     if gpu().is_none() {
@@ -243,17 +260,7 @@ fn diff_finds_exactly_what_changed_worst_first() {
     if gpu().is_none() {
         return;
     }
-    let ws = workspace();
-    assert!(capture(ws.path(), "base", &[]).status.success());
-    // A smaller texture-mirror image changes the `texture` captures only.
-    let scene = ws.path().join("floor_mirror.toml");
-    let edited = std::fs::read_to_string(&scene).unwrap().replace(
-        "technique = \"stencil\"",
-        "technique = \"stencil\"\nresolution = 24",
-    );
-    std::fs::write(&scene, edited).unwrap();
-    let new = capture(ws.path(), "new", &[]);
-    assert!(new.status.success(), "{}", text(&new));
+    let ws = base_and_new_runs();
     let (base, newdir) = (ws.path().join("base"), ws.path().join("new"));
     let report = ws.path().join("report.html");
     let junit = ws.path().join("junit.xml");
@@ -461,15 +468,7 @@ fn the_report_opens_in_a_browser_and_its_toggle_switches() {
     let Some(browser) = browser() else {
         return;
     };
-    let ws = workspace();
-    assert!(capture(ws.path(), "base", &[]).status.success());
-    let scene = ws.path().join("floor_mirror.toml");
-    let edited = std::fs::read_to_string(&scene).unwrap().replace(
-        "technique = \"stencil\"",
-        "technique = \"stencil\"\nresolution = 24",
-    );
-    std::fs::write(&scene, edited).unwrap();
-    assert!(capture(ws.path(), "new", &[]).status.success());
+    let ws = base_and_new_runs();
     let report = ws.path().join("report.html");
     let (base, new) = (ws.path().join("base"), ws.path().join("new"));
     let d = mirage(&[
