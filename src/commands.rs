@@ -7,6 +7,7 @@ use mirage::capture::{self, CaptureOptions};
 use mirage::diff::{self, Diff, Side};
 use mirage::gpu::validation::validation_requested_by_env;
 use mirage::gpu::{Context, ContextOptions};
+use mirage::output::{check_png_path, write_png};
 use mirage::Error;
 
 /// Runs a capture set; exit 1 when a capture failed (the others are written).
@@ -16,7 +17,11 @@ pub fn capture(
     jobs: usize,
     shard: Option<(u32, u32)>,
     validate: bool,
+    sheet: Option<&Path>,
 ) -> Result<(), Error> {
+    if let Some(path) = sheet {
+        check_png_path(path)?;
+    }
     let options = CaptureOptions {
         set: set.to_path_buf(),
         out: output.to_path_buf(),
@@ -38,6 +43,16 @@ pub fn capture(
         report.failures.len(),
         report.index.display()
     );
+    if let Some(path) = sheet {
+        let index = mirage::capture::index::Index::load(&report.index)?;
+        let files: Vec<(String, PathBuf)> = index
+            .captures
+            .iter()
+            .map(|e| (e.name.clone(), output.join(&e.name)))
+            .collect();
+        write_png(&diff::sheet::sheet_of(&files)?, path)?;
+        println!("contact sheet: {}", path.display());
+    }
     if report.failures.is_empty() {
         return Ok(());
     }
@@ -50,15 +65,32 @@ pub fn capture(
     )))
 }
 
+/// Where `mirage diff` writes its reports.
+pub struct DiffOutputs<'a> {
+    /// The HTML report.
+    pub report: Option<&'a Path>,
+    /// The JUnit XML.
+    pub junit: Option<&'a Path>,
+    /// The contact sheet of the new run.
+    pub sheet: Option<&'a Path>,
+}
+
 /// Compares two capture runs; exit 1 when the diff fails.
 pub fn diff(
     base: &Path,
     new: &[PathBuf],
-    report: Option<&Path>,
-    junit: Option<&Path>,
+    outputs: DiffOutputs,
     max_flip: Option<f32>,
     bless: bool,
 ) -> Result<(), Error> {
+    let DiffOutputs {
+        report,
+        junit,
+        sheet,
+    } = outputs;
+    if let Some(path) = sheet {
+        check_png_path(path)?;
+    }
     if let Some(max) = max_flip.filter(|m| !(0.0..=1.0).contains(m)) {
         return Err(Error::Usage(format!(
             "--max-flip {max}: FLIP lies between 0 and 1"
@@ -93,6 +125,15 @@ pub fn diff(
     if let Some(path) = junit {
         mirage::output::write_atomically(path, diff::junit::junit(&result).as_bytes())?;
         println!("junit: {}", path.display());
+    }
+    if let Some(path) = sheet {
+        let files: Vec<(String, PathBuf)> = result
+            .rows
+            .iter()
+            .map(|r| (r.name.clone(), r.new.clone()))
+            .collect();
+        write_png(&diff::sheet::sheet_of(&files)?, path)?;
+        println!("contact sheet: {}", path.display());
     }
     if bless {
         let n = diff::bless(&result, &new_side, base)?;

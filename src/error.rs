@@ -37,12 +37,12 @@ pub enum Error {
     #[error("GPU memory allocation failed: {0}")]
     Alloc(#[from] gpu_allocator::AllocationError),
     /// The GPU did not finish in the allowed time.
-    #[error("the GPU did not finish {what} within {seconds} s (stuck or lost device)")]
+    #[error("the GPU did not finish {what} within {seconds} s (stuck or lost device; a slow CPU driver may need a longer MIRAGE_GPU_TIMEOUT)")]
     Timeout {
         /// The work that was waited for.
         what: &'static str,
         /// The bound that was exceeded.
-        seconds: u64,
+        seconds: f64,
     },
     /// A measured difference is over the bound the user set.
     #[error("{0}")]

@@ -118,6 +118,9 @@ enum Command {
         /// Turn on the Vulkan validation layer (as MIRAGE_VALIDATION=1 does).
         #[arg(long)]
         validate: bool,
+        /// Also write a contact sheet of the run's images (a labelled grid) here.
+        #[arg(long, value_name = "SHEET.png")]
+        sheet: Option<PathBuf>,
     },
     /// Compare two capture runs image by image (paired by name): FLIP mean and
     /// percentiles, largest channel difference, share over 2, 8 and 32 steps.
@@ -143,6 +146,9 @@ enum Command {
         /// once the report has been looked at; exits 0.
         #[arg(long)]
         bless: bool,
+        /// Write a contact sheet of the new run's images, worst first, here.
+        #[arg(long, value_name = "SHEET.png")]
+        sheet: Option<PathBuf>,
     },
     /// Compare two images: FLIP mean, largest channel difference, share of
     /// pixels over 2, 8 and 32 steps of 255. Exits 1 when over --max-flip.
@@ -272,12 +278,13 @@ fn main() -> ExitCode {
             jobs,
             shard,
             validate,
+            sheet,
         }) => {
             let jobs = jobs.map_or_else(
                 || std::thread::available_parallelism().map_or(1, |n| n.get()),
                 |j| j as usize,
             );
-            commands::capture(&set, &output, jobs, shard, validate)
+            commands::capture(&set, &output, jobs, shard, validate, sheet.as_deref())
         }
         Some(Command::Diff {
             base,
@@ -286,11 +293,15 @@ fn main() -> ExitCode {
             junit,
             max_flip,
             bless,
+            sheet,
         }) => commands::diff(
             &base,
             &new,
-            report.as_deref(),
-            junit.as_deref(),
+            commands::DiffOutputs {
+                report: report.as_deref(),
+                junit: junit.as_deref(),
+                sheet: sheet.as_deref(),
+            },
             max_flip,
             bless,
         ),

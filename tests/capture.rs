@@ -184,8 +184,13 @@ fn a_capture_matches_a_plain_render_and_carries_its_metadata() {
         return;
     }
     let ws = workspace();
-    let out = capture(ws.path(), "a", &[]);
+    let sheet = ws.path().join("sheet.png");
+    let out = capture(ws.path(), "a", &["--sheet", sheet.to_str().unwrap()]);
     assert!(out.status.success(), "{}", text(&out));
+    // A contact sheet of the 7 captures: 4 columns, 2 rows of cells.
+    let sheet = image::open(&sheet).unwrap();
+    assert_eq!(sheet.width(), 4 * 252);
+    assert!(sheet.height() > 2 * 135, "{}", sheet.height());
     // Renderer reuse (size, bounces, camera set on a kept renderer) gives
     // the pixels of a fresh `mirage render`.
     let plain = ws.path().join("plain.png");

@@ -251,3 +251,32 @@ fn render_compare_writes_the_image_reference_and_heatmap_and_prints_flip() {
         "validation messages: {stderr}"
     );
 }
+
+/// A GPU that does not finish in time is an error naming the fix (exit 1),
+/// not a hang and not a crash: what the GPU may still use is left alive
+/// (`Context::is_stuck`), and no image is written.
+#[test]
+fn a_stuck_gpu_is_an_error_not_a_crash() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/chrome_gourd.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .current_dir(dir.path())
+        .args(["render", scene, "-o", "gourd.png", "--size", "320x180"])
+        .env("MIRAGE_GPU_TIMEOUT", "0.000001")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if no_vulkan_here(&out) {
+        return;
+    }
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "an exit status, not a signal: {stderr}"
+    );
+    assert!(
+        stderr.contains("did not finish") && stderr.contains("MIRAGE_GPU_TIMEOUT"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("gourd.png").exists());
+}

@@ -4,6 +4,7 @@
 
 pub mod junit;
 pub mod report;
+pub mod sheet;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -116,6 +116,9 @@ impl Buffer {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // SAFETY: the owner drops a buffer only after the GPU work using it has
         // completed (submissions wait on their fence before returning).
         unsafe { self.ctx.device().destroy_buffer(self.buffer, None) };

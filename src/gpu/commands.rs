@@ -9,8 +9,30 @@ use ash::vk;
 use super::Context;
 use crate::error::{Error, Result, VkContext};
 
-/// How long a submission may take before it is reported as a stuck GPU.
+/// How long a submission may take before it is reported as a stuck GPU,
+/// unless `MIRAGE_GPU_TIMEOUT` says otherwise.
 pub const SUBMIT_TIMEOUT: Duration = Duration::from_secs(120);
+
+/// Environment variable: seconds a submission may take (a positive number;
+/// default [`SUBMIT_TIMEOUT`]), for slow CPUs (lavapipe) or impatient CI.
+pub const TIMEOUT_ENV: &str = "MIRAGE_GPU_TIMEOUT";
+
+/// [`SUBMIT_TIMEOUT`], or what `MIRAGE_GPU_TIMEOUT` sets (ignored with a
+/// warning when it is not a positive number of seconds).
+pub fn submit_timeout() -> Duration {
+    let Some(v) = std::env::var_os(TIMEOUT_ENV) else {
+        return SUBMIT_TIMEOUT;
+    };
+    match v.to_str().and_then(|s| s.trim().parse::<f64>().ok()) {
+        Some(s) if s > 0.0 && s.is_finite() => Duration::from_secs_f64(s.min(1e6)),
+        _ => {
+            log::warn!(
+                "{TIMEOUT_ENV}={v:?} is not a positive number of seconds; using {SUBMIT_TIMEOUT:?}"
+            );
+            SUBMIT_TIMEOUT
+        }
+    }
+}
 
 /// Records commands with `record`, submits them and waits for completion.
 pub fn submit_once<T>(
@@ -56,17 +78,21 @@ pub fn submit_once<T>(
         unsafe { device.queue_submit2(*queue, &submit, guard.fence) }.ctx("submitting commands")?;
     }
     guard.in_flight = true;
-    let nanos = SUBMIT_TIMEOUT.as_nanos() as u64;
+    let timeout = submit_timeout();
+    let nanos = timeout.as_nanos() as u64;
     // SAFETY: the fence was submitted above.
     match unsafe { device.wait_for_fences(&[guard.fence], true, nanos) } {
         Ok(()) => {
             guard.in_flight = false;
             Ok(value)
         }
-        Err(vk::Result::TIMEOUT) => Err(Error::Timeout {
-            what,
-            seconds: SUBMIT_TIMEOUT.as_secs(),
-        }),
+        Err(vk::Result::TIMEOUT) => {
+            ctx.mark_stuck();
+            Err(Error::Timeout {
+                what,
+                seconds: timeout.as_secs_f64(),
+            })
+        }
         Err(result) => Err(Error::Vulkan {
             context: "waiting for the GPU",
             result,
@@ -88,6 +114,7 @@ impl Drop for Submission<'_> {
             // The GPU may still be executing: freeing now would be a use after
             // free on the device, so leak them and let the error reach the user.
             log::error!("leaving a command pool alive: its work never finished");
+            self.ctx.mark_stuck();
             return;
         }
         // SAFETY: the work finished (or was never submitted).

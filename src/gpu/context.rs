@@ -58,6 +58,8 @@ pub struct Context {
     hdr_format: vk::Format,
     device_name: String,
     driver: String,
+    /// Set when submitted work did not finish in time (see [`Context::is_stuck`]).
+    stuck: std::sync::atomic::AtomicBool,
     multiview_feature: bool,
     multiview_trusted: bool,
     multiview: bool,
@@ -195,6 +197,7 @@ impl Context {
             hdr_format,
             device_name,
             driver,
+            stuck: std::sync::atomic::AtomicBool::new(false),
             multiview_feature: created.multiview,
             multiview_trusted,
             multiview,
@@ -296,10 +299,28 @@ impl Context {
     pub fn driver(&self) -> &str {
         &self.driver
     }
+
+    /// Whether submitted work never finished (a wait timed out). The GPU may
+    /// still be using anything, so from then on every RAII type leaks what
+    /// it owns instead of destroying it, and the context leaks the device:
+    /// freeing memory a running GPU reads crashes the process, and waiting
+    /// for it could hang for ever. The error that timed out reaches the user.
+    pub fn is_stuck(&self) -> bool {
+        self.stuck.load(std::sync::atomic::Ordering::Acquire)
+    }
+
+    /// Marks the context stuck (see [`Context::is_stuck`]).
+    pub fn mark_stuck(&self) {
+        self.stuck.store(true, std::sync::atomic::Ordering::Release);
+    }
 }
 
 impl Drop for Context {
     fn drop(&mut self) {
+        if self.is_stuck() {
+            log::error!("leaving the Vulkan device alive: submitted work never finished");
+            return;
+        }
         // SAFETY: every resource holds an Arc<Context>, so all of them are gone;
         // waiting idle makes sure no submitted work still uses them.
         unsafe {

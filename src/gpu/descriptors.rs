@@ -50,6 +50,9 @@ impl SetLayout {
 
 impl Drop for SetLayout {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // SAFETY: pipelines made with it are already destroyed or keep no reference.
         unsafe {
             self.ctx
@@ -216,6 +219,9 @@ impl DescriptorSet {
 
 impl Drop for DescriptorSet {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // SAFETY: destroying the pool frees the set; no pending work uses it.
         unsafe { self.ctx.device().destroy_descriptor_pool(self.pool, None) };
     }

@@ -316,6 +316,9 @@ impl ImageDesc {
 
 impl Drop for Image {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // SAFETY: GPU work using the image has completed (fenced submissions).
         unsafe {
             for &view in &self.layer_views {

@@ -74,6 +74,9 @@ impl PipelineLayout {
 
 impl Drop for PipelineLayout {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // SAFETY: no pending GPU work uses it.
         unsafe { self.ctx.device().destroy_pipeline_layout(self.layout, None) };
     }
@@ -280,6 +283,9 @@ impl Pipeline {
 
 impl Drop for Pipeline {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // SAFETY: no pending GPU work uses it.
         unsafe { self.ctx.device().destroy_pipeline(self.pipeline, None) };
     }

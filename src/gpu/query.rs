@@ -116,6 +116,9 @@ impl QueryPool {
 
 impl Drop for QueryPool {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // SAFETY: the owner drops it only after the work writing it has completed.
         unsafe { self.ctx.device().destroy_query_pool(self.pool, None) };
     }

@@ -68,6 +68,9 @@ impl Sampler {
 
 impl Drop for Sampler {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // SAFETY: no pending GPU work uses it (fenced submissions).
         unsafe { self.ctx.device().destroy_sampler(self.sampler, None) };
     }

@@ -44,6 +44,9 @@ impl ShaderModule {
 
 impl Drop for ShaderModule {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // SAFETY: modules are only needed during pipeline creation.
         unsafe { self.ctx.device().destroy_shader_module(self.module, None) };
     }

@@ -139,7 +139,7 @@ impl Swapchain {
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(None),
             Err(vk::Result::TIMEOUT | vk::Result::NOT_READY) => Err(Error::Timeout {
                 what: "acquiring a swapchain image",
-                seconds: 5,
+                seconds: 5.0,
             }),
             Err(result) => Err(Error::Vulkan {
                 context: "acquiring a swapchain image",
@@ -172,6 +172,9 @@ impl Swapchain {
 
 impl Drop for Swapchain {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // The `rendered` semaphores free themselves after this.
         // SAFETY: the owner waits for the device to be idle before dropping it.
         unsafe {

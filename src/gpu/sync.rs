@@ -41,10 +41,13 @@ impl Fence {
                 .wait_for_fences(&[self.fence], true, timeout_ns)
         } {
             Ok(()) => Ok(()),
-            Err(vk::Result::TIMEOUT) => Err(Error::Timeout {
-                what,
-                seconds: timeout_ns / 1_000_000_000,
-            }),
+            Err(vk::Result::TIMEOUT) => {
+                self.ctx.mark_stuck();
+                Err(Error::Timeout {
+                    what,
+                    seconds: timeout_ns as f64 * 1e-9,
+                })
+            }
             Err(result) => Err(Error::Vulkan {
                 context: "waiting for a fence",
                 result,
@@ -66,6 +69,9 @@ impl Fence {
 
 impl Drop for Fence {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // SAFETY: the owner waits for the work that signals it first.
         unsafe { self.ctx.device().destroy_fence(self.fence, None) };
     }
@@ -98,6 +104,9 @@ impl Semaphore {
 
 impl Drop for Semaphore {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // SAFETY: the owner waits for the device to be idle first.
         unsafe { self.ctx.device().destroy_semaphore(self.semaphore, None) };
     }
@@ -147,6 +156,9 @@ impl CommandPool {
 
 impl Drop for CommandPool {
     fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
         // SAFETY: the owner waits for the buffers' work to complete first.
         unsafe { self.ctx.device().destroy_command_pool(self.pool, None) };
     }

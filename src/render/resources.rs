@@ -121,6 +121,11 @@ impl SceneResources {
                 .max_edge
                 .unwrap_or_else(|| default_max_edge(scene));
             let g = geometry(ctx, scene, Some(max_edge))?;
+            log::info!(
+                "subdivided scene (max_edge {max_edge:.3}): {} vertices, {} triangles",
+                g.vertices.size() / u64::from(SCENE_VERTEX.stride),
+                g.indices.size() / 12
+            );
             Some(FineGeometry {
                 vertices: g.vertices,
                 indices: g.indices,

@@ -1,0 +1,197 @@
+//! Contact sheets: a labelled grid of thumbnails of a capture run, for a
+//! quick look (`mirage diff ... --sheet`, `mirage capture ... --sheet`).
+
+use image::{Rgb, RgbImage};
+
+/// Thumbnail width in pixels; heights follow each image's aspect.
+const THUMB: u32 = 240;
+/// Columns of the grid.
+const COLUMNS: u32 = 4;
+/// Space around each cell, and under it for the label.
+const PAD: u32 = 6;
+const LABEL: u32 = 2 * 9 + 4;
+
+/// A grid of `images` (name, image) in the given order, each labelled with
+/// its name under it (two lines of at most 40 characters; longer names are
+/// cut in the middle).
+pub fn contact_sheet(images: &[(String, RgbImage)]) -> RgbImage {
+    let thumbs: Vec<(String, RgbImage)> = images
+        .iter()
+        .map(|(n, i)| {
+            let h = ((u64::from(i.height()) * u64::from(THUMB)) / u64::from(i.width().max(1)))
+                .max(1) as u32;
+            (
+                n.clone(),
+                image::imageops::thumbnail(i, THUMB, h.min(4 * THUMB)),
+            )
+        })
+        .collect();
+    let cell_h = thumbs.iter().map(|(_, t)| t.height()).max().unwrap_or(1) + LABEL;
+    let columns = COLUMNS.min(thumbs.len().max(1) as u32);
+    let rows = (thumbs.len() as u32).div_ceil(columns).max(1);
+    let (cw, ch) = (THUMB + 2 * PAD, cell_h + 2 * PAD);
+    let mut sheet = RgbImage::from_pixel(columns * cw, rows * ch, Rgb([245, 245, 245]));
+    for (k, (name, thumb)) in thumbs.iter().enumerate() {
+        let (x0, y0) = (
+            (k as u32 % columns) * cw + PAD,
+            (k as u32 / columns) * ch + PAD,
+        );
+        image::imageops::replace(&mut sheet, thumb, i64::from(x0), i64::from(y0));
+        let label = shorten(name.trim_end_matches(".png"), 80);
+        let (a, b) = label.split_at(label.char_indices().nth(40).map_or(label.len(), |(i, _)| i));
+        for (line, text) in [a, b].iter().enumerate() {
+            draw_text(
+                &mut sheet,
+                x0,
+                y0 + thumb.height() + 3 + 9 * line as u32,
+                text,
+            );
+        }
+    }
+    sheet
+}
+
+/// The contact sheet of the PNG files `files` (name, path), in that order.
+pub fn sheet_of(files: &[(String, std::path::PathBuf)]) -> crate::Result<RgbImage> {
+    let images = files
+        .iter()
+        .map(|(name, path)| {
+            let bytes = crate::output::read_bounded(path, super::MAX_PNG_BYTES)?;
+            let image = image::load_from_memory(&bytes)
+                .map_err(|e| crate::Error::input(path, "image", format!("cannot decode: {e}")))?;
+            Ok((name.clone(), image.to_rgb8()))
+        })
+        .collect::<crate::Result<Vec<_>>>()?;
+    Ok(contact_sheet(&images))
+}
+
+/// `s` cut to `max` characters by dropping its middle.
+fn shorten(s: &str, max: usize) -> String {
+    let chars: Vec<char> = s.chars().collect();
+    if chars.len() <= max {
+        return s.to_string();
+    }
+    let half = (max - 1) / 2;
+    let head: String = chars[..half].iter().collect();
+    let tail: String = chars[chars.len() - (max - 1 - half)..].iter().collect();
+    format!("{head}~{tail}")
+}
+
+/// Draws `text` in a 5×7 pixel font at (x, y), dark grey, one pixel apart;
+/// characters the font lacks are drawn as `?`.
+fn draw_text(image: &mut RgbImage, x: u32, y: u32, text: &str) {
+    for (i, c) in text.chars().enumerate() {
+        let rows = glyph(c.to_ascii_lowercase()).unwrap_or_else(|| glyph('?').unwrap_or([0; 7]));
+        for (dy, row) in rows.iter().enumerate() {
+            for dx in 0..5u32 {
+                if row & (0x10 >> dx) != 0 {
+                    let (px, py) = (x + 6 * i as u32 + dx, y + dy as u32);
+                    if px < image.width() && py < image.height() {
+                        image.put_pixel(px, py, Rgb([40, 40, 40]));
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Rows of a 5×7 glyph, top first, bit 4 the leftmost pixel.
+fn glyph(c: char) -> Option<[u8; 7]> {
+    Some(match c {
+        'a' => [0x00, 0x00, 0x0e, 0x01, 0x0f, 0x11, 0x0f],
+        'b' => [0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x1e],
+        'c' => [0x00, 0x00, 0x0e, 0x10, 0x10, 0x11, 0x0e],
+        'd' => [0x01, 0x01, 0x0d, 0x13, 0x11, 0x11, 0x0f],
+        'e' => [0x00, 0x00, 0x0e, 0x11, 0x1f, 0x10, 0x0e],
+        'f' => [0x06, 0x09, 0x08, 0x1c, 0x08, 0x08, 0x08],
+        'g' => [0x00, 0x0f, 0x11, 0x11, 0x0f, 0x01, 0x0e],
+        'h' => [0x10, 0x10, 0x16, 0x19, 0x11, 0x11, 0x11],
+        'i' => [0x04, 0x00, 0x0c, 0x04, 0x04, 0x04, 0x0e],
+        'j' => [0x02, 0x00, 0x06, 0x02, 0x02, 0x12, 0x0c],
+        'k' => [0x10, 0x10, 0x12, 0x14, 0x18, 0x14, 0x12],
+        'l' => [0x0c, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0e],
+        'm' => [0x00, 0x00, 0x1a, 0x15, 0x15, 0x11, 0x11],
+        'n' => [0x00, 0x00, 0x16, 0x19, 0x11, 0x11, 0x11],
+        'o' => [0x00, 0x00, 0x0e, 0x11, 0x11, 0x11, 0x0e],
+        'p' => [0x00, 0x00, 0x1e, 0x11, 0x1e, 0x10, 0x10],
+        'q' => [0x00, 0x00, 0x0d, 0x13, 0x0f, 0x01, 0x01],
+        'r' => [0x00, 0x00, 0x16, 0x19, 0x10, 0x10, 0x10],
+        's' => [0x00, 0x00, 0x0e, 0x10, 0x0e, 0x01, 0x1e],
+        't' => [0x08, 0x08, 0x1c, 0x08, 0x08, 0x09, 0x06],
+        'u' => [0x00, 0x00, 0x11, 0x11, 0x11, 0x13, 0x0d],
+        'v' => [0x00, 0x00, 0x11, 0x11, 0x11, 0x0a, 0x04],
+        'w' => [0x00, 0x00, 0x11, 0x11, 0x15, 0x15, 0x0a],
+        'x' => [0x00, 0x00, 0x11, 0x0a, 0x04, 0x0a, 0x11],
+        'y' => [0x00, 0x00, 0x11, 0x11, 0x0f, 0x01, 0x0e],
+        'z' => [0x00, 0x00, 0x1f, 0x02, 0x04, 0x08, 0x1f],
+        '0' => [0x0e, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0e],
+        '1' => [0x04, 0x0c, 0x04, 0x04, 0x04, 0x04, 0x0e],
+        '2' => [0x0e, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1f],
+        '3' => [0x1f, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0e],
+        '4' => [0x02, 0x06, 0x0a, 0x12, 0x1f, 0x02, 0x02],
+        '5' => [0x1f, 0x10, 0x1e, 0x01, 0x01, 0x11, 0x0e],
+        '6' => [0x06, 0x08, 0x10, 0x1e, 0x11, 0x11, 0x0e],
+        '7' => [0x1f, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08],
+        '8' => [0x0e, 0x11, 0x11, 0x0e, 0x11, 0x11, 0x0e],
+        '9' => [0x0e, 0x11, 0x11, 0x0f, 0x01, 0x02, 0x0c],
+        '-' => [0x00, 0x00, 0x00, 0x1f, 0x00, 0x00, 0x00],
+        '_' => [0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x1f],
+        '.' => [0x00, 0x00, 0x00, 0x00, 0x00, 0x0c, 0x0c],
+        '/' => [0x00, 0x01, 0x02, 0x04, 0x08, 0x10, 0x00],
+        '~' => [0x00, 0x00, 0x08, 0x15, 0x02, 0x00, 0x00],
+        ' ' => [0x00; 7],
+        '?' => [0x0e, 0x11, 0x01, 0x02, 0x04, 0x00, 0x04],
+        _ => return None,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sheet_holds_every_thumbnail_and_its_label() {
+        let red = RgbImage::from_pixel(320, 180, Rgb([200, 0, 0]));
+        let blue = RgbImage::from_pixel(160, 90, Rgb([0, 0, 200]));
+        let images: Vec<(String, RgbImage)> = (0..5)
+            .map(|i| {
+                (
+                    format!("scene-{i}.png"),
+                    if i % 2 == 0 {
+                        red.clone()
+                    } else {
+                        blue.clone()
+                    },
+                )
+            })
+            .collect();
+        let sheet = contact_sheet(&images);
+        // Four columns, two rows of 240-wide thumbnails (135 high) and labels.
+        assert_eq!(sheet.width(), 4 * (THUMB + 2 * PAD));
+        assert_eq!(sheet.height(), 2 * (135 + LABEL + 2 * PAD));
+        assert_eq!(sheet.get_pixel(PAD + 10, PAD + 10), &Rgb([200, 0, 0]));
+        assert_eq!(
+            sheet.get_pixel(THUMB + 3 * PAD + 10, PAD + 10),
+            &Rgb([0, 0, 200])
+        );
+        // The label under the first thumbnail has dark pixels; an empty cell has none.
+        let dark = |x0: u32, y0: u32| {
+            (x0..x0 + THUMB).any(|x| {
+                (y0..y0 + LABEL)
+                    .any(|y| sheet.get_pixel(x, y)[0] < 100 && sheet.get_pixel(x, y)[2] < 100)
+            })
+        };
+        assert!(dark(PAD, PAD + 135));
+        let last = 3 * (THUMB + 2 * PAD) + PAD;
+        assert!(!dark(last, (135 + LABEL + 2 * PAD) + PAD + 135));
+    }
+
+    #[test]
+    fn long_names_lose_their_middle() {
+        assert_eq!(shorten("abcdefghij", 5), "ab~ij");
+        assert_eq!(shorten("abc", 5), "abc");
+        for c in "abcdefghijklmnopqrstuvwxyz0123456789-_./~ ?".chars() {
+            assert!(glyph(c).is_some(), "{c}");
+        }
+    }
+}
