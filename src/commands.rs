@@ -3,11 +3,13 @@
 
 use std::path::{Path, PathBuf};
 
+use mirage::accuracy;
 use mirage::capture::{self, CaptureOptions};
 use mirage::diff::{self, Diff, Side};
 use mirage::gpu::validation::validation_requested_by_env;
 use mirage::gpu::{Context, ContextOptions};
 use mirage::output::{check_png_path, write_png};
+use mirage::scene::{ReflectTechnique, RefractTechnique};
 use mirage::Error;
 
 /// Runs a capture set; exit 1 when a capture failed (the others are written).
@@ -143,5 +145,101 @@ pub fn diff(
     if result.failed() {
         return Err(Error::Threshold("the diff failed (see above)".into()));
     }
+    Ok(())
+}
+
+/// `mirage accuracy`: the table of every scene × technique against the
+/// reference, printed, and written with its scene digests to `output`;
+/// `exclude` (`SCENE/TECHNIQUE`) leaves rows out, and the page says which.
+pub fn accuracy(
+    scenes: &[PathBuf],
+    size: (u32, u32),
+    output: Option<&Path>,
+    exclude: &[String],
+) -> Result<(), Error> {
+    for e in exclude {
+        let Some((_, t)) = e.split_once('/') else {
+            return Err(Error::Usage(format!(
+                "--exclude {e}: expected SCENE/TECHNIQUE, e.g. showcase/interpolated"
+            )));
+        };
+        if ReflectTechnique::parse(t).is_err() && RefractTechnique::parse(t).is_err() {
+            return Err(Error::Usage(format!(
+                "--exclude {e}: `{t}` is not a technique"
+            )));
+        }
+    }
+    let scenes = if scenes.is_empty() {
+        let dir = Path::new("scenes");
+        if !dir.is_dir() {
+            return Err(Error::Usage(
+                "no scene files given, and no scenes/ directory here (run from the repository, or name the scenes)".into(),
+            ));
+        }
+        accuracy::scene_files(dir)?
+    } else {
+        scenes.to_vec()
+    };
+    let ctx = Context::new(&ContextOptions {
+        validation: validation_requested_by_env(),
+        device: None,
+        window: None,
+    })?;
+    let (mut rows, mut digests, mut left_out) = (Vec::new(), Vec::new(), Vec::new());
+    for path in &scenes {
+        eprintln!("accuracy: {}", path.display());
+        let scene = accuracy::load(path, size)?;
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        for choice in accuracy::choices(&scene) {
+            let key = format!("{name}/{}", choice.technique());
+            if exclude.contains(&key) {
+                left_out.push(key);
+                continue;
+            }
+            rows.push(accuracy::measure_choice(&ctx, path, &scene, choice)?);
+        }
+        digests.push((name, scene.digest));
+    }
+    let table = accuracy::table(&rows);
+    print!("{table}");
+    let Some(path) = output else {
+        return Ok(());
+    };
+    let mut doc = format!(
+        "# Accuracy of every technique on every scene\n\n\
+         Written by `mirage accuracy -o docs/accuracy.md{}` (do not edit by hand; \
+         `tests/accuracy_doc.rs` fails when it is stale). Each scene in `scenes/` at \
+         {}×{}, with each technique that applies to it set on every object it fits \
+         (the others keep the scene's own), against `mirage reference`: FLIP mean, the \
+         share of pixels more than 32/255 off, and the time of the frame (the first \
+         frame of a new renderer, recording to readback) on {}.\n\n",
+        exclude
+            .iter()
+            .map(|e| format!(" --exclude {e}"))
+            .collect::<String>(),
+        size.0,
+        size.1,
+        ctx.driver()
+    );
+    doc += &table;
+    if !left_out.is_empty() {
+        doc += &format!(
+            "\nNot measured (each frame takes many minutes on this driver): {}.\n",
+            left_out
+                .iter()
+                .map(|e| format!("`{e}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    doc += "\nScene digests (SHA-256 of each scene file and every file it reads) the table was made from:\n\n| scene | digest |\n|---|---|\n";
+    for (name, digest) in &digests {
+        doc += &format!("| `{name}` | `{digest}` |\n");
+    }
+    mirage::output::write_atomically(path, doc.as_bytes())?;
+    println!("wrote {}", path.display());
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! mirage: classic real-time reflection and refraction techniques on raw
 //! Vulkan, measured against a ray-traced ground truth.
 
+pub mod accuracy;
 pub mod bench;
 pub mod capture;
 pub mod compare;

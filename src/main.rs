@@ -150,6 +150,23 @@ enum Command {
         #[arg(long, value_name = "SHEET.png")]
         sheet: Option<PathBuf>,
     },
+    /// Render every scene with every technique that applies to it and compare
+    /// each with the reference ray tracer: a markdown table of FLIP, share
+    /// of pixels over 32/255 and frame time (docs/accuracy.md).
+    Accuracy {
+        /// Scene files [default: every scenes/*.toml].
+        scenes: Vec<PathBuf>,
+        /// Image size WxH.
+        #[arg(long, value_parser = parse_size, default_value = "320x180")]
+        size: (u32, u32),
+        /// Also write the table, with the scenes' digests, as a markdown page.
+        #[arg(short, long, value_name = "FILE.md")]
+        output: Option<PathBuf>,
+        /// Leave out one scene's technique, e.g. showcase/interpolated (a frame
+        /// that would take too long); the page lists what was left out.
+        #[arg(long, value_name = "SCENE/TECH")]
+        exclude: Vec<String>,
+    },
     /// Compare two images: FLIP mean, largest channel difference, share of
     /// pixels over 2, 8 and 32 steps of 255. Exits 1 when over --max-flip.
     Compare {
@@ -286,6 +303,12 @@ fn main() -> ExitCode {
             );
             commands::capture(&set, &output, jobs, shard, validate, sheet.as_deref())
         }
+        Some(Command::Accuracy {
+            scenes,
+            size,
+            output,
+            exclude,
+        }) => commands::accuracy(&scenes, size, output.as_deref(), &exclude),
         Some(Command::Diff {
             base,
             new,

@@ -502,3 +502,38 @@ fn the_report_opens_in_a_browser_and_its_toggle_switches() {
     );
     assert!(toggled.contains("showing base"), "the button says so");
 }
+
+/// A scene that does not load fails its own captures only: the others are
+/// written and indexed, the failure is listed, and the exit status is 1.
+#[test]
+fn one_failing_capture_does_not_lose_the_others() {
+    if gpu().is_none() {
+        return;
+    }
+    let ws = workspace();
+    std::fs::write(ws.path().join("broken.toml"), "[camera]\neye = [0, 1, 5]\n").unwrap();
+    let set = ws.path().join("set.toml");
+    let text_before = std::fs::read_to_string(&set).unwrap();
+    std::fs::write(
+        &set,
+        format!("{text_before}\n[[scene]]\nfile = \"broken.toml\"\n"),
+    )
+    .unwrap();
+    let out = capture(ws.path(), "a", &[]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(
+        text(&out).contains("7 rendered, 0 up to date, 1 failed"),
+        "{}",
+        text(&out)
+    );
+    assert!(text(&out).contains("broken.toml"), "{}", text(&out));
+    assert_eq!(pngs(&ws.path().join("a")).len(), 7);
+    let index = mirage::capture::index::Index::load(&ws.path().join("a/index.json")).unwrap();
+    assert_eq!(index.captures.len(), 7);
+    assert_eq!(index.failures.len(), 1);
+    assert!(
+        index.failures[0].error.contains("target"),
+        "{:?}",
+        index.failures
+    );
+}

@@ -231,6 +231,16 @@ impl Scene {
         }
     }
 
+    /// Draws every refractor `technique` fits with it: a planar technique
+    /// applies to the planar refractors, a cube-map one to the closed ones.
+    pub fn set_refract_technique(&mut self, technique: RefractTechnique) {
+        for refract in self.objects.iter_mut().filter_map(|o| o.refract.as_mut()) {
+            if refract.plane.is_some() == technique.is_planar() {
+                refract.technique = technique;
+            }
+        }
+    }
+
     /// Objects with a `[reflect]` or `[refract]` section.
     pub fn optical_objects(&self) -> impl Iterator<Item = &Object> {
         self.objects

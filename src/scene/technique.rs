@@ -92,6 +92,11 @@ impl ReflectTechnique {
         Ok(technique)
     }
 
+    /// Every reflect technique, in the scene format's order.
+    pub fn all() -> impl Iterator<Item = ReflectTechnique> {
+        REFLECT_NAMES.iter().map(|e| e.1)
+    }
+
     /// Parses a name without an object (for `--reflect`).
     pub fn parse(name: &str) -> Result<ReflectTechnique, String> {
         lookup(REFLECT_NAMES, name).map(|(t, _)| t)
@@ -104,6 +109,11 @@ impl ReflectTechnique {
 }
 
 impl RefractTechnique {
+    /// Every refract technique, in the scene format's order.
+    pub fn all() -> impl Iterator<Item = RefractTechnique> {
+        REFRACT_NAMES.iter().map(|e| e.1)
+    }
+
     /// Parses a name without an object (for `--refract`).
     pub fn parse(name: &str) -> Result<RefractTechnique, String> {
         lookup(REFRACT_NAMES, name).map(|(t, _)| t)
