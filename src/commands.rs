@@ -99,15 +99,15 @@ pub fn diff(
         )));
     }
     for path in report.iter().chain(junit.iter()) {
-        let dir = path
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        if !dir.is_dir() || path.is_dir() {
-            return Err(Error::Usage(format!(
-                "{}: cannot be written (its directory must exist, and it must not be one)",
-                path.display()
-            )));
+        if path.is_dir() {
+            return Err(Error::Usage(format!("{}: is a directory", path.display())));
+        }
+        // CI steps name a fresh report directory: make it.
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+                path: dir.to_path_buf(),
+                source,
+            })?;
         }
     }
     if bless && !base.is_dir() {

@@ -6,6 +6,13 @@ use image::RgbImage;
 
 use crate::error::{Error, Result};
 
+/// A number no other temporary file of this process has used, so that two
+/// threads writing the same name never share a temporary file.
+fn next_tmp() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Checks, before any rendering, that `path` can be written as a PNG.
 pub fn check_png_path(path: &Path) -> Result<()> {
     let is_png = path
@@ -42,7 +49,7 @@ pub fn write_png(image: &RgbImage, path: &Path) -> Result<()> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let tmp = path.with_file_name(format!(".{name}.{}.{}.tmp", std::process::id(), next_tmp()));
     let result = image
         .save_with_format(&tmp, image::ImageFormat::Png)
         .map_err(|e| Error::Encode {
@@ -70,7 +77,7 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let tmp = path.with_file_name(format!(".{name}.{}.{}.tmp", std::process::id(), next_tmp()));
     let io = |source| Error::Io {
         path: path.to_path_buf(),
         source,

@@ -49,6 +49,15 @@ fn the_accuracy_page_is_up_to_date() {
     let Some(ctx) = common::gpu() else {
         return;
     };
+    // The figures are this driver's: another one (a discrete GPU, another
+    // Mesa) draws other pixels, and only the digests can be checked there.
+    if !doc.contains(ctx.driver()) {
+        eprintln!(
+            "figures not re-measured: the page was made on another driver than {}",
+            ctx.driver()
+        );
+        return;
+    }
     let mut measured = 0;
     for [scene, technique, flip, share, ms] in &rows {
         let ms: f64 = ms.parse().unwrap();

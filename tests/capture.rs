@@ -537,3 +537,26 @@ fn one_failing_capture_does_not_lose_the_others() {
         index.failures
     );
 }
+
+/// Two matrix entries that would give one file name are refused (exit 2)
+/// before anything is written, instead of overwriting each other.
+#[test]
+fn captures_that_would_share_a_name_are_refused() {
+    if gpu().is_none() {
+        return;
+    }
+    let ws = workspace();
+    std::fs::write(
+        ws.path().join("set.toml"),
+        "[[scene]]\nfile = \"two_mirrors.toml\"\nsizes = [\"32x18\"]\ncameras = [{ orbit = 2 }, { orbit = 2 }]\n",
+    )
+    .unwrap();
+    let out = capture(ws.path(), "a", &[]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(
+        text(&out).contains("scene[0]") && text(&out).contains("orbit2-000"),
+        "{}",
+        text(&out)
+    );
+    assert!(!ws.path().join("a/index.json").exists());
+}

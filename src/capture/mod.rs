@@ -103,8 +103,16 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
     for (i, spec) in set.scenes.iter().enumerate() {
         match Scene::load(&spec.file) {
             Ok(scene) => {
-                let captures: Vec<Capture> = spec
-                    .captures(i, &scene)
+                let all = spec.captures(i, &scene);
+                let mut names = std::collections::HashSet::new();
+                if let Some(c) = all.iter().find(|c| !names.insert(c.name.as_str())) {
+                    return Err(Error::input(
+                        &set.source,
+                        &spec.key,
+                        format!("two captures would both be named {} (a value or camera path listed twice?)", c.name),
+                    ));
+                }
+                let captures: Vec<Capture> = all
                     .into_iter()
                     .filter(|c| in_shard(&c.name, options.shard))
                     .collect();
@@ -121,6 +129,7 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
     let mut entries = Vec::new();
     let mut report = CaptureReport::default();
     let (work, results) = encoders(options.jobs.max(1), out.clone());
+    let mut sent = Vec::new();
     for (i, scene, captures) in plan {
         let spec = &set.scenes[i];
         let mut renderers: HashMap<String, Renderer> = HashMap::new();
@@ -131,8 +140,20 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
                     && file_hash(&out.join(&c.name)).as_deref() == Some(&p.hash)
             });
             if let Some(p) = done {
-                entries.push(p.clone());
+                // The image stands; what is not an input (the threshold,
+                // the labels) comes from the set as it is now.
+                entry.hash = p.hash.clone();
+                entry.render_ms = p.render_ms;
+                entries.push(entry);
                 report.up_to_date += 1;
+                bar.inc(1);
+                continue;
+            }
+            if ctx.is_stuck() {
+                failures.push(Failure {
+                    name: c.name.clone(),
+                    error: "not rendered: the GPU is stuck on an earlier capture".into(),
+                });
                 bar.inc(1);
                 continue;
             }
@@ -141,7 +162,14 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
                 Ok((image, ms)) => {
                     entry.render_ms = ms;
                     let text = metadata(&entry);
-                    let _ = work.send((entry, image, text));
+                    let name = entry.name.clone();
+                    match work.send((entry, image, text)) {
+                        Ok(()) => sent.push(name),
+                        Err(_) => failures.push(Failure {
+                            name,
+                            error: "the PNG encoders stopped".into(),
+                        }),
+                    }
                 }
                 Err(e) => failures.push(Failure {
                     name: c.name.clone(),
@@ -152,14 +180,26 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
         }
     }
     drop(work);
+    let mut done = std::collections::HashSet::new();
     for result in results {
         match result {
             Ok(entry) => {
+                done.insert(entry.name.clone());
                 entries.push(entry);
                 report.rendered += 1;
             }
-            Err(f) => failures.push(f),
+            Err(f) => {
+                done.insert(f.name.clone());
+                failures.push(f);
+            }
         }
+    }
+    // An encoder that died takes its image with it: say so.
+    for name in sent.into_iter().filter(|n| !done.contains(n)) {
+        failures.push(Failure {
+            name,
+            error: "its PNG was never written (an encoder thread stopped)".into(),
+        });
     }
     bar.finish_and_clear();
     entries.sort_by(|a, b| a.name.cmp(&b.name));
@@ -185,13 +225,6 @@ fn render_one(
     c: &Capture,
 ) -> Result<(RgbImage, f64)> {
     let key = format!("{:?}/{:?}", c.reflect, c.refract);
-    let mut s = scene.clone();
-    if let Some((w, h)) = c.size {
-        s.set_size(w, h)?;
-    }
-    if let Some(b) = c.bounces {
-        s.set_bounces(b)?;
-    }
     if !renderers.contains_key(&key) {
         let mut base = scene.clone();
         if let Some(t) = c.reflect {
@@ -203,8 +236,9 @@ fn render_one(
         renderers.insert(key.clone(), Renderer::with_context(ctx.clone(), &base)?);
     }
     let renderer = renderers.get_mut(&key).expect("inserted above");
-    renderer.set_size(s.render.width, s.render.height);
-    renderer.set_bounces(s.render.bounces)?;
+    let (width, height) = c.size.unwrap_or((scene.render.width, scene.render.height));
+    renderer.set_size(width, height);
+    renderer.set_bounces(c.bounces.unwrap_or(scene.render.bounces))?;
     renderer.set_camera(c.camera);
     let counts = ctx.validation();
     let before = counts.total();
@@ -228,6 +262,8 @@ fn describe(spec: &SceneSpec, set: &CaptureSet, scene: &Scene, c: &Capture, driv
     let mut h = Sha256::new();
     for part in [
         env!("CARGO_PKG_VERSION").to_string(),
+        // The pixels depend on the build too, not only on the version number.
+        build_id(),
         driver.to_string(),
         scene.digest.clone(),
         format!("{:?} {:?} {bounces} {width}x{height}", c.reflect, c.refract),
@@ -322,6 +358,19 @@ fn encoders(
         });
     }
     (send, results)
+}
+
+/// SHA-256 (first 16 hex digits) of the running executable: a rebuilt
+/// mirage may draw differently under the same version number.
+fn build_id() -> String {
+    static ID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    ID.get_or_init(|| {
+        std::env::current_exe()
+            .ok()
+            .and_then(|p| file_hash(&p))
+            .map_or_else(|| "unknown".into(), |h| h[..16].to_string())
+    })
+    .clone()
 }
 
 /// SHA-256 (hex) of the file at `path`, if it can be read.

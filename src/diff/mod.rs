@@ -50,6 +50,13 @@ impl Side {
                     let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
                     let index = Index::load(&file)?;
                     for e in index.captures {
+                        if !plain_name(&e.name) {
+                            return Err(Error::input(
+                                &file,
+                                "captures.name",
+                                format!("`{}` is not a plain file name", e.name),
+                            ));
+                        }
                         side.images
                             .insert(e.name.clone(), (dir.join(&e.name), Some(e)));
                     }
@@ -73,6 +80,13 @@ impl Side {
         }
         Ok(side)
     }
+}
+
+/// A file name without a directory part (an index cannot point outside
+/// its own directory, which `--bless` writes into).
+fn plain_name(name: &str) -> bool {
+    let mut parts = Path::new(name).components();
+    matches!(parts.next(), Some(std::path::Component::Normal(_))) && parts.next().is_none()
 }
 
 /// How one pair of images differs.
@@ -274,8 +288,8 @@ fn changes(base: Option<&Entry>, new: Option<&Entry>) -> Vec<String> {
     field("mirage", a.mirage.clone(), b.mirage.clone());
     field(
         "scene",
-        a.scene_digest[..12.min(a.scene_digest.len())].to_string(),
-        b.scene_digest[..12.min(b.scene_digest.len())].to_string(),
+        a.scene_digest.chars().take(12).collect(),
+        b.scene_digest.chars().take(12).collect(),
     );
     field(
         "size",

@@ -40,6 +40,12 @@ pub fn submit_once<T>(
     what: &'static str,
     record: impl FnOnce(vk::CommandBuffer) -> Result<T>,
 ) -> Result<T> {
+    if ctx.is_stuck() {
+        return Err(Error::Timeout {
+            what,
+            seconds: submit_timeout().as_secs_f64(),
+        });
+    }
     let device = ctx.device();
     let pool_info = vk::CommandPoolCreateInfo::default()
         .queue_family_index(ctx.queue_family())
