@@ -214,6 +214,42 @@ fn a_capture_matches_a_plain_render_and_carries_its_metadata() {
         image::open(&captured).unwrap().to_rgb8(),
     );
     assert!(a == b, "capture and plain render differ");
+    // The same after a change of size on the kept renderer: a set whose
+    // second size is captured by the renderer that drew the first.
+    std::fs::write(
+        ws.path().join("sizes.toml"),
+        "[[scene]]\nfile = \"floor_mirror.toml\"\nreflect = [\"texture\"]\nbounces = [2]\nsizes = [\"96x54\", \"64x36\"]\n",
+    )
+    .unwrap();
+    let (sizes, resized) = (ws.path().join("sizes.toml"), ws.path().join("resized"));
+    let o = mirage(&[
+        "capture",
+        sizes.to_str().unwrap(),
+        "-o",
+        resized.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let small = ws.path().join("small.png");
+    let r = mirage(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--size",
+        "64x36",
+        "--reflect",
+        "texture",
+        "--bounces",
+        "2",
+        "-o",
+        small.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", text(&r));
+    let (a, b) = (
+        image::open(&small).unwrap().to_rgb8(),
+        image::open(resized.join("floor_mirror-texture-b2-64x36.png"))
+            .unwrap()
+            .to_rgb8(),
+    );
+    assert!(a == b, "a resized kept renderer and a plain render differ");
     let chunks = mirage::capture::png_text::read(&std::fs::read(&captured).unwrap()).unwrap();
     let get = |k: &str| {
         chunks
