@@ -329,13 +329,31 @@ fn main() -> ExitCode {
             bless,
         ),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
+    let code = match result {
+        Ok(()) => 0,
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(e.exit_code() as u8)
+            e.exit_code()
         }
+    };
+    if mirage::gpu::context::any_stuck() {
+        exit_now(code);
     }
+    ExitCode::from(code as u8)
+}
+
+/// Ends the process at once, without the exit handlers and static
+/// destructors of the libraries loaded: after a GPU timeout the driver's
+/// threads may still be running (lavapipe's are), and tearing the driver
+/// down under them crashes the process instead of exiting with `code`.
+fn exit_now(code: i32) -> ! {
+    use std::io::Write;
+    let _ = std::io::stdout().flush();
+    let _ = std::io::stderr().flush();
+    // SAFETY: _exit takes any status and never returns; everything worth
+    // keeping was written (and flushed) above, and output files are only
+    // ever renamed into place whole.
+    unsafe { libc::_exit(code) }
 }
 
 /// `mirage --version [-v]`.

@@ -254,29 +254,33 @@ fn render_compare_writes_the_image_reference_and_heatmap_and_prints_flip() {
 
 /// A GPU that does not finish in time is an error naming the fix (exit 1),
 /// not a hang and not a crash: what the GPU may still use is left alive
-/// (`Context::is_stuck`), and no image is written.
+/// (`Context::is_stuck`), the process ends without tearing the driver down
+/// under its running threads, and no image is written. Two cases: a wait
+/// that times out at the first upload, and one that times out in a frame.
 #[test]
 fn a_stuck_gpu_is_an_error_not_a_crash() {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/chrome_gourd.toml");
-    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
-        .current_dir(dir.path())
-        .args(["render", scene, "-o", "gourd.png", "--size", "320x180"])
-        .env("MIRAGE_GPU_TIMEOUT", "0.000001")
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    if no_vulkan_here(&out) {
-        return;
+    for (scene, timeout) in [("chrome_gourd", "0.000001"), ("showcase", "0.5")] {
+        let dir = tempfile::tempdir().unwrap();
+        let path = format!("{}/scenes/{scene}.toml", env!("CARGO_MANIFEST_DIR"));
+        let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+            .current_dir(dir.path())
+            .args(["render", &path, "-o", "out.png", "--size", "320x180"])
+            .env("MIRAGE_GPU_TIMEOUT", timeout)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        if no_vulkan_here(&out) {
+            return;
+        }
+        assert_eq!(
+            out.status.code(),
+            Some(1),
+            "{scene}: an exit status, not a signal: {stderr}"
+        );
+        assert!(
+            stderr.contains("did not finish") && stderr.contains("MIRAGE_GPU_TIMEOUT"),
+            "{scene}: {stderr}"
+        );
+        assert!(!dir.path().join("out.png").exists());
     }
-    assert_eq!(
-        out.status.code(),
-        Some(1),
-        "an exit status, not a signal: {stderr}"
-    );
-    assert!(
-        stderr.contains("did not finish") && stderr.contains("MIRAGE_GPU_TIMEOUT"),
-        "{stderr}"
-    );
-    assert!(!dir.path().join("gourd.png").exists());
 }

@@ -312,6 +312,7 @@ impl Context {
     /// Marks the context stuck (see [`Context::is_stuck`]).
     pub fn mark_stuck(&self) {
         self.stuck.store(true, std::sync::atomic::Ordering::Release);
+        ANY_STUCK.store(true, std::sync::atomic::Ordering::Release);
     }
 }
 
@@ -343,6 +344,15 @@ impl Drop for Context {
             destroy_instance(&self.instance, self.debug.take(), self.surface.take());
         }
     }
+}
+
+static ANY_STUCK: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether any context of this process got stuck: its driver may still be
+/// running work, so a program should then end without running the
+/// libraries' exit handlers (the driver's teardown would crash under it).
+pub fn any_stuck() -> bool {
+    ANY_STUCK.load(std::sync::atomic::Ordering::Acquire)
 }
 
 /// Environment switch that makes [`Context::has_multiview`] report false.
