@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
+use image::RgbImage;
+
 use crate::compare::compare;
 use crate::error::Result;
 use crate::gpu::Context;
@@ -81,15 +83,6 @@ pub fn choices(scene: &Scene) -> Vec<Choice> {
     out
 }
 
-/// Measures every choice of the scene file `path` at `size`, on `ctx`.
-pub fn measure(ctx: &Arc<Context>, path: &Path, size: (u32, u32)) -> Result<Vec<Row>> {
-    let scene = load(path, size)?;
-    choices(&scene)
-        .into_iter()
-        .map(|c| measure_choice(ctx, path, &scene, c))
-        .collect()
-}
-
 /// Loads the scene file `path` at `size`.
 pub fn load(path: &Path, size: (u32, u32)) -> Result<Scene> {
     let mut scene = Scene::load(path)?;
@@ -97,11 +90,13 @@ pub fn load(path: &Path, size: (u32, u32)) -> Result<Scene> {
     Ok(scene)
 }
 
-/// Measures one choice on `scene` (loaded from `path`).
+/// Measures one choice on `scene` (loaded from `path`) against its
+/// `reference` image.
 pub fn measure_choice(
     ctx: &Arc<Context>,
     path: &Path,
     scene: &Scene,
+    reference: &RgbImage,
     choice: Choice,
 ) -> Result<Row> {
     let mut s = scene.clone();
@@ -110,12 +105,11 @@ pub fn measure_choice(
         Choice::Reflect(t) => s.set_reflect_technique(t),
         Choice::Refract(t) => s.set_refract_technique(t),
     }
-    let reference = crate::reference::render(&s, false);
     let mut renderer = Renderer::with_context(ctx.clone(), &s)?;
     let start = Instant::now();
     let image = renderer.render()?;
     let frame_ms = start.elapsed().as_secs_f64() * 1e3;
-    let m = compare(&reference, &image)?;
+    let m = compare(reference, &image)?;
     Ok(Row {
         scene: path
             .file_stem()

@@ -193,13 +193,16 @@ pub fn accuracy(
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
+        let reference = mirage::reference::render(&scene, false);
         for choice in accuracy::choices(&scene) {
             let key = format!("{name}/{}", choice.technique());
             if exclude.contains(&key) {
                 left_out.push(key);
                 continue;
             }
-            rows.push(accuracy::measure_choice(&ctx, path, &scene, choice)?);
+            rows.push(accuracy::measure_choice(
+                &ctx, path, &scene, &reference, choice,
+            )?);
         }
         digests.push((name, scene.digest));
     }

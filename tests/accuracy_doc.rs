@@ -59,6 +59,7 @@ fn the_accuracy_page_is_up_to_date() {
         return;
     }
     let mut measured = 0;
+    let mut references = BTreeMap::new();
     for [scene, technique, flip, share, ms] in &rows {
         let ms: f64 = ms.parse().unwrap();
         if ms > CHEAP_MS {
@@ -69,7 +70,10 @@ fn the_accuracy_page_is_up_to_date() {
             .join(format!("{}.toml", scene.trim_matches('`')));
         let s = load(&path, (320, 180)).unwrap();
         let choice = Choice::parse(technique).unwrap_or_else(|| panic!("{technique}"));
-        let row = measure_choice(&ctx, &path, &s, choice).unwrap();
+        let reference = references
+            .entry(scene.clone())
+            .or_insert_with(|| mirage::reference::render(&s, false));
+        let row = measure_choice(&ctx, &path, &s, reference, choice).unwrap();
         let flip: f32 = flip.parse().unwrap();
         let share: f64 = share.trim_end_matches('%').parse().unwrap();
         // Equal to what was printed, but for the last digit or two of a

@@ -54,6 +54,31 @@ fn same_size(reference: &RgbImage, test: &RgbImage) -> Result<()> {
 /// Compares `test` against `reference` (same size required).
 pub fn compare(reference: &RgbImage, test: &RgbImage) -> Result<Metrics> {
     same_size(reference, test)?;
+    Ok(metrics(reference, test, &flip_map(reference, test)))
+}
+
+/// Everything `mirage diff` shows of a pair, from one FLIP evaluation.
+pub struct Analysis {
+    /// The figures [`compare`] gives.
+    pub metrics: Metrics,
+    /// Per-pixel FLIP, row-major ([`flip_values`]).
+    pub values: Vec<f32>,
+    /// The coloured FLIP map ([`heatmap`]).
+    pub heatmap: RgbImage,
+}
+
+/// [`compare`], [`flip_values`] and [`heatmap`] at the cost of one.
+pub fn analyse(reference: &RgbImage, test: &RgbImage) -> Result<Analysis> {
+    same_size(reference, test)?;
+    let map = flip_map(reference, test);
+    Ok(Analysis {
+        metrics: metrics(reference, test, &map),
+        values: map.to_vec(),
+        heatmap: colour(reference, &map)?,
+    })
+}
+
+fn metrics(reference: &RgbImage, test: &RgbImage, map: &nv_flip::FlipImageFloat) -> Metrics {
     let max_delta = reference
         .pixels()
         .zip(test.pixels())
@@ -61,13 +86,13 @@ pub fn compare(reference: &RgbImage, test: &RgbImage) -> Result<Metrics> {
         .max()
         .unwrap_or(0);
     let over = THRESHOLDS.map(|t| Metrics::fraction_over(reference, test, t));
-    let flip_mean = nv_flip::FlipPool::from_image(&flip_map(reference, test)).mean();
-    Ok(Metrics {
+    let flip_mean = nv_flip::FlipPool::from_image(map).mean();
+    Metrics {
         flip_mean,
         max_delta,
         over,
         pixels: u64::from(reference.width()) * u64::from(reference.height()),
-    })
+    }
 }
 
 fn flip_map(reference: &RgbImage, test: &RgbImage) -> nv_flip::FlipImageFloat {
@@ -114,7 +139,11 @@ pub fn masked_flip(reference: &RgbImage, test: &RgbImage, mask: &[bool]) -> Resu
 /// The FLIP error map coloured with the magma look-up table.
 pub fn heatmap(reference: &RgbImage, test: &RgbImage) -> Result<RgbImage> {
     same_size(reference, test)?;
-    let colored = flip_map(reference, test).apply_color_lut(&nv_flip::magma_lut());
+    colour(reference, &flip_map(reference, test))
+}
+
+fn colour(reference: &RgbImage, map: &nv_flip::FlipImageFloat) -> Result<RgbImage> {
+    let colored = map.apply_color_lut(&nv_flip::magma_lut());
     RgbImage::from_raw(reference.width(), reference.height(), colored.to_vec())
         .ok_or_else(|| Error::Usage("FLIP returned an image of the wrong size".into()))
 }

@@ -259,17 +259,20 @@ fn measure(row: &mut Row) -> Result<()> {
             .map_err(|e| Error::input(p, "image", format!("cannot decode: {e}")))
     };
     let (a, b) = (load(&row.base)?, load(&row.new)?);
-    let m = crate::compare::compare(&a, &b)?;
+    let crate::compare::Analysis {
+        metrics: m,
+        mut values,
+        heatmap,
+    } = crate::compare::analyse(&a, &b)?;
     row.flip_mean = m.flip_mean;
     row.max_delta = m.max_delta;
     row.over = m.over;
-    let mut values = crate::compare::flip_values(&a, &b)?;
     values.sort_by(f32::total_cmp);
     let at = |q: f64| values[((values.len() - 1) as f64 * q).round() as usize];
     if !values.is_empty() {
         row.flip_percentiles = [at(0.5), at(0.95), at(0.99)];
     }
-    row.heatmap = Some(crate::compare::heatmap(&a, &b)?);
+    row.heatmap = Some(heatmap);
     Ok(())
 }
 

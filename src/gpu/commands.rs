@@ -20,6 +20,12 @@ pub const TIMEOUT_ENV: &str = "MIRAGE_GPU_TIMEOUT";
 /// [`SUBMIT_TIMEOUT`], or what `MIRAGE_GPU_TIMEOUT` sets (ignored with a
 /// warning when it is not a positive number of seconds).
 pub fn submit_timeout() -> Duration {
+    // Read once: it is asked on every submission, and a bad value warns once.
+    static TIMEOUT: std::sync::OnceLock<Duration> = std::sync::OnceLock::new();
+    *TIMEOUT.get_or_init(read_timeout)
+}
+
+fn read_timeout() -> Duration {
     let Some(v) = std::env::var_os(TIMEOUT_ENV) else {
         return SUBMIT_TIMEOUT;
     };
