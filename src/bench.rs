@@ -1,12 +1,14 @@
 //! `mirage bench`: median frame times of each applicable technique, measured
 //! in one run on one device, reported as ratios to the scene with reflections
-//! off. Timings are never asserted in tests.
+//! off and, with `--vs-reference`, to the reference ray tracer's time for the
+//! same image. Timings are never asserted in tests.
 
 use std::fmt;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crate::error::Result;
 use crate::render::portal::Kind;
+use crate::render::timing::PASSES;
 use crate::scene::{ReflectTechnique, RefractTechnique, Scene};
 use crate::{RenderOptions, Renderer};
 
@@ -24,6 +26,25 @@ pub struct Row {
     pub min: Duration,
     /// Mirror paths drawn per depth in the last frame.
     pub paths: Vec<u32>,
+    /// Median CPU time recording a frame's commands.
+    pub record: Duration,
+    /// Median GPU milliseconds of each of [`PASSES`], where timestamps work.
+    pub passes: Option<Vec<f64>>,
+    /// The bounce count the row was rendered with.
+    pub bounces: u32,
+    /// The reference tracer's time for the same image (`--vs-reference`).
+    pub reference: Option<Duration>,
+}
+
+/// What `mirage bench` measures besides frame times.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Options {
+    /// Frames timed per row.
+    pub frames: usize,
+    /// Print the GPU time of each pass and the CPU recording time.
+    pub passes: bool,
+    /// Also time the reference tracer on each row's image.
+    pub vs_reference: bool,
 }
 
 /// The result of a benchmark run.
@@ -37,17 +58,22 @@ pub struct Report {
     pub frames: usize,
     /// "off" first, then each technique.
     pub rows: Vec<Row>,
+    /// Whether the pass breakdown is shown.
+    pub show_passes: bool,
 }
 
 /// Times `frames` frames (after [`WARM_UP`]) with every virtual scene off and
 /// with each planar refraction, cube-map, curved-reflector and planar mirror
 /// technique the scene can use.
-pub fn run(scene: &Scene, options: &RenderOptions, frames: usize) -> Result<Report> {
+pub fn run(scene: &Scene, options: &RenderOptions, bench: Options) -> Result<Report> {
+    let frames = bench.frames;
     let mut renderer = Renderer::new(scene, options)?;
     let device = renderer.context().device_name().to_string();
     let mut rows = Vec::new();
     renderer.set_virtual_scenes(false);
-    rows.push(time(&mut renderer, "off", frames)?);
+    let mut off = time(&mut renderer, "off", frames)?;
+    off.bounces = 0; // with virtual scenes off, the image of bounces 0
+    rows.push(off);
     renderer.set_virtual_scenes(true);
     renderer.set_bounces(scene.render.bounces.max(1))?;
     if renderer.has_planar_refractors() {
@@ -96,12 +122,7 @@ pub fn run(scene: &Scene, options: &RenderOptions, frames: usize) -> Result<Repo
             rows.push(time(&mut renderer, &technique.to_string(), frames)?);
         }
     }
-    Ok(Report {
-        device,
-        size: (scene.render.width, scene.render.height),
-        frames,
-        rows,
-    })
+    finish(scene, device, rows, bench)
 }
 
 /// Times the scene's own techniques at each bounce count in `bounces`.
@@ -109,8 +130,9 @@ pub fn sweep_bounces(
     scene: &Scene,
     options: &RenderOptions,
     bounces: &[u32],
-    frames: usize,
+    bench: Options,
 ) -> Result<Report> {
+    let frames = bench.frames;
     let mut renderer = Renderer::new(scene, options)?;
     let device = renderer.context().device_name().to_string();
     let mut rows = Vec::new();
@@ -118,27 +140,90 @@ pub fn sweep_bounces(
         renderer.set_bounces(b)?;
         rows.push(time(&mut renderer, &format!("bounces {b}"), frames)?);
     }
+    finish(scene, device, rows, bench)
+}
+
+/// Runs of the reference tracer timed per bounce count (its median is used).
+const REFERENCE_RUNS: usize = 3;
+
+/// The report of `rows`, with the reference tracer timed once per bounce
+/// count they use when `bench.vs_reference`.
+fn finish(scene: &Scene, device: String, mut rows: Vec<Row>, bench: Options) -> Result<Report> {
+    if bench.vs_reference {
+        let mut timed: Vec<(u32, Duration)> = Vec::new();
+        for row in &mut rows {
+            let known = timed.iter().find(|(b, _)| *b == row.bounces).map(|t| t.1);
+            let time = match known {
+                Some(t) => t,
+                None => {
+                    let t = time_reference(scene, row.bounces)?;
+                    timed.push((row.bounces, t));
+                    t
+                }
+            };
+            row.reference = Some(time);
+        }
+    }
     Ok(Report {
         device,
         size: (scene.render.width, scene.render.height),
-        frames,
+        frames: bench.frames,
         rows,
+        show_passes: bench.passes,
     })
+}
+
+/// The median time of the reference tracer on `scene` at `bounces`, in this
+/// process, without PNG encoding.
+fn time_reference(scene: &Scene, bounces: u32) -> Result<Duration> {
+    let mut scene = scene.clone();
+    scene.set_bounces(bounces)?;
+    let mut times: Vec<Duration> = (0..REFERENCE_RUNS)
+        .map(|_| {
+            let start = Instant::now();
+            let image = crate::reference::render(&scene, false);
+            let elapsed = start.elapsed();
+            std::hint::black_box(image);
+            elapsed
+        })
+        .collect();
+    times.sort();
+    Ok(times[times.len() / 2])
 }
 
 fn time(renderer: &mut Renderer, name: &str, frames: usize) -> Result<Row> {
     for _ in 0..WARM_UP {
         renderer.time_frame()?;
     }
-    let mut times = (0..frames)
+    let timed = (0..frames)
         .map(|_| renderer.time_frame())
         .collect::<Result<Vec<_>>>()?;
-    times.sort();
+    let mut walls: Vec<Duration> = timed.iter().map(|t| t.wall).collect();
+    walls.sort();
+    let mut records: Vec<Duration> = timed.iter().map(|t| t.record).collect();
+    records.sort();
+    let passes = timed
+        .iter()
+        .map(|t| t.passes.clone())
+        .collect::<Option<Vec<_>>>()
+        .map(|all| {
+            (0..PASSES.len())
+                .map(|p| {
+                    let mut v: Vec<f64> = all.iter().filter_map(|t| t.get(p).copied()).collect();
+                    v.sort_by(f64::total_cmp);
+                    v.get(v.len() / 2).copied().unwrap_or(0.0)
+                })
+                .collect()
+        });
     Ok(Row {
         name: name.to_string(),
-        median: times[times.len() / 2],
-        min: times[0],
+        median: walls[walls.len() / 2],
+        min: walls[0],
         paths: renderer.last_frame_stats().paths.clone(),
+        record: records[records.len() / 2],
+        passes,
+        bounces: renderer.bounces(),
+        reference: None,
     })
 }
 
@@ -146,30 +231,68 @@ impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "{}x{} on {}, median of {} frames after {} warm-up (recording to fence)",
+            "{}x{} on {}, median of {} frames after {} warm-up (planning to fence, copy back included)",
             self.size.0, self.size.1, self.device, self.frames, WARM_UP
         )?;
         let base = self.rows.first();
         let base_name = base.map_or("off", |r| r.name.as_str());
-        writeln!(
+        let with_reference = self.rows.iter().any(|r| r.reference.is_some());
+        write!(
             f,
-            "{:<16}{:>12}{:>12}{:>14}   mirror paths per depth",
+            "{:<16}{:>12}{:>12}{:>14}",
             "",
             "median ms",
             "min ms",
             format!("vs {base_name}")
         )?;
+        if with_reference {
+            write!(f, "{:>14}{:>14}", "reference ms", "faster")?;
+        }
+        writeln!(f, "   mirror paths per depth")?;
         let base = base.map_or(1.0, |r| r.median.as_secs_f64());
         for r in &self.rows {
-            writeln!(
+            let median = r.median.as_secs_f64();
+            write!(
                 f,
-                "{:<16}{:>12.3}{:>12.3}{:>13.2}x   {:?}",
+                "{:<16}{:>12.3}{:>12.3}{:>13.2}x",
                 r.name,
-                r.median.as_secs_f64() * 1e3,
+                median * 1e3,
                 r.min.as_secs_f64() * 1e3,
-                r.median.as_secs_f64() / base,
-                r.paths
+                median / base,
             )?;
+            if let Some(reference) = r.reference {
+                let reference = reference.as_secs_f64();
+                write!(f, "{:>14.1}{:>13.1}x", reference * 1e3, reference / median)?;
+            }
+            writeln!(f, "   {:?}", r.paths)?;
+        }
+        if self.show_passes {
+            self.fmt_passes(f)?;
+        }
+        Ok(())
+    }
+}
+
+impl Report {
+    /// The table of `--passes`: CPU recording time and each pass's GPU time.
+    fn fmt_passes(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "\nmedian per pass, ms (CPU recording; GPU timestamps)")?;
+        write!(f, "{:<16}{:>12}", "", "record")?;
+        for pass in PASSES {
+            write!(f, "{pass:>20}")?;
+        }
+        writeln!(f)?;
+        for r in &self.rows {
+            write!(f, "{:<16}{:>12.3}", r.name, r.record.as_secs_f64() * 1e3)?;
+            match &r.passes {
+                Some(passes) => {
+                    for ms in passes {
+                        write!(f, "{ms:>20.3}")?;
+                    }
+                }
+                None => write!(f, "{:>20}", "no timestamps")?,
+            }
+            writeln!(f)?;
         }
         Ok(())
     }

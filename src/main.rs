@@ -84,6 +84,15 @@ enum Command {
         /// Frames timed per technique (at least 30).
         #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(30..=100000))]
         frames: u32,
+        /// Also print each pass's GPU time (timestamps) and the CPU time spent
+        /// recording a frame.
+        #[arg(long)]
+        passes: bool,
+        /// Also time the reference ray tracer on the same image (same scene,
+        /// size and bounces; in this process, no PNG encoding) and print how
+        /// many times faster each frame is.
+        #[arg(long)]
+        vs_reference: bool,
     },
     /// Ray trace the physical ground truth of a scene to a PNG.
     Reference {
@@ -257,7 +266,18 @@ fn main() -> ExitCode {
             size,
             bounces,
             frames,
-        }) => bench(&scene, size, bounces, frames as usize),
+            passes,
+            vs_reference,
+        }) => bench(
+            &scene,
+            size,
+            bounces,
+            mirage::bench::Options {
+                frames: frames as usize,
+                passes,
+                vs_reference,
+            },
+        ),
         Some(Command::Reference {
             scene,
             bounces,
@@ -559,7 +579,7 @@ fn bench(
     scene_path: &Path,
     size: Option<(u32, u32)>,
     bounces: Option<BounceList>,
-    frames: usize,
+    options: mirage::bench::Options,
 ) -> Result<(), Error> {
     let mut scene = load_scene(Some(scene_path), size, None)?;
     match bounces {
@@ -572,12 +592,12 @@ fn bench(
             }
             print!(
                 "{}",
-                mirage::bench::sweep_bounces(&scene, &RenderOptions::default(), &list, frames)?
+                mirage::bench::sweep_bounces(&scene, &RenderOptions::default(), &list, options)?
             )
         }
         None => print!(
             "{}",
-            mirage::bench::run(&scene, &RenderOptions::default(), frames)?
+            mirage::bench::run(&scene, &RenderOptions::default(), options)?
         ),
     }
     Ok(())

@@ -284,3 +284,75 @@ fn a_stuck_gpu_is_an_error_not_a_crash() {
         assert!(!dir.path().join("out.png").exists());
     }
 }
+
+/// Renders a small scene with its pipeline cache in `cache`; returns stderr.
+fn render_with_cache(cache: &std::path::Path, out_dir: &std::path::Path) -> Option<String> {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/prim_cube.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .current_dir(out_dir)
+        .env("MIRAGE_CACHE_DIR", cache)
+        .args([
+            "render",
+            scene,
+            "-o",
+            "cube.png",
+            "--size",
+            "32x24",
+            "--validate",
+        ])
+        .output()
+        .unwrap();
+    if no_vulkan_here(&out) {
+        return None;
+    }
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(0), "stderr: {stderr}");
+    Some(stderr)
+}
+
+/// The one cache file in `cache`, checked to be a whole, valid cache.
+fn valid_cache_file(cache: &std::path::Path) -> std::path::PathBuf {
+    let files: Vec<_> = std::fs::read_dir(cache)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(files.len(), 1, "one cache file and no temporary: {files:?}");
+    let bytes = std::fs::read(&files[0]).unwrap();
+    mirage::gpu::pipeline_cache::unwrap_file(&bytes).expect("the cache file is valid");
+    files[0].clone()
+}
+
+#[test]
+fn a_corrupt_pipeline_cache_is_ignored_with_a_warning_and_replaced() {
+    let out_dir = tempfile::tempdir().unwrap();
+    let cache = tempfile::tempdir().unwrap();
+    let Some(first) = render_with_cache(cache.path(), out_dir.path()) else {
+        return;
+    };
+    assert!(!first.contains("pipeline cache"), "first run: {first}");
+    let file = valid_cache_file(cache.path());
+    let good = std::fs::read(&file).unwrap();
+    let mut flipped = good.clone();
+    *flipped.last_mut().unwrap() ^= 0x40;
+    let damaged: [(&str, Vec<u8>); 4] = [
+        ("garbage", b"not a pipeline cache at all".to_vec()),
+        ("empty", Vec::new()),
+        ("cut short", good[..good.len() - 3].to_vec()),
+        ("bit flipped", flipped),
+    ];
+    for (what, bytes) in damaged {
+        std::fs::write(&file, &bytes).unwrap();
+        let stderr = render_with_cache(cache.path(), out_dir.path()).unwrap();
+        assert!(
+            stderr.contains("ignoring the pipeline cache")
+                && stderr.contains(&*file.to_string_lossy()),
+            "{what}: a warning naming the file: {stderr}"
+        );
+        assert_eq!(valid_cache_file(cache.path()), file, "{what}: replaced");
+        let again = render_with_cache(cache.path(), out_dir.path()).unwrap();
+        assert!(
+            !again.contains("pipeline cache"),
+            "{what}, after replacing: {again}"
+        );
+    }
+}

@@ -64,3 +64,42 @@ fn a_leaked_vulkan_object_is_reported_at_shutdown() {
         "the validation layer did not report the leaked sampler"
     );
 }
+
+/// Resident memory of this process in bytes (Linux; `None` elsewhere).
+fn resident_bytes() -> Option<u64> {
+    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
+    Some(pages * 4096)
+}
+
+/// Frames of a curved reflector must not keep memory: lavapipe (Mesa 22)
+/// compiled and kept a shader variant for every bind whose uniform values
+/// decide a branch, which grew this loop by about 13 MB a frame until the
+/// process was killed (scene_data.glsl says how the shaders avoid it).
+#[test]
+fn curved_frames_do_not_grow_memory() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/chrome_sphere.toml");
+    let mut scene = mirage::Scene::load(&path).unwrap();
+    scene.set_size(64, 36).unwrap();
+    let Some(ctx) = gpu() else { return };
+    let counts = ctx.validation();
+    let mut renderer = Renderer::with_context(ctx, &scene).unwrap();
+    for _ in 0..5 {
+        renderer.time_frame().unwrap();
+    }
+    let Some(before) = resident_bytes() else {
+        return;
+    };
+    const FRAMES: u64 = 30;
+    for _ in 0..FRAMES {
+        renderer.time_frame().unwrap();
+    }
+    let grown = resident_bytes().unwrap().saturating_sub(before);
+    drop(renderer);
+    assert!(
+        grown < 16 << 20,
+        "{FRAMES} frames of an explosion-map reflector grew resident memory by {} MiB",
+        grown >> 20
+    );
+    assert_eq!(counts.total(), 0);
+}

@@ -20,7 +20,7 @@ void main() {
     Tri t = load_tri(view.curved.x + tri);
     vec3 eye = view.params0.xyz;
     vec3 centre = view.params1.xyz;
-    float radius = pc.ids.y == 0u ? view.params0.w : view.params1.w;
+    float radius = opaque(pc.ids.y) == 0u ? view.params0.w : view.params1.w;
     mat3 frame = map_frame(centre, eye);
     vec2 st[3];
     bool facing = false;

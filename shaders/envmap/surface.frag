@@ -70,9 +70,9 @@ vec3 through_solid(vec3 p, vec3 t1, float ior, out vec3 exit) {
 
 void main() {
     Material m = materials[pc.ids.x];
-    uint mode = pc.ids.y;
+    uint mode = opaque(pc.ids.y);
     float ior = uintBitsToFloat(pc.ids.z);
-    bool bounce_left = pc.ids.w != 0u;
+    bool bounce_left = opaque(pc.ids.w) != 0u;
     vec3 eye = view.eye.xyz;
     vec3 N = normalize(in_normal);
     vec3 incident = normalize(in_position - eye);

@@ -24,9 +24,24 @@ layout(std430, set = 0, binding = 1) readonly buffer Materials {
 layout(set = 0, binding = 2) uniform sampler2D textures[MAX_TEXTURES];
 
 // The view this draw sees the scene through, at the draw's dynamic offset.
+//
+// It is read through an index the compiler cannot know (always 0, from the
+// Frame buffer) on purpose: lavapipe (Mesa 22.x) "inlines" uniform-buffer
+// values that decide branches and loops, and compiles a new shader variant at
+// every bind whose values differ, without caching or freeing it. With `view`
+// read directly, each curved view recompiled the curved vertex program: the
+// showcase took 15 s instead of 5 s and `mirage bench` on a curved reflector
+// grew by 13 MB a frame until the process was killed. Loads at an unknown
+// offset are never inlined (docs/performance.md).
 layout(std140, set = 1, binding = 0) uniform Views {
-    ViewData view;
+    ViewData views[1];
 };
+uint view_index() { return frame.counts.w; }
+
+// A push-constant value that decides a branch, hidden from the same inlining
+// (push constants are a uniform buffer to lavapipe, changed at every draw).
+uint opaque(uint x) { return x | frame.counts.w; }
+#define view views[view_index()]
 
 // A shader with a larger push block of its own defines CUSTOM_PUSH first.
 #ifndef CUSTOM_PUSH

@@ -49,7 +49,7 @@ void main() {
     ivec2 pixel = ivec2(gl_FragCoord.xy);
     vec3 c = front ? local_color(m, in_position, N, in_uv, eye) : vec3(0.0);
     c += through * texelFetch(refracted, pixel, 0).rgb;
-    if (pc.ids.y != 0u) {
+    if (opaque(pc.ids.y) != 0u) {
         c += mirrored * texelFetch(reflected, pixel, 0).rgb;
     }
     out_color = vec4(c, 1.0);

@@ -12,6 +12,7 @@ use super::device::{
     create_device, create_instance, device_name, driver_description, pick_depth_format,
     pick_device, pick_hdr_format,
 };
+use super::pipeline_cache;
 use super::validation::{messenger_info, ValidationCounts};
 use crate::error::{Error, Result, VkContext};
 
@@ -61,6 +62,11 @@ pub struct Context {
     /// Set when submitted work did not finish in time (see [`Context::is_stuck`]).
     stuck: std::sync::atomic::AtomicBool,
     multiview_feature: bool,
+    /// Every pipeline is built through it; saved to `cache_file` on drop.
+    pipeline_cache: vk::PipelineCache,
+    cache_file: Option<std::path::PathBuf>,
+    /// Bytes of driver data the cache started with.
+    cache_loaded: usize,
     multiview_trusted: bool,
     multiview: bool,
 }
@@ -181,6 +187,9 @@ impl Context {
             )));
         };
         log::info!("Vulkan device: {device_name} (depth-stencil {depth_format:?})");
+        let cache_file = pipeline_cache::path_for(&properties);
+        let (pipeline_cache, cache_loaded) =
+            pipeline_cache::create(&device, &properties, cache_file.as_deref());
         Ok(Arc::new(Context {
             entry,
             instance,
@@ -201,6 +210,9 @@ impl Context {
             multiview_feature: created.multiview,
             multiview_trusted,
             multiview,
+            pipeline_cache,
+            cache_file,
+            cache_loaded,
         }))
     }
 
@@ -289,6 +301,11 @@ impl Context {
         self.multiview_trusted
     }
 
+    /// The pipeline cache every pipeline is created through (may be null).
+    pub fn pipeline_cache(&self) -> vk::PipelineCache {
+        self.pipeline_cache
+    }
+
     /// Human-readable device name.
     pub fn device_name(&self) -> &str {
         &self.device_name
@@ -336,6 +353,12 @@ impl Drop for Context {
             );
             self.validation.record_error();
         }
+        pipeline_cache::save_and_destroy(
+            &self.device,
+            self.pipeline_cache,
+            self.cache_file.as_deref(),
+            self.cache_loaded,
+        );
         // SAFETY: dropped exactly once, here, before the device it allocates from.
         unsafe { ManuallyDrop::drop(&mut self.allocator) };
         // SAFETY: children before parents: device, then messenger, then instance.

@@ -8,6 +8,7 @@ pub mod descriptors;
 mod device;
 pub mod image;
 pub mod pipeline;
+pub mod pipeline_cache;
 pub mod query;
 pub mod readback;
 pub mod rendering;

@@ -265,7 +265,7 @@ impl Pipeline {
         // SAFETY: every pointer in info lives until the call returns.
         let pipeline = unsafe {
             ctx.device()
-                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+                .create_graphics_pipelines(ctx.pipeline_cache(), &[info], None)
         }
         .map_err(|(_, result)| result)
         .ctx("creating a graphics pipeline")?[0];

@@ -145,6 +145,9 @@ impl Renderer {
         if readback {
             readback::record_copy(device, cmd, &targets.output, &targets.readback);
         }
+        if let Some(t) = timer {
+            t.end_of(cmd, 3);
+        }
         let mut stats = stats.into_inner();
         stats.draws = draws.get();
         stats

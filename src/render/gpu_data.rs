@@ -39,6 +39,7 @@ impl Std430 {
 pub fn frame_bytes(scene: &Scene) -> Vec<u8> {
     let mut w = Std430::default();
     w.vec4(scene.render.ambient.extend(0.0))
+        // w: 0, the index shaders read `view` at (scene_data.glsl says why).
         .u32s(&[scene.lights.len() as u32, 0, 0, 0]);
     for light in &scene.lights {
         let position = match light.kind {

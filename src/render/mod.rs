@@ -83,6 +83,18 @@ impl Default for MirrorCorrections {
     }
 }
 
+/// How long one frame of [`Renderer::time_frame`] took.
+#[derive(Debug, Clone)]
+pub struct FrameTime {
+    /// From the start of planning to the GPU's fence.
+    pub wall: std::time::Duration,
+    /// CPU time spent recording the command buffer.
+    pub record: std::time::Duration,
+    /// GPU milliseconds of each pass of [`timing::PASSES`], where the queue
+    /// has timestamps.
+    pub passes: Option<Vec<f64>>,
+}
+
 /// Renders one scene, headless, as often as asked.
 pub struct Renderer {
     ctx: Arc<Context>,
@@ -180,19 +192,26 @@ impl Renderer {
         self.ctx.validation()
     }
 
-    /// Renders one frame without reading it back and returns how long it took,
-    /// from the start of recording to the GPU's fence (for `mirage bench`).
-    pub fn time_frame(&mut self) -> Result<std::time::Duration> {
+    /// Renders one frame, with the copy back to the host buffer but without
+    /// reading it, and returns how long it took (for `mirage bench`).
+    pub fn time_frame(&mut self) -> Result<FrameTime> {
         let start = std::time::Instant::now();
         let (tree, targets) = self.prepare(0)?;
+        let mut record = std::time::Duration::ZERO;
         let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
-            Ok(self.record_frame(cmd, &targets, &tree, true))
+            let recording = std::time::Instant::now();
+            let stats = self.record_frame(cmd, &targets, &tree, true);
+            record = recording.elapsed();
+            Ok(stats)
         });
-        let elapsed = start.elapsed();
+        let wall = start.elapsed();
         self.slots[0].targets = Some(targets);
-        result.map(|stats| {
-            self.stats = stats;
-            elapsed
+        let stats = result?;
+        self.stats = stats;
+        Ok(FrameTime {
+            wall,
+            record,
+            passes: self.pass_times(0),
         })
     }
 

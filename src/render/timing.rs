@@ -1,4 +1,5 @@
-//! GPU timestamps around the passes of a frame, for the viewer's overlay.
+//! GPU timestamps around the passes of a frame, for the viewer's overlay and
+//! `mirage bench --passes`.
 
 use std::sync::Arc;
 
@@ -9,7 +10,12 @@ use crate::gpu::query::QueryPool;
 use crate::gpu::Context;
 
 /// The passes of a frame, in the order they run.
-pub const PASSES: [&str; 3] = ["mirror images", "scene and mirrors", "sRGB encode"];
+pub const PASSES: [&str; 4] = [
+    "offscreen images",
+    "scene and mirrors",
+    "sRGB encode",
+    "copy back",
+];
 
 /// A timestamp query pool: one stamp before the frame and one after each pass.
 pub struct PassTimer {
