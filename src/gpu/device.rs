@@ -261,18 +261,38 @@ pub(super) fn pick_depth_format(
     instance: &ash::Instance,
     physical: vk::PhysicalDevice,
 ) -> Option<vk::Format> {
-    [
-        vk::Format::D32_SFLOAT_S8_UINT,
-        vk::Format::D24_UNORM_S8_UINT,
-    ]
-    .into_iter()
-    .find(|&f| {
+    let preferred = match format_override("MIRAGE_DEPTH_FORMAT", &["d32s8", "d24s8"]) {
+        Some("d24s8") => [
+            vk::Format::D24_UNORM_S8_UINT,
+            vk::Format::D32_SFLOAT_S8_UINT,
+        ],
+        _ => [
+            vk::Format::D32_SFLOAT_S8_UINT,
+            vk::Format::D24_UNORM_S8_UINT,
+        ],
+    };
+    preferred.into_iter().find(|&f| {
         // SAFETY: plain query.
         let props = unsafe { instance.get_physical_device_format_properties(physical, f) };
         props
             .optimal_tiling_features
             .contains(vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)
     })
+}
+
+/// The value of the format override `var` when it is one of `known` (for
+/// measuring what each format costs, docs/performance.md); anything else is
+/// ignored with a warning.
+fn format_override(var: &str, known: &[&'static str]) -> Option<&'static str> {
+    let value = std::env::var(var).ok()?;
+    let found = known.iter().copied().find(|k| *k == value);
+    if found.is_none() {
+        log::warn!(
+            "ignoring {var}={value}: expected one of {}",
+            known.join(", ")
+        );
+    }
+    found
 }
 
 pub(super) fn pick_hdr_format(
@@ -282,6 +302,9 @@ pub(super) fn pick_hdr_format(
     let needed = vk::FormatFeatureFlags::COLOR_ATTACHMENT
         | vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND
         | vk::FormatFeatureFlags::SAMPLED_IMAGE;
+    if format_override("MIRAGE_HDR_FORMAT", &["rgba32f", "rgba16f"]) == Some("rgba16f") {
+        return vk::Format::R16G16B16A16_SFLOAT;
+    }
     // SAFETY: plain query.
     let props = unsafe {
         instance.get_physical_device_format_properties(physical, vk::Format::R32G32B32A32_SFLOAT)

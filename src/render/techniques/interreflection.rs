@@ -9,7 +9,8 @@
 //! then reset to the background at the far plane, filled recursively, and
 //! covered by the mirror's surface — which leaves exactly the mirror's depth
 //! there. Only then is the region's scene drawn in colour, with the depth
-//! test letting it through wherever it is nearer than those surfaces. So no
+//! test letting it through wherever it is nearer than those surfaces. A
+//! region without mirrors in it skips the depth-only pass. So no
 //! region's depth ever mixes with another's, and sibling regions are ordered
 //! by the ordinary depth test.
 
@@ -51,10 +52,17 @@ pub fn draw_region(frame: &Frame, node: &PathNode, level: u32, roles: Option<&[R
     let rec = &frame.rec;
     let p = rec.pipelines;
     let front = node.view.front_face;
-    // 1. The region's scene into depth only, without the portals in it.
-    rec.state(front, Depth::OPAQUE, region);
-    rec.bind_scene(node, Pass::Mark);
-    rec.draw_pieces(&p.scene_layout, node, |piece| !hidden(piece));
+    // 1. The region's scene into depth only, without the portals in it, so
+    //    that each portal marks only where it is really visible. A region
+    //    with no portals needs no such pass: step 3 alone (less-or-equal,
+    //    depth written) keeps the same fragments, the nearest and among equal
+    //    depths the last drawn. That halves the vertex work of every leaf
+    //    region, which for curved views is most of the frame.
+    if !children.is_empty() {
+        rec.state(front, Depth::OPAQUE, region);
+        rec.bind_scene(node, Pass::Mark);
+        rec.draw_pieces(&p.scene_layout, node, |piece| !hidden(piece));
+    }
     // 2. Each portal in it, nearest first, deepest interreflection first.
     for child in &children {
         stencil::record_child(frame, node, child, level);
