@@ -139,7 +139,8 @@ fn one_more_bounce_changes_only_the_next_regions() {
 /// Draw calls follow: each region with a mirror in it draws its objects twice
 /// (depth pre-pass and colour) less the mirrors it excludes, and each mirror in
 /// it costs three more (mark, reset, surface); a region with no mirror in it
-/// needs no pre-pass and draws its objects once.
+/// needs no pre-pass and draws its objects once. Objects outside a region's
+/// view volume cost no draw.
 #[test]
 fn the_recorded_paths_match_the_mirrors_in_view() {
     for bounces in 1..=5u32 {
@@ -151,10 +152,13 @@ fn the_recorded_paths_match_the_mirrors_in_view() {
             vec![1; bounces as usize],
             "facing mirrors at bounces {bounces}"
         );
-        // 5 objects: the top region hides the front mirror (its child), the last
-        // region only the mirror it looks through, the ones between both mirrors.
-        // The last region has no mirror in it: no pre-pass.
-        let expected = (2 * 4 + 3) + (bounces - 1) * (2 * 3 + 3) + 4;
+        // 5 objects. The top region hides the front mirror (its child) and
+        // draws no object outside the camera's view (the back mirror behind
+        // it, the ring below it): floor and ball. The ones between draw the
+        // floor, ball and ring (both mirrors are their portals); the last
+        // region hides only the mirror it looks through and, with no mirror
+        // in it, needs no pre-pass.
+        let expected = (2 * 2 + 3) + (bounces - 1) * (2 * 3 + 3) + 4;
         assert_eq!(stats.draws, expected, "draw calls at bounces {bounces}");
     }
     let (_, corner) = render(&scene("corner_mirrors", 5)).unwrap();

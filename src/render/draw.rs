@@ -8,8 +8,10 @@ use glam::{Vec3, Vec4};
 use super::gpu_data::Push;
 use super::paths::PathNode;
 use super::pipelines::Pipelines;
+use super::portal;
 use super::resources::{Piece, SceneResources};
 use super::state::{self, Depth, Stencil};
+use super::view::VertexProgram;
 use crate::gpu::descriptors::DescriptorSet;
 use crate::gpu::pipeline::{Pipeline, PipelineLayout};
 
@@ -232,8 +234,20 @@ impl Recorder<'_> {
         node: &PathNode,
         keep: impl Fn(usize) -> bool,
     ) {
-        // A split can leave a piece empty; it costs no draw.
-        let drawable = |p: usize| self.pieces[p].index_count > 0 && keep(p);
+        // A split can leave a piece empty; it costs no draw. Neither does an
+        // object wholly outside a linear view's volume or behind its clip
+        // plane (a cube face sees about a sixth of the scene, a mirror only
+        // what is in front of it). Non-linear programs move vertices, so
+        // their views draw everything.
+        let view = &node.view;
+        let culls = view.program == VertexProgram::Linear;
+        let seen = |p: usize| {
+            let bounds = self.resources.bounds[self.pieces[p].object];
+            !culls
+                || (portal::in_view(view.clip_from_world, bounds)
+                    && !behind(view.clip_plane, bounds))
+        };
+        let drawable = |p: usize| self.pieces[p].index_count > 0 && keep(p) && seen(p);
         for piece in (0..self.pieces.len()).filter(|&p| drawable(p)) {
             self.draw(layout, piece, node);
         }
@@ -291,4 +305,11 @@ impl Recorder<'_> {
         }
         self.draws.set(self.draws.get() + 1);
     }
+}
+
+/// Whether all of `bounds` lies where `plane` · (p, 1) < 0 (clipped away).
+fn behind(plane: Vec4, bounds: (Vec3, Vec3)) -> bool {
+    portal::corners(bounds)
+        .iter()
+        .all(|c| plane.dot(c.extend(1.0)) < 0.0)
 }

@@ -396,7 +396,7 @@ pub fn corners((lo, hi): (Vec3, Vec3)) -> [Vec3; 8] {
 }
 
 /// False when all eight corners of `bounds` lie outside one plane of the view volume.
-fn in_view(clip_from_world: Mat4, bounds: (Vec3, Vec3)) -> bool {
+pub fn in_view(clip_from_world: Mat4, bounds: (Vec3, Vec3)) -> bool {
     let corners = corners(bounds).map(|c| clip_from_world * c.extend(1.0));
     let outside = |f: &dyn Fn(&Vec4) -> bool| corners.iter().all(f);
     !(outside(&|c| c.x < -c.w)

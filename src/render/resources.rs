@@ -76,6 +76,8 @@ impl FineGeometry {
 
 /// Everything a scene needs on the GPU.
 pub struct SceneResources {
+    /// World-space bounds of each scene object, for culling draws.
+    pub bounds: Vec<(glam::Vec3, glam::Vec3)>,
     /// All objects' vertices.
     pub vertices: Buffer,
     /// All objects' indices.
@@ -102,6 +104,7 @@ pub struct SceneResources {
 impl SceneResources {
     /// Uploads `scene`.
     pub fn new(ctx: &Arc<Context>, scene: &Scene) -> Result<SceneResources> {
+        let bounds = scene.objects.iter().map(|o| o.mesh.bounds()).collect();
         check_textures(ctx, scene)?;
         let Geometry {
             vertices,
@@ -192,6 +195,7 @@ impl SceneResources {
             vertices,
             indices,
             objects,
+            bounds,
             fine,
             set,
             set_layout,
