@@ -58,13 +58,13 @@ enum Command {
         #[arg(long, value_name = "N")]
         frames: Option<u32>,
         /// Scripted run: close after S seconds (printing the final camera).
-        #[arg(long, value_name = "S")]
+        #[arg(long, value_name = "S", value_parser = parse_seconds)]
         seconds: Option<f32>,
         /// Scripted run: write the last frame to this PNG before closing.
         #[arg(long, value_name = "OUT.png")]
         screenshot: Option<PathBuf>,
         /// Scripted camera: orbit this many degrees per frame.
-        #[arg(long, default_value_t = 0.0, value_name = "DEG")]
+        #[arg(long, default_value_t = 0.0, value_name = "DEG", value_parser = parse_degrees)]
         orbit: f32,
         /// Scripted window: resize it every four frames.
         #[arg(long)]
@@ -206,8 +206,13 @@ fn parse_planar_refraction(s: &str) -> Result<RefractTechnique, String> {
 #[derive(Clone)]
 struct BounceList(Vec<u32>);
 
+/// The most bounce counts one `--bounces` list may name (the scene's limit on
+/// bounces is far lower; this only keeps a huge range from filling memory).
+const MAX_BOUNCE_LIST: usize = 256;
+
 fn parse_list(s: &str) -> Result<BounceList, String> {
     let bad = || format!("`{s}` is not a list of bounce counts such as 0-6 or 1,2,4");
+    let long = || format!("`{s}` names more than {MAX_BOUNCE_LIST} bounce counts");
     let mut out = Vec::new();
     for part in s.split(',') {
         match part.split_once('-') {
@@ -219,27 +224,55 @@ fn parse_list(s: &str) -> Result<BounceList, String> {
                 if a > b {
                     return Err(bad());
                 }
+                if (b - a) as usize >= MAX_BOUNCE_LIST - out.len().min(MAX_BOUNCE_LIST) {
+                    return Err(long());
+                }
                 out.extend(a..=b);
             }
             None => out.push(part.trim().parse().map_err(|_| bad())?),
         }
+        if out.len() > MAX_BOUNCE_LIST {
+            return Err(long());
+        }
     }
     Ok(BounceList(out))
+}
+
+/// `--seconds` of `mirage view`: a finite, positive number of seconds.
+fn parse_seconds(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{s}` is not a positive number of seconds")),
+    }
+}
+
+/// `--orbit` of `mirage view`: a finite number of degrees per frame.
+fn parse_degrees(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() && v.abs() <= 360.0 => Ok(v),
+        _ => Err(format!(
+            "`{s}` is not a number of degrees between -360 and 360"
+        )),
+    }
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once(['x', 'X'])
         .ok_or_else(|| format!("`{s}` is not WxH, e.g. 320x180"))?;
-    let parse = |v: &str| {
-        v.trim()
-            .parse::<u32>()
-            .map_err(|_| format!("`{s}` is not WxH, e.g. 320x180"))
+    let parse = |v: &str| match v.trim().parse::<u32>() {
+        Ok(0) => Err(format!(
+            "`{s}`: width and height must be between 1 and the device's largest image size"
+        )),
+        Ok(n) => Ok(n),
+        Err(_) => Err(format!("`{s}` is not WxH, e.g. 320x180")),
     };
     Ok((parse(w)?, parse(h)?))
 }
 
 fn main() -> ExitCode {
+    // First, before any thread exists: Ctrl-C must not leave temporary files.
+    mirage::interrupt::install();
     let cli = Cli::parse();
     let level = match cli.verbose {
         0 => "warn",

@@ -45,27 +45,20 @@ pub fn check_png_path(path: &Path) -> Result<()> {
 /// Encodes `image` as an 8-bit sRGB PNG next to `path`, then renames it into
 /// place, so readers see either the old file or the whole new one.
 pub fn write_png(image: &RgbImage, path: &Path) -> Result<()> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.{}.tmp", std::process::id(), next_tmp()));
-    let result = image
-        .save_with_format(&tmp, image::ImageFormat::Png)
-        .map_err(|e| Error::Encode {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
-        .and_then(|()| {
-            std::fs::rename(&tmp, path).map_err(|source| Error::Io {
-                path: path.to_path_buf(),
-                source,
+    write_with(path, |w| {
+        image
+            .write_to(w, image::ImageFormat::Png)
+            .map_err(|e| match e {
+                image::ImageError::IoError(e) => Error::Io {
+                    path: path.to_path_buf(),
+                    source: e,
+                },
+                e => Error::Encode {
+                    path: path.to_path_buf(),
+                    message: e.to_string(),
+                },
             })
-        });
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    })
 }
 
 /// Writes `bytes` to a temporary file next to `path`, flushes it to disk and
@@ -73,6 +66,23 @@ pub fn write_png(image: &RgbImage, path: &Path) -> Result<()> {
 /// a full disk is an error, not a truncated file.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     use std::io::Write;
+    write_with(path, |w| {
+        w.write_all(bytes).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    })
+}
+
+/// The one way mirage writes a file: `write` fills a temporary file next to
+/// `path`; its buffer is flushed (that error is not lost), the file synced,
+/// renamed into place and its directory synced. On any failure, or when the
+/// process is interrupted (`interrupt`), the temporary file is removed and
+/// whatever was at `path` stays as it was.
+fn write_with(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<()>,
+) -> Result<()> {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -82,51 +92,104 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
         path: path.to_path_buf(),
         source,
     };
+    crate::interrupt::track(&tmp);
     let result = std::fs::File::create(&tmp)
-        .and_then(|mut f| {
-            f.write_all(bytes)?;
-            f.sync_all()
+        .map_err(io)
+        .and_then(|file| {
+            let mut w = std::io::BufWriter::new(file);
+            write(&mut w)?;
+            let file = w.into_inner().map_err(|e| io(e.into_error()))?;
+            file.sync_all().map_err(io)
         })
-        .and_then(|()| std::fs::rename(&tmp, path))
-        .map_err(io);
+        .and_then(|()| {
+            test_delay();
+            std::fs::rename(&tmp, path).map_err(io)
+        });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
+    } else {
+        sync_parent(path);
     }
+    crate::interrupt::untrack(&tmp);
     result
 }
 
+/// For the tests of interrupted writes only: `MIRAGE_TEST_WRITE_DELAY_MS`
+/// holds each written file as a temporary this long before its rename.
+fn test_delay() {
+    if let Some(ms) = std::env::var("MIRAGE_TEST_WRITE_DELAY_MS")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+    {
+        std::thread::sleep(std::time::Duration::from_millis(ms.min(60_000)));
+    }
+}
+
+/// Flushes the directory entry of a file just renamed into place, so that
+/// the rename survives a crash. Best effort: some file systems cannot sync a
+/// directory, and the file itself is already whole on disk.
+fn sync_parent(path: &Path) {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if let Err(e) = std::fs::File::open(dir).and_then(|d| d.sync_all()) {
+        log::debug!("could not sync the directory {}: {e}", dir.display());
+    }
+}
+
+/// The most bytes read from a scene or capture-set file.
+pub const MAX_SCENE_BYTES: u64 = 16 << 20;
+/// The most bytes read from an OBJ or MTL file.
+pub const MAX_MESH_BYTES: u64 = 1 << 30;
+/// The most bytes read from a texture file (encoded).
+pub const MAX_TEXTURE_BYTES: u64 = 256 << 20;
+/// The most bytes read from an image given to `compare` or `diff` (encoded).
+pub const MAX_IMAGE_BYTES: u64 = 1 << 30;
+
 /// Reads the regular file `path`, refusing anything larger than `max` bytes
 /// (and anything that is not a regular file, such as a FIFO, which could
-/// block for ever).
+/// block for ever, or a device such as /dev/zero, which never ends). The
+/// check comes before the file is opened: opening a FIFO blocks.
 pub fn read_bounded(path: &Path, max: u64) -> Result<Vec<u8>> {
-    use std::io::Read;
-    let io = |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let meta = std::fs::metadata(path).map_err(io)?;
+    read_limited(path, max).map_err(|e| match e.kind() {
+        std::io::ErrorKind::InvalidInput | std::io::ErrorKind::FileTooLarge => {
+            Error::input(path, "file", e.to_string())
+        }
+        _ => Error::Io {
+            path: path.to_path_buf(),
+            source: e,
+        },
+    })
+}
+
+/// [`read_bounded`] as an I/O result: a non-regular file is
+/// `InvalidInput`, one over `max` bytes `FileTooLarge`, each with a message.
+pub fn read_limited(path: &Path, max: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::{Error as IoError, ErrorKind, Read};
+    let meta = std::fs::metadata(path)?;
     if !meta.is_file() {
-        return Err(Error::input(path, "file", "not a regular file"));
-    }
-    if meta.len() > max {
-        return Err(Error::input(
-            path,
-            "file",
-            format!("{} bytes is more than the {max} allowed", meta.len()),
+        return Err(IoError::new(
+            ErrorKind::InvalidInput,
+            "not a regular file (a directory, FIFO or device cannot be read as input)",
         ));
+    }
+    let too_large = || {
+        IoError::new(
+            ErrorKind::FileTooLarge,
+            format!("larger than the {} MiB such a file may be", max >> 20),
+        )
+    };
+    if meta.len() > max {
+        return Err(too_large());
     }
     let mut bytes = Vec::with_capacity(meta.len() as usize);
-    std::fs::File::open(path)
-        .map_err(io)?
+    // Bounded again while reading: the file may grow after the check.
+    std::fs::File::open(path)?
         .take(max + 1)
-        .read_to_end(&mut bytes)
-        .map_err(io)?;
+        .read_to_end(&mut bytes)?;
     if bytes.len() as u64 > max {
-        return Err(Error::input(
-            path,
-            "file",
-            format!("more than the {max} bytes allowed"),
-        ));
+        return Err(too_large());
     }
     Ok(bytes)
 }

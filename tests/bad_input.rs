@@ -196,3 +196,134 @@ fn a_missing_scene_file_is_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nothere.toml"));
 }
+
+/// Runs mirage with `args` in `dir`, killing it (and failing) after 20 s:
+/// a special file must be refused, never read until killed or blocked on.
+fn run_bounded(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut stderr = String::new();
+            use std::io::Read;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut stderr)
+                .unwrap();
+            return (status.code(), stderr);
+        }
+        if start.elapsed() > std::time::Duration::from_secs(20) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("mirage {args:?} was still running after 20 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+fn mkfifo(path: &Path) {
+    use std::os::unix::ffi::OsStrExt;
+    let c = std::ffi::CString::new(path.as_os_str().as_bytes()).unwrap();
+    // SAFETY: a valid NUL-terminated path.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0, "mkfifo");
+}
+
+/// FIFOs, devices and directories given as a scene, mesh, texture or image
+/// are refused at once with exit 2 and a message naming the file: a FIFO
+/// would block for ever, /dev/zero would be read until the process is killed.
+#[test]
+fn special_files_are_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    mkfifo(&d.join("pipe.toml"));
+    mkfifo(&d.join("pipe.obj"));
+    mkfifo(&d.join("pipe.png"));
+    std::os::unix::fs::symlink("/dev/urandom", d.join("noise.png")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", d.join("zero.obj")).unwrap();
+    std::fs::create_dir(d.join("folder.toml")).unwrap();
+    let mesh = |m: &str| format!("{HEADER}[[object]]\nmesh = \"{m}\"\n");
+    let texture = |t: &str| {
+        format!("{HEADER}[materials.m]\ntexture = \"{t}\"\n[[object]]\nprimitive = \"cube\"\nmaterial = \"m\"\n")
+    };
+    for (name, text) in [
+        ("fifo_mesh.toml", mesh("pipe.obj")),
+        ("zero_mesh.toml", mesh("zero.obj")),
+        ("fifo_texture.toml", texture("pipe.png")),
+        ("noise_texture.toml", texture("noise.png")),
+    ] {
+        std::fs::write(d.join(name), text).unwrap();
+    }
+    let cases: [(&[&str], &str); 9] = [
+        (&["render", "pipe.toml", "-o", "out.png"], "pipe.toml"),
+        (&["render", "/dev/zero", "-o", "out.png"], "/dev/zero"),
+        (&["render", "folder.toml", "-o", "out.png"], "folder.toml"),
+        (&["reference", "pipe.toml", "-o", "out.png"], "pipe.toml"),
+        (&["render", "fifo_mesh.toml", "-o", "out.png"], "pipe.obj"),
+        (&["render", "zero_mesh.toml", "-o", "out.png"], "zero.obj"),
+        (
+            &["render", "fifo_texture.toml", "-o", "out.png"],
+            "pipe.png",
+        ),
+        (
+            &["render", "noise_texture.toml", "-o", "out.png"],
+            "noise.png",
+        ),
+        (&["compare", "pipe.png", "noise.png"], "pipe.png"),
+    ];
+    for (args, file) in cases {
+        let (code, stderr) = run_bounded(d, args);
+        assert_eq!(code, Some(2), "{args:?}: exit status; stderr: {stderr}");
+        assert!(
+            stderr.contains(file) && stderr.contains("not a regular file"),
+            "{args:?}: the message names {file} and says why: {stderr}"
+        );
+        assert!(!d.join("out.png").exists(), "{args:?} wrote an image");
+    }
+}
+
+/// Input larger than its documented limit is refused by size, naming the file.
+#[test]
+fn an_oversized_scene_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let big = dir.path().join("big.toml");
+    let file = std::fs::File::create(&big).unwrap();
+    file.set_len(mirage::output::MAX_SCENE_BYTES + 1).unwrap();
+    let (code, stderr) = run_bounded(dir.path(), &["render", "big.toml"]);
+    assert_eq!(code, Some(2), "stderr: {stderr}");
+    assert!(
+        stderr.contains("big.toml") && stderr.contains("MiB"),
+        "{stderr}"
+    );
+}
+
+/// Flags out of range are refused before any work, with exit 2 and the flag
+/// named: a NaN duration would never end a scripted viewer run, a huge bounce
+/// range would be expanded until memory runs out.
+#[test]
+fn bad_flags_are_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/facing_mirrors.toml");
+    let cases: [(&[&str], &str); 8] = [
+        (&["view", "--seconds", "NaN"], "--seconds"),
+        (&["view", "--seconds=-1"], "--seconds"),
+        (&["view", "--seconds", "0"], "--seconds"),
+        (&["view", "--orbit", "NaN"], "--orbit"),
+        (&["view", "--size", "0x0"], "--size"),
+        (&["render", scene, "--size", "0x10"], "--size"),
+        (&["bench", scene, "--bounces", "0-4294967295"], "--bounces"),
+        (&["bench", scene, "--bounces", "0-200"], "bounces"),
+    ];
+    for (args, flag) in cases {
+        let (code, stderr) = run_bounded(dir.path(), args);
+        assert_eq!(code, Some(2), "{args:?}: stderr: {stderr}");
+        assert!(stderr.contains(flag), "{args:?}: names {flag}: {stderr}");
+    }
+}

@@ -164,7 +164,9 @@ impl std::fmt::Display for Metrics {
 
 /// Reads a PNG (or any format `image` knows) as 8-bit RGB; errors are bad input.
 pub fn load(path: &std::path::Path) -> Result<RgbImage> {
-    image::open(path)
+    let bytes = crate::output::read_limited(path, crate::output::MAX_IMAGE_BYTES)
+        .map_err(|e| Error::input(path, "image", format!("cannot read the image: {e}")))?;
+    image::load_from_memory(&bytes)
         .map(|i| i.to_rgb8())
         .map_err(|e| Error::input(path, "image", format!("cannot read the image: {e}")))
 }

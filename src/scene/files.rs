@@ -92,17 +92,18 @@ impl Files {
     }
 
     /// Reads `rel`, and notes its hash for [`Files::digest`].
-    pub(super) fn read(&self, rel: &str) -> std::io::Result<Vec<u8>> {
-        let bytes = self.read_uncounted(rel)?;
+    /// Reads `rel`, at most `max` bytes of it (see [`crate::output::read_limited`]).
+    pub(super) fn read(&self, rel: &str, max: u64) -> std::io::Result<Vec<u8>> {
+        let bytes = self.read_uncounted(rel, max)?;
         if let Ok(mut read) = self.read.lock() {
             read.push((rel.to_string(), Sha256::digest(&bytes).into()));
         }
         Ok(bytes)
     }
 
-    fn read_uncounted(&self, rel: &str) -> std::io::Result<Vec<u8>> {
+    fn read_uncounted(&self, rel: &str, max: u64) -> std::io::Result<Vec<u8>> {
         match &self.source {
-            Source::Disk(dir) => std::fs::read(dir.join(rel)),
+            Source::Disk(dir) => crate::output::read_limited(&dir.join(rel), max),
             Source::Embedded => {
                 let wanted = normalize(rel);
                 EMBEDDED

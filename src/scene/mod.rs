@@ -133,8 +133,15 @@ pub struct Object {
 /// Reads the text file `path` (a `what`: scene, capture set), or says why
 /// not, naming the file.
 pub fn read_text_file(path: &Path, what: &str) -> Result<String> {
-    std::fs::read_to_string(path)
-        .map_err(|e| Error::input(path, "file", format!("cannot read the {what}: {e}")))
+    let bytes = crate::output::read_limited(path, crate::output::MAX_SCENE_BYTES)
+        .map_err(|e| Error::input(path, "file", format!("cannot read the {what}: {e}")))?;
+    String::from_utf8(bytes).map_err(|_| {
+        Error::input(
+            path,
+            "file",
+            format!("cannot read the {what}: it is not UTF-8 text"),
+        )
+    })
 }
 
 /// A validated scene.

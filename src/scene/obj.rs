@@ -32,7 +32,7 @@ pub struct ObjFile {
 /// Loads `rel` through `files`. Errors are messages; the caller adds file and key.
 pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
     let bytes = files
-        .read(rel)
+        .read(rel, crate::output::MAX_MESH_BYTES)
         .map_err(|e| format!("cannot read {}: {e}", files.display(rel).display()))?;
     let dir = Path::new(rel)
         .parent()
@@ -51,7 +51,7 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
             let mtl_rel = mtl_rel.to_string_lossy();
             *failed_mtl.borrow_mut() = Some(files.display(&mtl_rel));
             let data = files
-                .read(&mtl_rel)
+                .read(&mtl_rel, crate::output::MAX_MESH_BYTES)
                 .map_err(|_| tobj::LoadError::OpenFileFailed)?;
             let parsed = tobj::load_mtl_buf(&mut BufReader::new(Cursor::new(data)))?;
             *failed_mtl.borrow_mut() = None;

@@ -296,7 +296,7 @@ impl Builder<'_> {
             return Ok(i);
         }
         let bytes = files
-            .read(rel)
+            .read(rel, crate::output::MAX_TEXTURE_BYTES)
             .map_err(|e| self.err(key, format!("cannot read texture {}: {e}", path.display())))?;
         let tex = texture::decode(path.clone(), &bytes)
             .map_err(|e| self.err(key, format!("texture {}: {e}", path.display())))?;

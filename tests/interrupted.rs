@@ -1,0 +1,80 @@
+//! Ctrl-C or `kill` while an image is being written: the process ends at
+//! once with 128 + the signal, the temporary file is removed and whatever was
+//! at the output path stays as it was. `MIRAGE_TEST_WRITE_DELAY_MS` holds the
+//! write at its temporary file long enough to be interrupted there.
+
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+fn temporaries(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect()
+}
+
+fn interrupt_a_write(args: &[&str], signal: i32) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.png");
+    std::fs::write(&out, b"the old file").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(args)
+        .args(["-o", "out.png"])
+        .current_dir(dir.path())
+        .env("MIRAGE_TEST_WRITE_DELAY_MS", "20000")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while temporaries(dir.path()).is_empty() {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut stderr = String::new();
+            use std::io::Read;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut stderr)
+                .unwrap();
+            if stderr.contains("Vulkan") && std::env::var_os("CI").is_none() {
+                eprintln!("SKIPPED {args:?} (no Vulkan here): {stderr}");
+                return;
+            }
+            panic!("{args:?} ended ({status}) before writing: {stderr}");
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "{args:?}: no temporary file appeared"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // SAFETY: signalling our own child.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
+    let status = child.wait().unwrap();
+    assert_eq!(
+        status.code(),
+        Some(128 + signal),
+        "{args:?}: exit status after signal {signal}"
+    );
+    assert!(
+        temporaries(dir.path()).is_empty(),
+        "{args:?}: a temporary file was left"
+    );
+    assert_eq!(
+        std::fs::read(&out).unwrap(),
+        b"the old file",
+        "{args:?}: the old file changed"
+    );
+}
+
+#[test]
+fn a_signal_during_a_write_leaves_no_temporary_and_the_old_file() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/textured.toml");
+    for signal in [libc::SIGINT, libc::SIGTERM] {
+        interrupt_a_write(&["reference", scene, "--size", "64x48"], signal);
+        interrupt_a_write(&["render", scene, "--size", "64x48"], signal);
+    }
+}
