@@ -78,3 +78,40 @@ fn a_signal_during_a_write_leaves_no_temporary_and_the_old_file() {
         interrupt_a_write(&["render", scene, "--size", "64x48"], signal);
     }
 }
+
+/// Several processes rendering to one path at once leave one whole PNG (one
+/// of theirs) and no temporary file.
+#[test]
+fn concurrent_writers_of_one_path_leave_one_whole_image() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/textured.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let sizes = ["64x48", "80x60", "96x72", "112x84"];
+    let children: Vec<_> = sizes
+        .iter()
+        .map(|size| {
+            Command::new(env!("CARGO_BIN_EXE_mirage"))
+                .args(["render", scene, "--size", size, "-o", "out.png"])
+                .current_dir(dir.path())
+                .output()
+        })
+        .collect();
+    for (size, out) in sizes.iter().zip(children) {
+        let out = out.unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        if out.status.code() == Some(1)
+            && stderr.contains("Vulkan")
+            && std::env::var_os("CI").is_none()
+        {
+            eprintln!("SKIPPED (no Vulkan here): {stderr}");
+            return;
+        }
+        assert_eq!(out.status.code(), Some(0), "{size}: {stderr}");
+    }
+    let image = image::open(dir.path().join("out.png")).expect("a whole PNG");
+    let size = format!("{}x{}", image.width(), image.height());
+    assert!(
+        sizes.contains(&size.as_str()),
+        "one writer's image, not {size}"
+    );
+    assert!(temporaries(dir.path()).is_empty());
+}
