@@ -110,3 +110,13 @@ impl<T> VkContext<T> for std::result::Result<T, vk::Result> {
 
 /// Result with mirage's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// `text` for a message: whole when short, else its first 60 characters and
+/// its length, so that a megabyte-long name does not flood the terminal.
+pub fn shorten(text: &str) -> String {
+    const KEEP: usize = 60;
+    match text.char_indices().nth(KEEP) {
+        None => text.to_string(),
+        Some((end, _)) => format!("{}… ({} bytes)", &text[..end], text.len()),
+    }
+}

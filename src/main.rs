@@ -593,6 +593,20 @@ fn compare(
         mirage::compare::load(reference)?,
         mirage::compare::load(test)?,
     );
+    if a.dimensions() != b.dimensions() {
+        return Err(Error::input(
+            test,
+            "image",
+            format!(
+                "it is {}x{} but {} is {}x{}; compare needs two images of one size",
+                b.width(),
+                b.height(),
+                reference.display(),
+                a.width(),
+                a.height()
+            ),
+        ));
+    }
     let metrics = mirage::compare::compare(&a, &b)?;
     println!("{metrics}");
     if let Some(path) = heatmap {

@@ -327,3 +327,24 @@ fn bad_flags_are_refused_before_any_work() {
         assert!(stderr.contains(flag), "{args:?}: names {flag}: {stderr}");
     }
 }
+
+/// A name of megabytes is not echoed whole into the message.
+#[test]
+fn a_huge_unknown_name_is_shortened_in_the_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let name = "m".repeat(1 << 20);
+    let text = format!("{HEADER}[[object]]\nprimitive = \"cube\"\nmaterial = \"{name}\"\n");
+    std::fs::write(dir.path().join("scene.toml"), text).unwrap();
+    let (code, stderr) = run_bounded(dir.path(), &["render", "scene.toml"]);
+    assert_eq!(code, Some(2), "{}", &stderr[..stderr.len().min(500)]);
+    assert!(
+        stderr.contains("object[0].material") && stderr.contains("1048576 bytes"),
+        "{}",
+        &stderr[..stderr.len().min(500)]
+    );
+    assert!(
+        stderr.len() < 1000,
+        "the message is {} bytes long",
+        stderr.len()
+    );
+}

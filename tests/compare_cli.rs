@@ -101,7 +101,7 @@ fn bad_input_is_exit_2_with_a_clear_message() {
     for (args, want) in [
         (vec!["compare", "a.png", "missing.png"], "missing.png"),
         (vec!["compare", "junk.png", "a.png"], "junk.png"),
-        (vec!["compare", "a.png", "small.png"], "differ in size"),
+        (vec!["compare", "a.png", "small.png"], "small.png"),
         (
             vec!["compare", "a.png", "a.png", "--max-flip", "3"],
             "--max-flip",
@@ -114,6 +114,13 @@ fn bad_input_is_exit_2_with_a_clear_message() {
     ] {
         let out = mirage(dir.path(), &args);
         let stderr = String::from_utf8_lossy(&out.stderr);
+        if args.get(2) == Some(&"small.png") {
+            // Both files and both sizes are named.
+            assert!(
+                stderr.contains("a.png") && stderr.contains("10x10") && stderr.contains("one size"),
+                "{stderr}"
+            );
+        }
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
         assert!(stderr.contains(want), "{args:?}: `{want}` not in {stderr}");
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");

@@ -188,8 +188,11 @@ fn too_many_paths_are_refused_with_a_clear_error() {
     let mut renderer = Renderer::with_context(ctx, &scene).unwrap();
     let err = renderer.render().unwrap_err().to_string();
     assert!(
-        err.contains("mirror paths") && err.contains("lower the bounces"),
-        "{err}"
+        err.contains("mirror paths")
+            && err.contains("lower the bounces")
+            && err.contains("square.toml")
+            && err.contains("render.bounces"),
+        "names the file and the key: {err}"
     );
     assert!(
         renderer.set_bounces(200).is_err(),

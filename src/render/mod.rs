@@ -98,6 +98,8 @@ pub struct FrameTime {
 /// Renders one scene, headless, as often as asked.
 pub struct Renderer {
     ctx: Arc<Context>,
+    /// The scene file, for messages.
+    source: std::path::PathBuf,
     resources: SceneResources,
     pipelines: Pipelines,
     techniques: Techniques,
@@ -163,6 +165,7 @@ impl Renderer {
         let encoder = Encoder::new(&ctx, ImageDesc::output_target(1, 1).format)?;
         Ok(Renderer {
             ctx,
+            source: scene.source.clone(),
             pieces,
             resources,
             pipelines,
@@ -258,10 +261,14 @@ impl Renderer {
         };
         PathTree::build(portals, probes, camera, bounces, self.corrections, MAX_PATHS).map_err(
             |TooManyPaths(_)| {
-                Error::Usage(format!(
-                    "bounces = {bounces}: the mirrors in view make more than {MAX_PATHS} mirror paths per frame \
-                     (the count grows exponentially when three or more mirrors see each other); lower the bounces"
-                ))
+                Error::input(
+                    &self.source,
+                    "render.bounces",
+                    format!(
+                        "bounces = {bounces}: the mirrors in view make more than {MAX_PATHS} mirror paths per frame \
+                         (the count grows exponentially when three or more mirrors see each other); lower the bounces"
+                    ),
+                )
             },
         )
     }

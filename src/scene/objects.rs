@@ -34,7 +34,8 @@ impl Builder<'_> {
                 self.err(
                     key("material"),
                     format!(
-                        "no material named `{m}` (defined: {})",
+                        "no material named `{}` (defined: {})",
+                        crate::error::shorten(m),
                         if known.is_empty() {
                             "none".to_string()
                         } else {
