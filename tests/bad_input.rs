@@ -57,6 +57,13 @@ fn cases() -> Vec<Case> {
         case("wrong type", "[materials.red]\ndiffuse = [1.0, \"x\", 0.0]\n", &["materials.red.diffuse", "invalid type"]),
         case("NaN", "[[object]]\nprimitive = \"cube\"\ntranslate = [0.0, nan, 0.0]\n", &["object[0].translate", "finite"]),
         case("infinity", "[render]\nambient = [inf, 0.0, 0.0]\n", &["render.ambient", "finite"]),
+        Case {
+            scene: "[camera]\neye = [1e30, 1.0, 4.0]\ntarget = [0.0, 0.0, 0.0]\n".into(),
+            ..case("huge eye", "", &["camera.eye", "too coarse"])
+        },
+        case("huge translate", "[[object]]\nprimitive = \"cube\"\ntranslate = [0.0, 3e20, 0.0]\n", &["object[0].translate", "too coarse"]),
+        case("tiny near", "near = 1e-8\n", &["camera.near", "far / near"]),
+        case("tiny fov", "fov_y = 1e-7\n", &["camera.fov_y", "precision"]),
         case("negative colour", "[render]\nbackground = [-0.1, 0.0, 0.0]\n", &["render.background", "negative"]),
         case("zero-length up", "up = [0.0, 0.0, 0.0]\n", &["camera.up", "zero length"]),
         Case {

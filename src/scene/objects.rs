@@ -153,6 +153,7 @@ impl Builder<'_> {
 
     fn model_matrix(&self, i: usize, o: &ObjectSection) -> Result<Mat4> {
         let t = self.vec3(&format!("object[{i}].translate"), o.translate)?;
+        self.within_reach(&format!("object[{i}].translate"), t)?;
         let r = self.vec3(&format!("object[{i}].rotate"), o.rotate)?;
         let s = self.vec3(&format!("object[{i}].scale"), o.scale.to_array())?;
         if s.abs().min_element() < 1e-8 {

@@ -12,6 +12,16 @@ use super::schema::{LightSection, LightType, MaterialSection, SceneFile};
 use super::{texture, Camera, Light, LightKind, Material, RenderSettings, Scene, MAX_IMAGE_SIDE};
 use crate::error::{Error, Result};
 
+/// The largest coordinate of a position (camera, light, translation): beyond
+/// it a 32-bit float's step is over a centimetre, and directions computed
+/// from such points lose their precision.
+pub const MAX_COORD: f32 = 1e5;
+/// The narrowest `camera.fov_y`, in degrees.
+pub const MIN_FOV_Y: f32 = 0.01;
+/// The largest `camera.far / camera.near`: at 1e5 the 32-bit depth buffer
+/// still resolves a few millimetres at ten units with the default far plane.
+pub const MAX_DEPTH_RATIO: f32 = 1e5;
+
 /// Most mirror reflections per path between planar mirrors: the portal
 /// levels of the stencil value (`render::state::layout`, bits 0–5), which
 /// leaves bit 6 for refractor regions and bit 7 for finished regions.
@@ -166,6 +176,9 @@ impl Builder<'_> {
         let fov_y = self.finite("camera.fov_y", c.fov_y)?;
         let near = self.finite("camera.near", c.near)?;
         let far = self.finite("camera.far", c.far)?;
+        for (key, p) in [("camera.eye", eye), ("camera.target", target)] {
+            self.within_reach(key, p)?;
+        }
         if (target - eye).length() < 1e-6 {
             return Err(self.err(
                 "camera.target",
@@ -196,6 +209,21 @@ impl Builder<'_> {
                 format!("{far} must be greater than camera.near ({near})"),
             ));
         }
+        if fov_y < MIN_FOV_Y {
+            return Err(self.err(
+                "camera.fov_y",
+                format!("{fov_y} is below {MIN_FOV_Y} degrees: a view that narrow is beyond 32-bit float precision"),
+            ));
+        }
+        if far / near > MAX_DEPTH_RATIO {
+            return Err(self.err(
+                "camera.near",
+                format!(
+                    "{near} is too small for camera.far = {far}: far / near may be at most {MAX_DEPTH_RATIO:e}, \
+                     beyond which a 32-bit depth buffer cannot tell a mirror from what is behind it"
+                ),
+            ));
+        }
         Ok(Camera {
             eye,
             target,
@@ -204,6 +232,19 @@ impl Builder<'_> {
             near,
             far,
         })
+    }
+
+    /// Refuses a position with a coordinate beyond [`MAX_COORD`].
+    pub(super) fn within_reach(&self, key: &str, p: glam::Vec3) -> Result<()> {
+        if p.abs().max_element() > MAX_COORD {
+            return Err(self.err(
+                key,
+                format!(
+                    "{p} is beyond ±{MAX_COORD:e}: 32-bit floats there are too coarse to render"
+                ),
+            ));
+        }
+        Ok(())
     }
 
     fn light(&self, i: usize, l: &LightSection) -> Result<Light> {
@@ -219,7 +260,9 @@ impl Builder<'_> {
                 let p = l
                     .position
                     .ok_or_else(|| self.err(key("position"), "a point light needs a position"))?;
-                LightKind::Point(self.vec3(&key("position"), p)?)
+                let p = self.vec3(&key("position"), p)?;
+                self.within_reach(&key("position"), p)?;
+                LightKind::Point(p)
             }
             LightType::Directional => {
                 if l.position.is_some() {
