@@ -103,3 +103,62 @@ fn curved_frames_do_not_grow_memory() {
     );
     assert_eq!(counts.total(), 0);
 }
+
+/// A context without the validation layer, for measuring memory: the layer's
+/// own bookkeeping grows by about 5.6 KiB a frame (`mirage bench` of 300 and
+/// 3 000 frames: 128.0 MB both without it, 153 and 168 MB with it). `None`
+/// where there is no Vulkan device (and under `CI` that fails).
+fn unvalidated_gpu() -> Option<std::sync::Arc<mirage::gpu::Context>> {
+    gpu()?; // skips or fails as every GPU test does
+    Some(
+        mirage::gpu::Context::new(&mirage::gpu::ContextOptions {
+            validation: false,
+            device: None,
+            window: None,
+        })
+        .unwrap(),
+    )
+}
+
+/// A soak: 3 000 frames in one process, the renderer (and with it every
+/// pipeline, buffer and image) rebuilt from the scene every 100 frames, as a
+/// viewer reloading its scene does. Resident memory after warm-up must stay
+/// within 2 MiB; the renderer must drop cleanly each time.
+#[test]
+fn a_soak_of_frames_and_reloads_keeps_memory_flat() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/two_mirrors.toml");
+    let Some(ctx) = unvalidated_gpu() else { return };
+    let load = || {
+        let mut scene = mirage::Scene::load(&path).unwrap();
+        scene.set_size(32, 18).unwrap();
+        scene
+    };
+    const RELOADS: usize = 100;
+    const FRAMES: usize = 100;
+    let mut baseline = None;
+    let mut worst = 0u64;
+    for reload in 0..RELOADS {
+        let mut renderer = Renderer::with_context(ctx.clone(), &load()).unwrap();
+        for _ in 0..FRAMES {
+            renderer.time_frame().unwrap();
+        }
+        drop(renderer);
+        let Some(now) = resident_bytes() else { return };
+        // The first reloads fill the driver's caches and the allocator's pools.
+        if reload == 4 {
+            baseline = Some(now);
+        }
+        if let Some(base) = baseline {
+            worst = worst.max(now.saturating_sub(base));
+        }
+    }
+    eprintln!(
+        "soak: resident memory grew by at most {} KiB after warm-up",
+        worst >> 10
+    );
+    assert!(
+        worst < 2 << 20,
+        "{RELOADS} reloads of {FRAMES} frames grew resident memory by {} KiB after warm-up",
+        worst >> 10
+    );
+}
