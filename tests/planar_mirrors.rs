@@ -248,3 +248,46 @@ fn mirror_changes_take_effect_in_the_next_frame() {
         "switching back did not restore the image"
     );
 }
+
+/// A double-sided mirror — two mirrors in one plane, back to back — reflects
+/// on both sides with every technique. The face turned away lies in the
+/// other's plane; drawn in its reflection it covered the whole mirror (FLIP
+/// 0.020, 7.6 % of pixels over 8/255 before; with a 1 cm gap it was right).
+#[test]
+fn a_double_sided_mirror_reflects_on_both_sides() {
+    let body = |eye_z: f32| {
+        format!(
+            "[render]\nwidth = 320\nheight = 180\nbounces = 2\n\
+             [camera]\neye = [0.0, 1.2, {eye_z}]\ntarget = [0.0, 1.0, -1.0]\n\
+             [materials.mirror]\ndiffuse = [0.03, 0.03, 0.04]\nreflectance = [0.85, 0.85, 0.88]\n\
+             [materials.red]\ndiffuse = [0.8, 0.15, 0.1]\n\
+             [materials.floor]\ndiffuse = [0.5, 0.6, 0.5]\n\
+             [[light]]\ntype = \"point\"\nposition = [1.0, 3.0, 2.0]\nintensity = 0.9\n\
+             [[object]]\nprimitive = \"plane\"\nmaterial = \"floor\"\nscale = [4.0, 1.0, 4.0]\n\
+             [[object]]\nprimitive = \"plane\"\nmaterial = \"mirror\"\ntranslate = [0.0, 1.0, -1.0]\nrotate = [90.0, 0.0, 0.0]\nscale = [1.5, 1.0, 1.0]\n[object.reflect]\n\
+             [[object]]\nprimitive = \"plane\"\nmaterial = \"mirror\"\ntranslate = [0.0, 1.0, -1.0]\nrotate = [-90.0, 0.0, 0.0]\nscale = [1.5, 1.0, 1.0]\n[object.reflect]\n\
+             [[object]]\nprimitive = \"sphere\"\nmaterial = \"red\"\ntranslate = [0.5, 0.5, 0.5]\nscale = 0.5\n\
+             [[object]]\nprimitive = \"cube\"\nmaterial = \"red\"\ntranslate = [-0.5, 0.3, -2.5]\nscale = 0.3\n"
+        )
+    };
+    for eye_z in [3.0f32, -5.0] {
+        let scene = Scene::from_toml(
+            &body(eye_z),
+            Path::new("double.toml"),
+            mirage::scene::Files::disk("."),
+        )
+        .unwrap();
+        let reference = mirage::reference::render(&scene, false);
+        for technique in TECHNIQUES {
+            let Some(image) = render(&scene, technique, MirrorCorrections::default()) else {
+                return;
+            };
+            let m = compare(&reference, &image).unwrap();
+            eprintln!("double-sided, eye z {eye_z}, {technique}: {m}");
+            assert!(
+                within_bounds(&m) && m.over[1] < 0.001,
+                "double-sided mirror seen from z = {eye_z} with {technique}: {m}"
+            );
+        }
+    }
+}

@@ -307,9 +307,16 @@ impl Recorder<'_> {
     }
 }
 
-/// Whether all of `bounds` lies where `plane` · (p, 1) < 0 (clipped away).
+/// How far in front of a view's clip plane geometry still counts as lying in
+/// it, in scene units.
+const IN_PLANE: f32 = 1e-4;
+
+/// Whether all of `bounds` lies where `plane` · (p, 1) < 0 (clipped away) or
+/// in the plane itself. A mirror's view starts at the mirror: what lies in
+/// its plane, such as the other face of a double-sided mirror, cannot be seen
+/// in it, yet would pass the clip test and cover the whole reflection.
 fn behind(plane: Vec4, bounds: (Vec3, Vec3)) -> bool {
     portal::corners(bounds)
         .iter()
-        .all(|c| plane.dot(c.extend(1.0)) < 0.0)
+        .all(|c| plane.dot(c.extend(1.0)) < IN_PLANE)
 }
