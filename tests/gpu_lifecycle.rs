@@ -162,3 +162,27 @@ fn a_soak_of_frames_and_reloads_keeps_memory_flat() {
         worst >> 10
     );
 }
+
+/// A size whose frame targets cannot fit in the device's memory is refused
+/// before anything is allocated, with the sizes in the message.
+#[test]
+fn a_frame_too_large_for_the_device_is_refused_up_front() {
+    let scene = test_scene("prim_cube");
+    let Some(ctx) = gpu() else { return };
+    let side = ctx.limits().max_image_dimension2_d;
+    let needed = u64::from(side) * u64::from(side) * 32;
+    if ctx.device_memory() >= needed {
+        eprintln!("SKIPPED: this device can hold a {side}x{side} frame");
+        return;
+    }
+    let counts = ctx.validation();
+    let mut renderer = Renderer::with_context(ctx, &scene).unwrap();
+    renderer.set_size(side, side);
+    let err = renderer.render().unwrap_err().to_string();
+    assert!(err.contains("MiB") && err.contains("lower --size"), "{err}");
+    // The renderer is still usable at a size that fits.
+    renderer.set_size(32, 18);
+    renderer.render().unwrap();
+    drop(renderer);
+    assert_eq!(counts.total(), 0);
+}

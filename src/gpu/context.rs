@@ -306,6 +306,22 @@ impl Context {
         self.pipeline_cache
     }
 
+    /// Bytes of the device's largest device-local memory heap (for lavapipe,
+    /// the host's memory).
+    pub fn device_memory(&self) -> u64 {
+        // SAFETY: plain query on a valid physical device.
+        let props = unsafe {
+            self.instance
+                .get_physical_device_memory_properties(self.physical)
+        };
+        props.memory_heaps[..props.memory_heap_count as usize]
+            .iter()
+            .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+            .map(|h| h.size)
+            .max()
+            .unwrap_or(u64::MAX)
+    }
+
     /// Human-readable device name.
     pub fn device_name(&self) -> &str {
         &self.device_name

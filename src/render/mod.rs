@@ -300,6 +300,19 @@ impl Renderer {
                 "{width}x{height}: width and height must be between 1 and this device's maximum image size {max}"
             )));
         }
+        // The frame's own targets: RGBA32F colour, depth-stencil (up to 8
+        // bytes), the 8-bit output and its read-back buffer. Refused before
+        // any allocation when they cannot fit in the device's memory.
+        let needed = u64::from(width) * u64::from(height) * (16 + 8 + 4 + 4);
+        let memory = self.ctx.device_memory();
+        if needed > memory {
+            return Err(Error::Usage(format!(
+                "{width}x{height}: the frame's targets alone need {} MiB, more than the {} MiB of \
+                 memory this device has; lower --size",
+                needed >> 20,
+                memory >> 20
+            )));
+        }
         let slot = self
             .slots
             .get_mut(slot)
