@@ -37,9 +37,9 @@ pub struct Row {
 }
 
 /// What `mirage bench` measures besides frame times.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 pub struct Options {
-    /// Frames timed per row.
+    /// Frames timed per row (at least one is).
     pub frames: usize,
     /// Print the GPU time of each pass and the CPU recording time.
     pub passes: bool,
@@ -178,7 +178,7 @@ fn finish(scene: &Scene, device: String, mut rows: Vec<Row>, bench: Options) -> 
 fn time_reference(scene: &Scene, bounces: u32) -> Result<Duration> {
     let mut scene = scene.clone();
     scene.set_bounces(bounces)?;
-    let mut times: Vec<Duration> = (0..REFERENCE_RUNS)
+    let times = (0..REFERENCE_RUNS)
         .map(|_| {
             let start = Instant::now();
             let image = crate::reference::render(&scene, false);
@@ -187,40 +187,40 @@ fn time_reference(scene: &Scene, bounces: u32) -> Result<Duration> {
             elapsed
         })
         .collect();
-    times.sort();
-    Ok(times[times.len() / 2])
+    Ok(median(times))
+}
+
+/// The middle value of `values` (the default of `T` when there are none).
+fn median<T: Copy + Default + PartialOrd>(mut values: Vec<T>) -> T {
+    values.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    values.get(values.len() / 2).copied().unwrap_or_default()
 }
 
 fn time(renderer: &mut Renderer, name: &str, frames: usize) -> Result<Row> {
     for _ in 0..WARM_UP {
         renderer.time_frame()?;
     }
-    let timed = (0..frames)
+    let timed = (0..frames.max(1))
         .map(|_| renderer.time_frame())
         .collect::<Result<Vec<_>>>()?;
-    let mut walls: Vec<Duration> = timed.iter().map(|t| t.wall).collect();
-    walls.sort();
-    let mut records: Vec<Duration> = timed.iter().map(|t| t.record).collect();
-    records.sort();
+    let walls: Vec<Duration> = timed.iter().map(|t| t.wall).collect();
+    let min = walls.iter().copied().min().unwrap_or_default();
+    // Each pass's median on its own, where every frame has timestamps.
     let passes = timed
         .iter()
         .map(|t| t.passes.clone())
         .collect::<Option<Vec<_>>>()
         .map(|all| {
             (0..PASSES.len())
-                .map(|p| {
-                    let mut v: Vec<f64> = all.iter().filter_map(|t| t.get(p).copied()).collect();
-                    v.sort_by(f64::total_cmp);
-                    v.get(v.len() / 2).copied().unwrap_or(0.0)
-                })
+                .map(|p| median(all.iter().filter_map(|t| t.get(p).copied()).collect()))
                 .collect()
         });
     Ok(Row {
         name: name.to_string(),
-        median: walls[walls.len() / 2],
-        min: walls[0],
+        median: median(walls),
+        min,
         paths: renderer.last_frame_stats().paths.clone(),
-        record: records[records.len() / 2],
+        record: median(timed.iter().map(|t| t.record).collect()),
         passes,
         bounces: renderer.bounces(),
         reference: None,

@@ -294,25 +294,6 @@ impl Renderer {
                 (MAX_MAP_WORDS * 4) >> 20
             )));
         }
-        let max = self.ctx.limits().max_image_dimension2_d;
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(Error::Usage(format!(
-                "{width}x{height}: width and height must be between 1 and this device's maximum image size {max}"
-            )));
-        }
-        // The frame's own targets: RGBA32F colour, depth-stencil (up to 8
-        // bytes), the 8-bit output and its read-back buffer. Refused before
-        // any allocation when they cannot fit in the device's memory.
-        let needed = u64::from(width) * u64::from(height) * (16 + 8 + 4 + 4);
-        let memory = self.ctx.device_memory();
-        if needed > memory {
-            return Err(Error::Usage(format!(
-                "{width}x{height}: the frame's targets alone need {} MiB, more than the {} MiB of \
-                 memory this device has; lower --size",
-                needed >> 20,
-                memory >> 20
-            )));
-        }
         let slot = self
             .slots
             .get_mut(slot)
@@ -333,8 +314,36 @@ impl Renderer {
                 }
                 Ok(t)
             }
-            None => self.new_targets((width, height), views, map_words),
+            None => {
+                self.check_size(width, height)?;
+                self.new_targets((width, height), views, map_words)
+            }
         }
+    }
+
+    /// Refuses a frame size the device cannot hold, before anything is
+    /// allocated (only when targets are made: a size in use has passed).
+    fn check_size(&self, width: u32, height: u32) -> Result<()> {
+        let max = self.ctx.limits().max_image_dimension2_d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(Error::Usage(format!(
+                "{width}x{height}: width and height must be between 1 and this device's maximum image size {max}"
+            )));
+        }
+        // The frame's own targets: RGBA32F colour, depth-stencil (up to 8
+        // bytes), the 8-bit output and its read-back buffer. Refused before
+        // any allocation when they cannot fit in the device's memory.
+        let needed = u64::from(width) * u64::from(height) * (16 + 8 + 4 + 4);
+        let memory = self.ctx.device_memory();
+        if needed > memory {
+            return Err(Error::Usage(format!(
+                "{width}x{height}: the frame's targets alone need {} MiB, more than the {} MiB of \
+                 memory this device has; lower --size",
+                needed >> 20,
+                memory >> 20
+            )));
+        }
+        Ok(())
     }
 
     /// Renders one frame and reads it back as 8-bit sRGB.
