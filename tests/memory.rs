@@ -1,0 +1,113 @@
+//! Resident memory over many frames. These tests measure the whole
+//! process, so they live in a test binary of their own and take turns
+//! (`ONE_AT_A_TIME`): another test allocating beside them would be counted
+//! as their growth.
+
+mod common;
+
+use std::sync::Mutex;
+
+use common::gpu;
+use mirage::Renderer;
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// Resident memory of this process in bytes (Linux; `None` elsewhere).
+fn resident_bytes() -> Option<u64> {
+    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
+    Some(pages * 4096)
+}
+
+/// Frames of a curved reflector must not keep memory: lavapipe (Mesa 22)
+/// compiled and kept a shader variant for every bind whose uniform values
+/// decide a branch, which grew this loop by about 13 MB a frame until the
+/// process was killed (scene_data.glsl says how the shaders avoid it).
+#[test]
+fn curved_frames_do_not_grow_memory() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/chrome_sphere.toml");
+    let mut scene = mirage::Scene::load(&path).unwrap();
+    scene.set_size(64, 36).unwrap();
+    let Some(ctx) = gpu() else { return };
+    let counts = ctx.validation();
+    let mut renderer = Renderer::with_context(ctx, &scene).unwrap();
+    for _ in 0..5 {
+        renderer.time_frame().unwrap();
+    }
+    let Some(before) = resident_bytes() else {
+        return;
+    };
+    const FRAMES: u64 = 30;
+    for _ in 0..FRAMES {
+        renderer.time_frame().unwrap();
+    }
+    let grown = resident_bytes().unwrap().saturating_sub(before);
+    drop(renderer);
+    assert!(
+        grown < 16 << 20,
+        "{FRAMES} frames of an explosion-map reflector grew resident memory by {} MiB",
+        grown >> 20
+    );
+    assert_eq!(counts.total(), 0);
+}
+
+/// A context without the validation layer, for measuring memory: the layer's
+/// own bookkeeping grows by about 5.6 KiB a frame (`mirage bench` of 300 and
+/// 3 000 frames: 128.0 MB both without it, 153 and 168 MB with it). `None`
+/// where there is no Vulkan device (and under `CI` that fails).
+fn unvalidated_gpu() -> Option<std::sync::Arc<mirage::gpu::Context>> {
+    gpu()?; // skips or fails as every GPU test does
+    Some(
+        mirage::gpu::Context::new(&mirage::gpu::ContextOptions {
+            validation: false,
+            device: None,
+            window: None,
+        })
+        .unwrap(),
+    )
+}
+
+/// A soak: 3 000 frames in one process, the renderer (and with it every
+/// pipeline, buffer and image) rebuilt from the scene every 100 frames, as a
+/// viewer reloading its scene does. Resident memory after warm-up must stay
+/// within 2 MiB; the renderer must drop cleanly each time.
+#[test]
+fn a_soak_of_frames_and_reloads_keeps_memory_flat() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/two_mirrors.toml");
+    let Some(ctx) = unvalidated_gpu() else { return };
+    let load = || {
+        let mut scene = mirage::Scene::load(&path).unwrap();
+        scene.set_size(32, 18).unwrap();
+        scene
+    };
+    const RELOADS: usize = 100;
+    const FRAMES: usize = 100;
+    let mut baseline = None;
+    let mut worst = 0u64;
+    for reload in 0..RELOADS {
+        let mut renderer = Renderer::with_context(ctx.clone(), &load()).unwrap();
+        for _ in 0..FRAMES {
+            renderer.time_frame().unwrap();
+        }
+        drop(renderer);
+        let Some(now) = resident_bytes() else { return };
+        // The first reloads fill the driver's caches and the allocator's pools.
+        if reload == 4 {
+            baseline = Some(now);
+        }
+        if let Some(base) = baseline {
+            worst = worst.max(now.saturating_sub(base));
+        }
+    }
+    eprintln!(
+        "soak: resident memory grew by at most {} KiB after warm-up",
+        worst >> 10
+    );
+    assert!(
+        worst < 2 << 20,
+        "{RELOADS} reloads of {FRAMES} frames grew resident memory by {} KiB after warm-up",
+        worst >> 10
+    );
+}
