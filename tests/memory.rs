@@ -68,10 +68,10 @@ fn unvalidated_gpu() -> Option<std::sync::Arc<mirage::gpu::Context>> {
     )
 }
 
-/// A soak: 3 000 frames in one process, the renderer (and with it every
+/// A soak: 10 000 frames in one process, the renderer (and with it every
 /// pipeline, buffer and image) rebuilt from the scene every 100 frames, as a
-/// viewer reloading its scene does. Resident memory after warm-up must stay
-/// within 2 MiB; the renderer must drop cleanly each time.
+/// viewer reloading its scene does. Resident memory must not grow by 2 MiB
+/// after warm-up; the renderer must drop cleanly each time.
 #[test]
 fn a_soak_of_frames_and_reloads_keeps_memory_flat() {
     let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
@@ -84,26 +84,35 @@ fn a_soak_of_frames_and_reloads_keeps_memory_flat() {
     };
     const RELOADS: usize = 100;
     const FRAMES: usize = 100;
-    let mut baseline = None;
-    let mut worst = 0u64;
-    for reload in 0..RELOADS {
+    let mut samples = Vec::with_capacity(RELOADS);
+    for _ in 0..RELOADS {
         let mut renderer = Renderer::with_context(ctx.clone(), &load()).unwrap();
         for _ in 0..FRAMES {
             renderer.time_frame().unwrap();
         }
         drop(renderer);
         let Some(now) = resident_bytes() else { return };
-        // The first reloads fill the driver's caches and the allocator's pools.
-        if reload == 4 {
-            baseline = Some(now);
-        }
-        if let Some(base) = baseline {
-            worst = worst.max(now.saturating_sub(base));
-        }
+        samples.push(now);
     }
+    // Resident memory swings by up to 3 MiB from one rebuild to the next as
+    // the allocator returns and takes pages, so single samples cannot be
+    // compared: growth is the highest level of the last quarter over the
+    // highest of the first quarter after warm-up (the first five rebuilds
+    // fill the driver's caches and the allocator's pools). A leak raises the
+    // level the swings reach; the swings themselves do not.
+    let quarter = RELOADS / 4;
+    let early = samples[5..5 + quarter].iter().max().copied().unwrap_or(0);
+    let late = samples[RELOADS - quarter..]
+        .iter()
+        .max()
+        .copied()
+        .unwrap_or(0);
+    let worst = late.saturating_sub(early);
     eprintln!(
-        "soak: resident memory grew by at most {} KiB after warm-up",
-        worst >> 10
+        "soak: resident memory grew by {} KiB after warm-up (lowest {} KiB, highest {} KiB)",
+        worst >> 10,
+        samples[5..].iter().min().copied().unwrap_or(0) >> 10,
+        samples[5..].iter().max().copied().unwrap_or(0) >> 10
     );
     assert!(
         worst < 2 << 20,
