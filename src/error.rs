@@ -26,7 +26,7 @@ pub enum Error {
     #[error("{0}")]
     NoVulkan(String),
     /// A Vulkan call failed.
-    #[error("Vulkan error {result:?} in {context}")]
+    #[error("Vulkan error {result:?} in {context}{}", vulkan_hint(*result))]
     Vulkan {
         /// What mirage was doing.
         context: &'static str,
@@ -94,6 +94,19 @@ impl Error {
             Error::Input { .. } | Error::Usage(_) => 2,
             _ => 1,
         }
+    }
+}
+
+/// What a user can do about the Vulkan results that a bad day brings.
+fn vulkan_hint(result: vk::Result) -> &'static str {
+    match result {
+        vk::Result::ERROR_OUT_OF_DEVICE_MEMORY | vk::Result::ERROR_OUT_OF_HOST_MEMORY => {
+            " (out of memory: try a smaller --size or lower map resolutions)"
+        }
+        vk::Result::ERROR_DEVICE_LOST => {
+            " (the GPU device was lost: a driver crash or reset; files already written are kept)"
+        }
+        _ => "",
     }
 }
 

@@ -8,6 +8,7 @@ pub mod compare;
 pub mod diff;
 pub mod error;
 pub mod gpu;
+pub mod host;
 pub mod interrupt;
 pub mod optics;
 pub mod output;

@@ -389,6 +389,9 @@ fn main() -> ExitCode {
             e.exit_code()
         }
     };
+    if let Some(line) = mirage::gpu::fault::report() {
+        eprintln!("{line}");
+    }
     if mirage::gpu::context::any_stuck() {
         exit_now(code);
     }
@@ -607,12 +610,33 @@ fn compare(
             ),
         ));
     }
-    let metrics = mirage::compare::compare(&a, &b)?;
-    println!("{metrics}");
-    if let Some(path) = heatmap {
-        write_png(&mirage::compare::heatmap(&a, &b)?, path)?;
-        println!("heatmap: {}", path.display());
-    }
+    let pixels = u64::from(a.width()) * u64::from(a.height());
+    mirage::host::check_memory(
+        mirage::compare::working_memory(pixels, heatmap.is_some()),
+        || format!("comparing two {}x{} images", a.width(), a.height()),
+    )
+    .map_err(|m| {
+        Error::Usage(format!(
+            "{} and {}: {m}",
+            reference.display(),
+            test.display()
+        ))
+    })?;
+    let metrics = match heatmap {
+        Some(path) => {
+            let (metrics, map) = mirage::compare::compare_with_heatmap(&a, &b)?;
+            drop((a, b));
+            println!("{metrics}");
+            write_png(&map, path)?;
+            println!("heatmap: {}", path.display());
+            metrics
+        }
+        None => {
+            let metrics = mirage::compare::compare(&a, &b)?;
+            println!("{metrics}");
+            metrics
+        }
+    };
     match max_flip {
         Some(max) if metrics.flip_mean > max => Err(Error::Threshold(format!(
             "FLIP mean {:.5} is above --max-flip {max}",

@@ -36,8 +36,7 @@ pub fn render_and_compare(ctx: Arc<Context>, scene: &Scene, progress: bool) -> R
         renderer.render()?
     };
     let reference = reference::render(scene, progress);
-    let metrics = compare::compare(&reference, &image)?;
-    let heatmap = compare::heatmap(&reference, &image)?;
+    let (metrics, heatmap) = compare::compare_with_heatmap(&reference, &image)?;
     Ok(Comparison {
         image,
         reference,

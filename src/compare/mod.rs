@@ -53,8 +53,20 @@ fn same_size(reference: &RgbImage, test: &RgbImage) -> Result<()> {
 
 /// Compares `test` against `reference` (same size required).
 pub fn compare(reference: &RgbImage, test: &RgbImage) -> Result<Metrics> {
-    same_size(reference, test)?;
-    Ok(metrics(reference, test, &flip_map(reference, test)))
+    Ok(evaluate(reference, test, Want::default())?.metrics)
+}
+
+/// [`compare`] and [`heatmap`] at the cost of one FLIP evaluation.
+pub fn compare_with_heatmap(reference: &RgbImage, test: &RgbImage) -> Result<(Metrics, RgbImage)> {
+    let e = evaluate(
+        reference,
+        test,
+        Want {
+            heatmap: true,
+            ..Want::default()
+        },
+    )?;
+    Ok((e.metrics, e.heatmap.unwrap_or_default()))
 }
 
 /// Everything `mirage diff` shows of a pair, from one FLIP evaluation.
@@ -69,43 +81,28 @@ pub struct Analysis {
 
 /// [`compare`], [`flip_values`] and [`heatmap`] at the cost of one.
 pub fn analyse(reference: &RgbImage, test: &RgbImage) -> Result<Analysis> {
-    same_size(reference, test)?;
-    let map = flip_map(reference, test);
+    let e = evaluate(
+        reference,
+        test,
+        Want {
+            values: true,
+            heatmap: true,
+        },
+    )?;
     Ok(Analysis {
-        metrics: metrics(reference, test, &map),
-        values: map.to_vec(),
-        heatmap: colour(reference, &map)?,
+        metrics: e.metrics,
+        values: e.values,
+        heatmap: e.heatmap.unwrap_or_default(),
     })
-}
-
-fn metrics(reference: &RgbImage, test: &RgbImage, map: &nv_flip::FlipImageFloat) -> Metrics {
-    let max_delta = reference
-        .pixels()
-        .zip(test.pixels())
-        .map(|(p, q)| channel_delta(p.0, q.0))
-        .max()
-        .unwrap_or(0);
-    let over = THRESHOLDS.map(|t| Metrics::fraction_over(reference, test, t));
-    let flip_mean = nv_flip::FlipPool::from_image(map).mean();
-    Metrics {
-        flip_mean,
-        max_delta,
-        over,
-        pixels: u64::from(reference.width()) * u64::from(reference.height()),
-    }
-}
-
-fn flip_map(reference: &RgbImage, test: &RgbImage) -> nv_flip::FlipImageFloat {
-    let (w, h) = reference.dimensions();
-    let r = nv_flip::FlipImageRgb8::with_data(w, h, reference.as_raw());
-    let t = nv_flip::FlipImageRgb8::with_data(w, h, test.as_raw());
-    nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE)
 }
 
 /// The per-pixel FLIP error of `test` against `reference`, row-major.
 pub fn flip_values(reference: &RgbImage, test: &RgbImage) -> Result<Vec<f32>> {
-    same_size(reference, test)?;
-    Ok(flip_map(reference, test).to_vec())
+    let want = Want {
+        values: true,
+        ..Want::default()
+    };
+    Ok(evaluate(reference, test, want)?.values)
 }
 
 /// Mean FLIP of `test` against `reference` over the pixels where `mask`
@@ -138,14 +135,133 @@ pub fn masked_flip(reference: &RgbImage, test: &RgbImage, mask: &[bool]) -> Resu
 
 /// The FLIP error map coloured with the magma look-up table.
 pub fn heatmap(reference: &RgbImage, test: &RgbImage) -> Result<RgbImage> {
-    same_size(reference, test)?;
-    colour(reference, &flip_map(reference, test))
+    Ok(compare_with_heatmap(reference, test)?.1)
 }
 
-fn colour(reference: &RgbImage, map: &nv_flip::FlipImageFloat) -> Result<RgbImage> {
-    let colored = map.apply_color_lut(&nv_flip::magma_lut());
-    RgbImage::from_raw(reference.width(), reference.height(), colored.to_vec())
-        .ok_or_else(|| Error::Usage("FLIP returned an image of the wrong size".into()))
+/// What an evaluation keeps beyond the metrics.
+#[derive(Debug, Clone, Copy, Default)]
+struct Want {
+    values: bool,
+    heatmap: bool,
+}
+
+struct Evaluation {
+    metrics: Metrics,
+    values: Vec<f32>,
+    heatmap: Option<RgbImage>,
+}
+
+/// Rows of real image FLIP gets above and below each band. Every FLIP value
+/// depends only on pixels within its filters' radius (10 rows for the
+/// spatial filter and 9 for the feature filter at the default 67 pixels per
+/// degree; FLIP clamps at the image's edges), so with this margin a band's
+/// values are those of the whole image, bit for bit.
+const BAND_HALO: u32 = 32;
+
+/// Pixels per band. FLIP works on about 80 bytes a pixel (colour copies, four
+/// filtered intermediates, the error map), so a whole 16384² pair would need
+/// over 20 GB; in bands of 4 Mi pixels it needs about 350 MB a core, whatever
+/// the image size, and the images themselves (6 bytes a pixel, 9 with a
+/// heatmap) dominate.
+const BAND_PIXELS: u64 = 1 << 22;
+
+/// FLIP, band by band, of two same-sized images: the metrics and whatever
+/// `want` asks for.
+fn evaluate(reference: &RgbImage, test: &RgbImage, want: Want) -> Result<Evaluation> {
+    same_size(reference, test)?;
+    let (w, h) = reference.dimensions();
+    let rows = (BAND_PIXELS / u64::from(w.max(1)))
+        .max(16)
+        .min(u64::from(h.max(1))) as u32;
+    evaluate_in_bands(reference, test, want, rows)
+}
+
+fn evaluate_in_bands(
+    reference: &RgbImage,
+    test: &RgbImage,
+    want: Want,
+    band_rows: u32,
+) -> Result<Evaluation> {
+    let (w, h) = reference.dimensions();
+    let bands: Vec<(u32, u32)> = (0..h.div_ceil(band_rows.max(1)))
+        .map(|i| (i * band_rows, ((i + 1) * band_rows).min(h)))
+        .collect();
+    // FLIP is single-threaded: one band per core at a time, each with its
+    // own working memory, merged in order.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut pool = nv_flip::FlipPool::new();
+    // Sized once: growing by doubling would briefly hold 1.5 times the map.
+    let pixels = w as usize * h as usize;
+    let mut values = Vec::with_capacity(if want.values { pixels } else { 0 });
+    let mut heat = Vec::with_capacity(if want.heatmap { pixels * 3 } else { 0 });
+    let lut = want.heatmap.then(nv_flip::magma_lut);
+    for group in bands.chunks(threads) {
+        let maps: Vec<Vec<f32>> = std::thread::scope(|s| {
+            let handles: Vec<_> = group
+                .iter()
+                .map(|&(y0, y1)| s.spawn(move || flip_band(reference, test, y0, y1)))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .collect()
+        });
+        for (&(y0, y1), kept) in group.iter().zip(maps) {
+            let band = nv_flip::FlipImageFloat::with_data(w, y1 - y0, &kept);
+            // The pool sums in row-major order, as it would over the whole
+            // map, so the mean is the same float.
+            pool.update_with_image(&band);
+            if let Some(lut) = &lut {
+                heat.extend_from_slice(&band.apply_color_lut(lut).to_vec());
+            }
+            if want.values {
+                values.extend_from_slice(&kept);
+            }
+        }
+    }
+    let heatmap = match lut {
+        Some(_) => Some(
+            RgbImage::from_raw(w, h, heat)
+                .ok_or_else(|| Error::Usage("FLIP returned an image of the wrong size".into()))?,
+        ),
+        None => None,
+    };
+    Ok(Evaluation {
+        metrics: metrics(reference, test, pool.mean()),
+        values,
+        heatmap,
+    })
+}
+
+/// FLIP values of rows `y0..y1`, computed on those rows and [`BAND_HALO`]
+/// rows either side.
+fn flip_band(reference: &RgbImage, test: &RgbImage, y0: u32, y1: u32) -> Vec<f32> {
+    let (w, h) = reference.dimensions();
+    let row_bytes = w as usize * 3;
+    let (top, bottom) = (y0.saturating_sub(BAND_HALO), (y1 + BAND_HALO).min(h));
+    let bytes = top as usize * row_bytes..bottom as usize * row_bytes;
+    let r = nv_flip::FlipImageRgb8::with_data(w, bottom - top, &reference.as_raw()[bytes.clone()]);
+    let t = nv_flip::FlipImageRgb8::with_data(w, bottom - top, &test.as_raw()[bytes]);
+    let mut map = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE).to_vec();
+    map.truncate((y1 - top) as usize * w as usize);
+    map.drain(..(y0 - top) as usize * w as usize);
+    map
+}
+
+fn metrics(reference: &RgbImage, test: &RgbImage, flip_mean: f32) -> Metrics {
+    let max_delta = reference
+        .pixels()
+        .zip(test.pixels())
+        .map(|(p, q)| channel_delta(p.0, q.0))
+        .max()
+        .unwrap_or(0);
+    let over = THRESHOLDS.map(|t| Metrics::fraction_over(reference, test, t));
+    Metrics {
+        flip_mean,
+        max_delta,
+        over,
+        pixels: u64::from(reference.width()) * u64::from(reference.height()),
+    }
 }
 
 impl std::fmt::Display for Metrics {
@@ -162,13 +278,48 @@ impl std::fmt::Display for Metrics {
     }
 }
 
-/// Reads a PNG (or any format `image` knows) as 8-bit RGB; errors are bad input.
+/// Reads a PNG (or any format `image` knows) as 8-bit RGB; errors are bad
+/// input. An image that the host cannot hold decoded is refused, with the
+/// figures, before it is decoded.
 pub fn load(path: &std::path::Path) -> Result<RgbImage> {
-    let bytes = crate::output::read_limited(path, crate::output::MAX_IMAGE_BYTES)
-        .map_err(|e| Error::input(path, "image", format!("cannot read the image: {e}")))?;
-    image::load_from_memory(&bytes)
-        .map(|i| i.to_rgb8())
-        .map_err(|e| Error::input(path, "image", format!("cannot read the image: {e}")))
+    use image::ImageDecoder;
+    let bad = |e: &dyn std::fmt::Display| {
+        Error::input(path, "image", format!("cannot read the image: {e}"))
+    };
+    let bytes =
+        crate::output::read_limited(path, crate::output::MAX_IMAGE_BYTES).map_err(|e| bad(&e))?;
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
+        .with_guessed_format()
+        .map_err(|e| bad(&e))?;
+    // The image crate's own cap (512 MiB) would refuse a 16384² RGB image;
+    // what the host can hold is checked below instead.
+    reader.no_limits();
+    let decoder = reader.into_decoder().map_err(|e| bad(&e))?;
+    let (w, h) = decoder.dimensions();
+    let rgb = u64::from(w) * u64::from(h) * 3;
+    let decoded = decoder.total_bytes();
+    // Decoding holds the decoded form; anything but 8-bit RGB is then
+    // converted into a second, RGB buffer.
+    let peak = if decoder.color_type() == image::ColorType::Rgb8 {
+        decoded
+    } else {
+        decoded.saturating_add(rgb)
+    };
+    crate::host::check_memory(peak, || format!("decoding this {w}x{h} image"))
+        .map_err(|m| Error::input(path, "image", m))?;
+    image::DynamicImage::from_decoder(decoder)
+        // into, not to: an RGB image is kept, not copied.
+        .map(|i| i.into_rgb8())
+        .map_err(|e| bad(&e))
+}
+
+/// Bytes [`compare`] needs beyond the two images of `pixels` pixels each:
+/// FLIP's working memory for one band per core, and the heatmap if asked for.
+pub fn working_memory(pixels: u64, heatmap: bool) -> u64 {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
+    let band = pixels.min(BAND_PIXELS + 2 * u64::from(BAND_HALO) * 16384);
+    // About 96 bytes a pixel in FLIP (see BAND_PIXELS), 3 for the heatmap.
+    cores * band * 96 + if heatmap { pixels * 3 } else { 0 }
 }
 
 #[cfg(test)]
@@ -221,6 +372,44 @@ mod tests {
         assert_eq!(m.max_delta, 10);
         assert_eq!(m.over, [0.1, 0.1, 0.0]);
         assert!(m.flip_mean > 0.0);
+    }
+
+    /// An image with edges, gradients and noise, so every filter matters.
+    fn busy(w: u32, h: u32, seed: u32) -> RgbImage {
+        RgbImage::from_fn(w, h, |x, y| {
+            let n = (x.wrapping_mul(73_856_093) ^ y.wrapping_mul(19_349_663) ^ seed)
+                .wrapping_mul(2_654_435_761);
+            let edge = if (x / 7 + y / 5) % 2 == 0 { 60 } else { 0 };
+            image::Rgb([
+                ((x * 255 / w) as u8).wrapping_add(edge),
+                ((y * 255 / h) as u8) ^ (n >> 27) as u8,
+                (n >> 24) as u8,
+            ])
+        })
+    }
+
+    #[test]
+    fn bands_give_the_whole_image_values_bit_for_bit() {
+        let (w, h) = (97, 203);
+        let (a, b) = (busy(w, h, 1), busy(w, h, 2));
+        let whole = nv_flip::flip(
+            nv_flip::FlipImageRgb8::with_data(w, h, a.as_raw()),
+            nv_flip::FlipImageRgb8::with_data(w, h, b.as_raw()),
+            nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+        );
+        let heat = whole.apply_color_lut(&nv_flip::magma_lut()).to_vec();
+        let mean = nv_flip::FlipPool::from_image(&whole).mean();
+        let want = Want {
+            values: true,
+            heatmap: true,
+        };
+        // 203 rows in bands of 16: the last band is short, the halo clipped.
+        for rows in [16, 50, 203] {
+            let e = evaluate_in_bands(&a, &b, want, rows).unwrap();
+            assert_eq!(e.values, whole.to_vec(), "bands of {rows}");
+            assert_eq!(e.heatmap.unwrap().into_raw(), heat, "bands of {rows}");
+            assert_eq!(e.metrics.flip_mean, mean, "bands of {rows}");
+        }
     }
 
     #[test]

@@ -32,7 +32,9 @@ impl Buffer {
             .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid create info; the handle is owned by the returned Buffer.
-        let buffer = unsafe { ctx.device().create_buffer(&info, None) }.ctx("creating a buffer")?;
+        let buffer = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_buffer(&info, None) })
+            .ctx("creating a buffer")?;
         // From here on `this` owns the handle, so an error below frees it.
         let mut this = Buffer {
             ctx: ctx.clone(),
@@ -42,6 +44,7 @@ impl Buffer {
         };
         // SAFETY: buffer is a valid handle.
         let requirements = unsafe { ctx.device().get_buffer_memory_requirements(buffer) };
+        super::fault::allocate()?;
         let allocation = ctx.allocator().allocate(&AllocationCreateDesc {
             name,
             requirements,
@@ -49,13 +52,14 @@ impl Buffer {
             linear: true,
             allocation_scheme: AllocationScheme::GpuAllocatorManaged,
         })?;
-        // SAFETY: the allocation satisfies the buffer's requirements and is bound once.
-        unsafe {
-            ctx.device()
-                .bind_buffer_memory(buffer, allocation.memory(), allocation.offset())
-        }
-        .ctx("binding buffer memory")?;
+        // SAFETY: the memory handle is only used to bind, while the allocation lives.
+        let (memory, offset) = (unsafe { allocation.memory() }, allocation.offset());
+        // Owned by `this` before binding, so a failed bind frees it too.
         this.allocation = Some(allocation);
+        super::fault::create()
+            // SAFETY: the allocation satisfies the buffer's requirements and is bound once.
+            .and_then(|()| unsafe { ctx.device().bind_buffer_memory(buffer, memory, offset) })
+            .ctx("binding buffer memory")?;
         Ok(this)
     }
 

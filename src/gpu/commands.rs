@@ -57,8 +57,9 @@ pub fn submit_once<T>(
         .queue_family_index(ctx.queue_family())
         .flags(vk::CommandPoolCreateFlags::TRANSIENT);
     // SAFETY: valid create info; the pool is owned by the guard below.
-    let pool =
-        unsafe { device.create_command_pool(&pool_info, None) }.ctx("creating a command pool")?;
+    let pool = super::fault::create()
+        .and_then(|()| unsafe { device.create_command_pool(&pool_info, None) })
+        .ctx("creating a command pool")?;
     let mut guard = Submission {
         ctx,
         pool,
@@ -70,10 +71,12 @@ pub fn submit_once<T>(
         .level(vk::CommandBufferLevel::PRIMARY)
         .command_buffer_count(1);
     // SAFETY: the pool is valid; buffers are freed with the pool.
-    let cmd =
-        unsafe { device.allocate_command_buffers(&alloc) }.ctx("allocating a command buffer")?[0];
+    let cmd = super::fault::create()
+        .and_then(|()| unsafe { device.allocate_command_buffers(&alloc) })
+        .ctx("allocating a command buffer")?[0];
     // SAFETY: valid create info; owned by the guard.
-    guard.fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }
+    guard.fence = super::fault::create()
+        .and_then(|()| unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) })
         .ctx("creating a fence")?;
     let begin =
         vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
@@ -96,6 +99,7 @@ pub fn submit_once<T>(
     match unsafe { device.wait_for_fences(&[guard.fence], true, nanos) } {
         Ok(()) => {
             guard.in_flight = false;
+            super::fault::completed().ctx("waiting for the GPU")?;
             Ok(value)
         }
         Err(vk::Result::TIMEOUT) => {

@@ -103,9 +103,11 @@ impl Context {
         if options.validation {
             let loader = ext::debug_utils::Instance::new(&entry, &instance);
             // SAFETY: the counts Arc outlives the messenger (destroyed in Drop before it).
-            let messenger =
-                unsafe { loader.create_debug_utils_messenger(&messenger_info(&validation), None) }
-                    .ctx("creating the debug messenger")?;
+            let messenger = super::fault::create()
+                .and_then(|()| unsafe {
+                    loader.create_debug_utils_messenger(&messenger_info(&validation), None)
+                })
+                .ctx("creating the debug messenger")?;
             partial.debug = Some((loader, messenger));
         }
         if let Some((display, window)) = options.window {

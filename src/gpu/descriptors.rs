@@ -33,7 +33,8 @@ impl SetLayout {
             .collect();
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&raw);
         // SAFETY: valid create info.
-        let layout = unsafe { ctx.device().create_descriptor_set_layout(&info, None) }
+        let layout = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_descriptor_set_layout(&info, None) })
             .ctx("creating a descriptor set layout")?;
         Ok(SetLayout {
             ctx: ctx.clone(),
@@ -99,7 +100,8 @@ impl DescriptorSet {
             .max_sets(1)
             .pool_sizes(&sizes);
         // SAFETY: valid create info.
-        let pool = unsafe { ctx.device().create_descriptor_pool(&info, None) }
+        let pool = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_descriptor_pool(&info, None) })
             .ctx("creating a descriptor pool")?;
         let mut this = DescriptorSet {
             ctx: ctx.clone(),
@@ -111,7 +113,8 @@ impl DescriptorSet {
             .descriptor_pool(pool)
             .set_layouts(&layouts);
         // SAFETY: the pool was sized for exactly this layout.
-        this.set = unsafe { ctx.device().allocate_descriptor_sets(&alloc) }
+        this.set = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().allocate_descriptor_sets(&alloc) })
             .ctx("allocating a descriptor set")?[0];
         Ok(this)
     }

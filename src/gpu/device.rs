@@ -67,15 +67,17 @@ pub(super) fn create_instance(
         info = info.push_next(&mut features).push_next(&mut messenger);
     }
     // SAFETY: every pointer in info lives until the call returns.
-    unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
-        vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
-            Error::NoVulkan(format!("no Vulkan 1.3 driver is installed; {DRIVER_HINT}"))
-        }
-        result => Error::Vulkan {
-            context: "creating the Vulkan instance",
-            result,
-        },
-    })
+    super::fault::create()
+        .and_then(|()| unsafe { entry.create_instance(&info, None) })
+        .map_err(|result| match result {
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
+                Error::NoVulkan(format!("no Vulkan 1.3 driver is installed; {DRIVER_HINT}"))
+            }
+            result => Error::Vulkan {
+                context: "creating the Vulkan instance",
+                result,
+            },
+        })
 }
 
 pub(super) fn device_name(instance: &ash::Instance, physical: vk::PhysicalDevice) -> String {
@@ -233,7 +235,8 @@ pub(super) fn create_device(
         .push_next(&mut features11)
         .push_next(&mut features13);
     // SAFETY: every pointer in info lives until the call returns.
-    let device = unsafe { instance.create_device(physical, &info, None) }
+    let device = super::fault::create()
+        .and_then(|()| unsafe { instance.create_device(physical, &info, None) })
         .ctx("creating the Vulkan device")?;
     Ok(CreatedDevice {
         device,

@@ -218,7 +218,9 @@ impl Image {
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
         // SAFETY: valid create info; the handle is owned by the returned Image.
-        let image = unsafe { ctx.device().create_image(&info, None) }.ctx("creating an image")?;
+        let image = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_image(&info, None) })
+            .ctx("creating an image")?;
         // From here on `this` owns every handle, so an error below frees them.
         let mut this = Image {
             ctx: ctx.clone(),
@@ -230,6 +232,7 @@ impl Image {
         };
         // SAFETY: image is a valid handle.
         let requirements = unsafe { ctx.device().get_image_memory_requirements(image) };
+        super::fault::allocate()?;
         let allocation = ctx.allocator().allocate(&AllocationCreateDesc {
             name,
             requirements,
@@ -237,13 +240,14 @@ impl Image {
             linear: false,
             allocation_scheme: AllocationScheme::GpuAllocatorManaged,
         })?;
-        // SAFETY: the allocation satisfies the image's requirements and is bound once.
-        unsafe {
-            ctx.device()
-                .bind_image_memory(image, allocation.memory(), allocation.offset())
-        }
-        .ctx("binding image memory")?;
+        // SAFETY: the memory handle is only used to bind, while the allocation lives.
+        let (memory, offset) = (unsafe { allocation.memory() }, allocation.offset());
+        // Owned by `this` before binding, so a failed bind frees it too.
         this.allocation = Some(allocation);
+        super::fault::create()
+            // SAFETY: the allocation satisfies the image's requirements and is bound once.
+            .and_then(|()| unsafe { ctx.device().bind_image_memory(image, memory, offset) })
+            .ctx("binding image memory")?;
         this.view = this.create_view(desc.view_type, desc.full_range())?;
         if desc.layers > 1 {
             for layer in 0..desc.layers {
@@ -266,7 +270,9 @@ impl Image {
             .subresource_range(range);
         // SAFETY: the image is bound to memory; the caller stores the view in
         // `self`, whose Drop destroys it.
-        unsafe { self.ctx.device().create_image_view(&info, None) }.ctx("creating an image view")
+        super::fault::create()
+            .and_then(|()| unsafe { self.ctx.device().create_image_view(&info, None) })
+            .ctx("creating an image view")
     }
 
     /// The raw image, valid while `self` lives.

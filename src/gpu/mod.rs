@@ -6,6 +6,7 @@ pub mod commands;
 pub mod context;
 pub mod descriptors;
 mod device;
+pub mod fault;
 pub mod image;
 pub mod pipeline;
 pub mod pipeline_cache;

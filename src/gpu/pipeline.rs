@@ -58,7 +58,8 @@ impl PipelineLayout {
             .set_layouts(&raw)
             .push_constant_ranges(&ranges);
         // SAFETY: valid create info.
-        let layout = unsafe { ctx.device().create_pipeline_layout(&info, None) }
+        let layout = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_pipeline_layout(&info, None) })
             .ctx("creating a pipeline layout")?;
         Ok(PipelineLayout {
             ctx: ctx.clone(),
@@ -263,12 +264,16 @@ impl Pipeline {
             .layout(layout.handle())
             .push_next(&mut rendering);
         // SAFETY: every pointer in info lives until the call returns.
-        let pipeline = unsafe {
-            ctx.device()
-                .create_graphics_pipelines(ctx.pipeline_cache(), &[info], None)
-        }
-        .map_err(|(_, result)| result)
-        .ctx("creating a graphics pipeline")?[0];
+        let pipeline = super::fault::create()
+            .and_then(|()| {
+                // SAFETY: as above.
+                unsafe {
+                    ctx.device()
+                        .create_graphics_pipelines(ctx.pipeline_cache(), &[info], None)
+                }
+                .map_err(|(_, result)| result)
+            })
+            .ctx("creating a graphics pipeline")?[0];
         Ok(Pipeline {
             ctx: ctx.clone(),
             pipeline,

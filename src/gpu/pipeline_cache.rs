@@ -172,7 +172,8 @@ pub fn create(
     let initial = path.and_then(|p| load(p, properties)).unwrap_or_default();
     let info = vk::PipelineCacheCreateInfo::default().initial_data(&initial);
     // SAFETY: valid create info; the data was checked against this device.
-    match unsafe { device.create_pipeline_cache(&info, None) } {
+    match super::fault::create().and_then(|()| unsafe { device.create_pipeline_cache(&info, None) })
+    {
         Ok(cache) => (cache, initial.len()),
         Err(e) => {
             log::warn!("could not create a pipeline cache ({e}); pipelines are built uncached");

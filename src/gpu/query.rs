@@ -34,8 +34,9 @@ impl QueryPool {
             .query_type(vk::QueryType::TIMESTAMP)
             .query_count(count);
         // SAFETY: valid create info; destroyed in Drop.
-        let pool =
-            unsafe { ctx.device().create_query_pool(&info, None) }.ctx("creating a query pool")?;
+        let pool = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_query_pool(&info, None) })
+            .ctx("creating a query pool")?;
         Ok(Some(QueryPool {
             ctx: ctx.clone(),
             pool,

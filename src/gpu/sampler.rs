@@ -28,8 +28,9 @@ impl Sampler {
             .address_mode_w(address)
             .max_lod(0.0);
         // SAFETY: valid create info.
-        let sampler =
-            unsafe { ctx.device().create_sampler(&info, None) }.ctx("creating a sampler")?;
+        let sampler = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_sampler(&info, None) })
+            .ctx("creating a sampler")?;
         Ok(Sampler {
             ctx: ctx.clone(),
             sampler,

@@ -28,7 +28,8 @@ impl ShaderModule {
             })?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
         // SAFETY: the words are SPIR-V produced by glslang at build time.
-        let module = unsafe { ctx.device().create_shader_module(&info, None) }
+        let module = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_shader_module(&info, None) })
             .ctx("creating a shader module")?;
         Ok(ShaderModule {
             ctx: ctx.clone(),

@@ -95,8 +95,9 @@ impl Swapchain {
             .old_swapchain(old.map_or(vk::SwapchainKHR::null(), |o| o.swapchain));
         let loader = khr::swapchain::Device::new(ctx.instance(), ctx.device());
         // SAFETY: valid create info; the old swapchain (if any) is retired, not destroyed, here.
-        let swapchain =
-            unsafe { loader.create_swapchain(&info, None) }.ctx("creating the swapchain")?;
+        let swapchain = super::fault::create()
+            .and_then(|()| unsafe { loader.create_swapchain(&info, None) })
+            .ctx("creating the swapchain")?;
         let mut this = Swapchain {
             ctx: ctx.clone(),
             loader,
@@ -118,7 +119,8 @@ impl Swapchain {
                 .subresource_range(COLOR_RANGE);
             // SAFETY: the image belongs to the swapchain; the view is destroyed in Drop.
             this.views.push(
-                unsafe { ctx.device().create_image_view(&info, None) }
+                super::fault::create()
+                    .and_then(|()| unsafe { ctx.device().create_image_view(&info, None) })
                     .ctx("creating a swapchain view")?,
             );
             this.rendered.push(Semaphore::new(ctx)?);

@@ -24,7 +24,9 @@ impl Fence {
         };
         let info = vk::FenceCreateInfo::default().flags(flags);
         // SAFETY: valid create info; destroyed in Drop.
-        let fence = unsafe { ctx.device().create_fence(&info, None) }.ctx("creating a fence")?;
+        let fence = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_fence(&info, None) })
+            .ctx("creating a fence")?;
         Ok(Fence {
             ctx: ctx.clone(),
             fence,
@@ -40,7 +42,7 @@ impl Fence {
                 .device()
                 .wait_for_fences(&[self.fence], true, timeout_ns)
         } {
-            Ok(()) => Ok(()),
+            Ok(()) => super::fault::completed().ctx("waiting for a fence"),
             Err(vk::Result::TIMEOUT) => {
                 self.ctx.mark_stuck();
                 Err(Error::Timeout {
@@ -88,8 +90,9 @@ impl Semaphore {
     pub fn new(ctx: &Arc<Context>) -> Result<Semaphore> {
         let info = vk::SemaphoreCreateInfo::default();
         // SAFETY: valid create info; destroyed in Drop.
-        let semaphore =
-            unsafe { ctx.device().create_semaphore(&info, None) }.ctx("creating a semaphore")?;
+        let semaphore = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_semaphore(&info, None) })
+            .ctx("creating a semaphore")?;
         Ok(Semaphore {
             ctx: ctx.clone(),
             semaphore,
@@ -125,7 +128,8 @@ impl CommandPool {
             .queue_family_index(ctx.queue_family())
             .flags(flags);
         // SAFETY: valid create info; destroyed in Drop.
-        let pool = unsafe { ctx.device().create_command_pool(&info, None) }
+        let pool = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_command_pool(&info, None) })
             .ctx("creating a command pool")?;
         Ok(CommandPool {
             ctx: ctx.clone(),
@@ -140,7 +144,8 @@ impl CommandPool {
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
         // SAFETY: the pool is valid; the buffer is freed with it.
-        let buffers = unsafe { self.ctx.device().allocate_command_buffers(&alloc) }
+        let buffers = super::fault::create()
+            .and_then(|()| unsafe { self.ctx.device().allocate_command_buffers(&alloc) })
             .ctx("allocating a command buffer")?;
         buffers.first().copied().ok_or(Error::Vulkan {
             context: "allocating a command buffer",

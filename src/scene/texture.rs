@@ -37,7 +37,8 @@ pub(super) fn decode(path: PathBuf, bytes: &[u8]) -> Result<Texture, String> {
         return Err("not a PNG or JPEG image".into());
     }
     let image = reader.decode().map_err(|e| format!("cannot decode: {e}"))?;
-    let rgba = image.to_rgba8();
+    // into, not to: an RGBA image is kept as decoded, not copied.
+    let rgba = image.into_rgba8();
     let (width, height) = rgba.dimensions();
     if width == 0 || height == 0 {
         return Err("the image is empty".into());

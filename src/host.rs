@@ -1,0 +1,77 @@
+//! What the host machine can hold: the memory a job may still take, so that
+//! work too large for it is refused before it starts, with the figures, not
+//! killed by the kernel halfway.
+
+/// Bytes of memory available to this process now: the kernel's
+/// `MemAvailable`, lowered to what a cgroup (v2) memory limit still allows.
+/// `None` where neither can be read (not Linux): callers then do not refuse.
+pub fn available_memory() -> Option<u64> {
+    let meminfo = read_small("/proc/meminfo").and_then(|t| mem_available(&t));
+    let cgroup = cgroup_headroom();
+    match (meminfo, cgroup) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    }
+}
+
+/// Refuses `what` when it needs more than the host has available now.
+/// `needed` is an estimate of its peak, in bytes.
+pub fn check_memory(needed: u64, what: impl FnOnce() -> String) -> Result<(), String> {
+    match available_memory() {
+        Some(available) if needed > available => Err(format!(
+            "{} needs about {} MiB of memory, and this machine has {} MiB available",
+            what(),
+            needed >> 20,
+            available >> 20
+        )),
+        _ => Ok(()),
+    }
+}
+
+fn read_small(path: &str) -> Option<String> {
+    // procfs and cgroupfs files: small, regular, never blocking.
+    std::fs::read_to_string(path).ok()
+}
+
+fn mem_available(meminfo: &str) -> Option<u64> {
+    let line = meminfo.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    kib.checked_mul(1024)
+}
+
+fn cgroup_headroom() -> Option<u64> {
+    let own = read_small("/proc/self/cgroup")?;
+    // cgroup v2: one line "0::/path".
+    let rel = own.lines().find_map(|l| l.strip_prefix("0::"))?;
+    let dir = format!("/sys/fs/cgroup{}", rel.trim_end());
+    let max = read_small(&format!("{dir}/memory.max"))?;
+    let max: u64 = max.trim().parse().ok()?; // "max" (no limit) does not parse
+    let current: u64 = read_small(&format!("{dir}/memory.current"))?
+        .trim()
+        .parse()
+        .ok()?;
+    Some(max.saturating_sub(current))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mem_available_is_read_in_bytes() {
+        let text = "MemTotal:       24000000 kB\nMemFree:  100 kB\nMemAvailable:   1000 kB\n";
+        assert_eq!(mem_available(text), Some(1_024_000));
+        assert_eq!(mem_available("MemTotal: 5 kB\n"), None);
+    }
+
+    #[test]
+    fn a_need_beyond_the_machine_is_refused_with_figures() {
+        if available_memory().is_none() {
+            return; // nothing to compare against on this host
+        }
+        let e = check_memory(u64::MAX / 2, || "comparing two images".into()).unwrap_err();
+        assert!(e.starts_with("comparing two images needs about "), "{e}");
+        assert!(e.contains("MiB available"), "{e}");
+        assert!(check_memory(1, || unreachable!()).is_ok());
+    }
+}
