@@ -64,13 +64,15 @@ impl Encoder {
         let extent = output.desc().extent;
         let colors = [ColorAttachment::new(output.view(), ColorLoad::Discard)];
         rendering::begin_rendering(device, cmd, &AttachmentSet::new(extent, &colors));
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        };
         state::record(
             device,
             cmd,
-            vk::Rect2D {
-                offset: vk::Offset2D::default(),
-                extent,
-            },
+            area,
+            area,
             vk::FrontFace::COUNTER_CLOCKWISE,
             Depth::OFF,
             Stencil::OFF,

@@ -57,6 +57,7 @@ impl Renderer {
                 origin: vk::Offset2D::default(),
                 draws: &draws,
                 maps: targets.views.maps.handle(),
+                scissor: None,
             },
             camera: &tree.root,
             tree,

@@ -168,12 +168,13 @@ impl Stencil {
     }
 }
 
-/// Records viewport and scissor (both `area` of the target), culling,
-/// winding, depth and stencil state.
+/// Records the viewport (`area` of the target), the scissor (within it),
+/// culling, winding, depth and stencil state.
 pub fn record(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
     area: vk::Rect2D,
+    scissor: vk::Rect2D,
     front: vk::FrontFace,
     depth: Depth,
     stencil: Stencil,
@@ -189,7 +190,6 @@ pub fn record(
         min_depth: 0.0,
         max_depth: 1.0,
     };
-    let scissor = area;
     let faces = vk::StencilFaceFlags::FRONT_AND_BACK;
     // SAFETY: cmd is recording and the bound pipeline declares these states dynamic.
     unsafe {

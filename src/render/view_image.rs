@@ -43,6 +43,7 @@ impl ViewImage {
     pub fn record(&self, frame: &Frame, node: &PathNode) {
         let rec = Recorder {
             extent: self.color.desc().extent,
+            scissor: None,
             ..frame.rec
         };
         let (device, cmd) = (rec.device, rec.cmd);

@@ -176,6 +176,7 @@ impl Curved {
                     width: size,
                     height: size,
                 },
+                scissor: None,
                 ..*rec
             };
             area.state(

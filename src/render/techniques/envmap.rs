@@ -214,6 +214,7 @@ impl Envmap {
                         height: size,
                     },
                     origin: cell,
+                    scissor: None,
                     ..*rec
                 },
                 background,

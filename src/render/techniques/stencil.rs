@@ -37,6 +37,11 @@ pub fn record_child(frame: &Frame, parent: &PathNode, child: &PathNode, level: u
     let Some(portal) = frame.portal(child) else {
         return;
     };
+    // Everything below stays inside the portal: narrow the scissor to it.
+    let frame = &Frame {
+        rec: frame.rec.narrowed_to(&parent.view, portal.bounds),
+        ..*frame
+    };
     let rec = &frame.rec;
     let p = rec.pipelines;
     let front = parent.view.front_face;
