@@ -44,7 +44,9 @@ enum Command {
     /// Open a window and render the scene live (the showcase when no scene is
     /// given). Drag: orbit; right-drag: look around; W A S D Q E: fly; wheel:
     /// zoom; R: reset the camera; C: print it as [camera] TOML; F12: screenshot;
-    /// Esc: quit. The scene file is reloaded when it changes.
+    /// T: real-time / split against the reference / FLIP heatmap; [ ]: move
+    /// the split (or drag it); Esc: quit. The scene file is reloaded when it
+    /// changes.
     View {
         /// The scene file.
         scene: Option<PathBuf>,
@@ -69,6 +71,12 @@ enum Command {
         /// Scripted window: resize it every four frames.
         #[arg(long)]
         resize: bool,
+        /// Show the reference ray tracer's image beside the frame: off,
+        /// split (real-time left, reference right) or heatmap (their FLIP).
+        /// The reference is traced in the background; a --screenshot waits
+        /// for it.
+        #[arg(long, default_value = "off", value_name = "MODE", value_parser = parse_truth)]
+        truth: mirage::viewer::truth::Mode,
     },
     /// Time each technique the scene can use (and virtual scenes off) on a scene.
     Bench {
@@ -256,6 +264,11 @@ fn parse_degrees(s: &str) -> Result<f32, String> {
     }
 }
 
+fn parse_truth(s: &str) -> Result<mirage::viewer::truth::Mode, String> {
+    mirage::viewer::truth::Mode::parse(s)
+        .ok_or_else(|| format!("{s:?}: the truth modes are off, split and heatmap"))
+}
+
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once(['x', 'X'])
@@ -326,6 +339,7 @@ fn main() -> ExitCode {
             screenshot,
             orbit,
             resize,
+            truth,
         }) => view(mirage::viewer::ViewerOptions {
             scene,
             size,
@@ -335,6 +349,7 @@ fn main() -> ExitCode {
             screenshot,
             orbit,
             resize,
+            truth,
         }),
         Some(Command::Compare {
             reference,

@@ -242,3 +242,165 @@ fn scene_edits_are_picked_up_and_broken_ones_are_survived() {
         "background after the edit: {corner:?}"
     );
 }
+
+/// Runs `mirage` (no display needed) in `dir`, failing on a non-zero exit.
+fn headless(dir: &Path, args: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A scripted run in a truth mode with the scene's own camera: returns the
+/// screenshot, the window size and stdout.
+fn truth_screenshot(x: &Xvfb, dir: &Path, scene: &Path, mode: &str) -> (image::RgbImage, String) {
+    let out = x.mirage(
+        dir,
+        &[
+            "view",
+            scene.to_str().unwrap(),
+            "--validate",
+            "--size",
+            "160x90",
+            "--frames",
+            "3",
+            "--truth",
+            mode,
+            "--screenshot",
+            &format!("{mode}.png"),
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
+    assert!(!stderr.contains("validation"), "{stderr}");
+    let size = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("# window "))
+        .and_then(|l| l.split_whitespace().next())
+        .expect("window size line")
+        .to_string();
+    let shot = image::open(dir.join(format!("{mode}.png")))
+        .unwrap()
+        .to_rgb8();
+    (shot, size)
+}
+
+/// Split and heatmap modes show exactly what the command-line tools make of
+/// the same camera and size: the halves of `mirage render` and `mirage
+/// reference`, and `mirage compare --heatmap` of the two.
+#[test]
+fn truth_modes_show_what_render_reference_and_compare_make() {
+    let Some(x) = Xvfb::start() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/floor_mirror.toml");
+    let (heat, size) = truth_screenshot(&x, dir.path(), &scene, "heatmap");
+    let (split, split_size) = truth_screenshot(&x, dir.path(), &scene, "split");
+    assert_eq!(size, split_size);
+    let s = scene.to_str().unwrap();
+    headless(
+        dir.path(),
+        &["render", s, "--size", &size, "-o", "render.png"],
+    );
+    headless(
+        dir.path(),
+        &["reference", s, "--size", &size, "-o", "reference.png"],
+    );
+    headless(
+        dir.path(),
+        &[
+            "compare",
+            "reference.png",
+            "render.png",
+            "--heatmap",
+            "heat.png",
+        ],
+    );
+    let load = |n: &str| image::open(dir.path().join(n)).unwrap().to_rgb8();
+    let (render, reference) = (load("render.png"), load("reference.png"));
+    assert!(
+        heat == load("heat.png"),
+        "the heatmap mode's screenshot differs"
+    );
+    let column = render.width() / 2;
+    // The test can tell the halves apart: they differ on the right.
+    assert!(
+        render
+            .enumerate_pixels()
+            .any(|(x, y, p)| x >= column && p != reference.get_pixel(x, y)),
+        "render and reference agree on the right half: the split test would prove nothing"
+    );
+    for (x, y, p) in split.enumerate_pixels() {
+        let want = if x < column { &render } else { &reference };
+        assert_eq!(p, want.get_pixel(x, y), "split pixel ({x}, {y})");
+    }
+}
+
+/// A camera that moves every frame cancels each trace it outdates: traces
+/// start, and those a new camera overtakes are cancelled. The
+/// frame time with the tracer running is printed beside the one without it
+/// (for the closing note; not asserted, as timings on a shared machine are
+/// not a test).
+#[test]
+fn moving_the_camera_cancels_the_trace_in_progress() {
+    let Some(x) = Xvfb::start() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/facing_mirrors.toml");
+    let run = |truth: &str| {
+        let out = x.mirage(
+            dir.path(),
+            &[
+                "view",
+                scene.to_str().unwrap(),
+                "--size",
+                "640x360",
+                "--frames",
+                "30",
+                "--orbit",
+                "2",
+                "--truth",
+                truth,
+            ],
+        );
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        stdout
+    };
+    let moving = run("split");
+    let alone = run("off");
+    let line = moving
+        .lines()
+        .find_map(|l| l.strip_prefix("# truth: "))
+        .expect("truth line");
+    let count = |what: &str| -> u64 {
+        let before = line.split(what).next().unwrap();
+        before.split_whitespace().last().unwrap().parse().unwrap()
+    };
+    let (started, finished, cancelled) =
+        (count(" started"), count(" finished"), count(" cancelled"));
+    let mean = |s: &str| {
+        s.lines()
+            .find(|l| l.starts_with("# mean frame"))
+            .unwrap_or("")
+            .to_string()
+    };
+    eprintln!(
+        "tracing beside it: {} | alone: {} | {line}",
+        mean(&moving),
+        mean(&alone)
+    );
+    assert!(started >= 2, "{line}");
+    assert!(cancelled >= 1, "{line}");
+    assert!(cancelled + finished <= started, "{line}");
+}

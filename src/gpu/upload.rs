@@ -23,7 +23,29 @@ pub fn texture_rgba8(
     rgba: &[u8],
 ) -> Result<Image> {
     let desc = ImageDesc::texture_srgb(width, height);
-    upload_in_bands(ctx, name, desc, rgba, STAGING_BYTES)
+    upload_in_bands(ctx, name, desc, rgba, STAGING_BYTES, TO_SHADER)
+}
+
+/// Creates an 8-bit UNORM image from tightly packed RGBA8 bytes (already
+/// sRGB-encoded, like the renderer's output) and leaves it in
+/// TRANSFER_SRC_OPTIMAL, to be blitted to the screen.
+pub fn blit_source_rgba8(
+    ctx: &Arc<Context>,
+    name: &str,
+    width: u32,
+    height: u32,
+    rgba: &[u8],
+) -> Result<Image> {
+    let desc = ImageDesc::texture_srgb(width, height);
+    let desc = ImageDesc {
+        format: vk::Format::R8G8B8A8_UNORM,
+        // Sampled only because every image gets a view.
+        usage: vk::ImageUsageFlags::TRANSFER_DST
+            | vk::ImageUsageFlags::TRANSFER_SRC
+            | vk::ImageUsageFlags::SAMPLED,
+        ..desc
+    };
+    upload_in_bands(ctx, name, desc, rgba, STAGING_BYTES, TO_BLIT_SOURCE)
 }
 
 /// [`texture_rgba8`] into an image of `desc`, through at most `staging_bytes`
@@ -34,6 +56,7 @@ fn upload_in_bands(
     desc: ImageDesc,
     rgba: &[u8],
     staging_bytes: u64,
+    finally: Transition,
 ) -> Result<Image> {
     let vk::Extent2D { width, height } = desc.extent;
     let image = Image::new(ctx, name, desc)?;
@@ -87,7 +110,7 @@ fn upload_in_bands(
                 )
             };
             if last {
-                transition(device, cmd, image.handle(), range, TO_SHADER);
+                transition(device, cmd, image.handle(), range, finally);
             }
             Ok(())
         })?;
@@ -103,6 +126,15 @@ const TO_TRANSFER: Transition = Transition {
     src_access: vk::AccessFlags2::NONE,
     dst_stage: vk::PipelineStageFlags2::COPY,
     dst_access: vk::AccessFlags2::TRANSFER_WRITE,
+};
+
+const TO_BLIT_SOURCE: Transition = Transition {
+    old: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+    new: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+    src_stage: vk::PipelineStageFlags2::COPY,
+    src_access: vk::AccessFlags2::TRANSFER_WRITE,
+    dst_stage: vk::PipelineStageFlags2::BLIT,
+    dst_access: vk::AccessFlags2::TRANSFER_READ,
 };
 
 const TO_SHADER: Transition = Transition {
@@ -145,7 +177,15 @@ mod tests {
                 | vk::ImageUsageFlags::SAMPLED
                 | vk::ImageUsageFlags::TRANSFER_SRC,
         );
-        let image = upload_in_bands(&ctx, "banded", desc, &texels, u64::from(w) * 4 * 3).unwrap();
+        let image = upload_in_bands(
+            &ctx,
+            "banded",
+            desc,
+            &texels,
+            u64::from(w) * 4 * 3,
+            TO_SHADER,
+        )
+        .unwrap();
         let buffer = readback_buffer(&ctx, &image).unwrap();
         let device = ctx.device();
         let range = image.desc().full_range();

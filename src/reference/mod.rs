@@ -247,3 +247,26 @@ fn surface(object: &Object, hit: &Hit, p: Vec3) -> (Vec3, Vec3, Vec2) {
 pub fn render(scene: &Scene, progress: bool) -> RgbImage {
     Reference::new(scene).render(progress)
 }
+
+/// [`render`], given up (`None`) as soon as `cancelled` says so: it is asked
+/// before each row, so a trace stops within a row's time of being
+/// cancelled. The viewer traces in the background this way.
+pub fn render_unless(scene: &Scene, cancelled: &(dyn Fn() -> bool + Sync)) -> Option<RgbImage> {
+    let reference = Reference::new(scene);
+    let (w, h) = (scene.render.width, scene.render.height);
+    let rows: Vec<Vec<u8>> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            if cancelled() {
+                return Vec::new();
+            }
+            (0..w)
+                .flat_map(|x| reference.pixel(x, y).to_array().map(linear_to_srgb))
+                .collect()
+        })
+        .collect();
+    if cancelled() {
+        return None;
+    }
+    RgbImage::from_raw(w, h, rows.concat())
+}

@@ -3,6 +3,7 @@
 
 mod camera;
 mod frame;
+pub mod truth;
 mod ui;
 mod view;
 
@@ -45,6 +46,8 @@ pub struct ViewerOptions {
     pub orbit: f32,
     /// Scripted window: resize every few frames (exercises swapchain recreation).
     pub resize: bool,
+    /// What the window shows against the reference at first (`T` cycles).
+    pub truth: truth::Mode,
 }
 
 /// Frames the CPU may record ahead of the GPU.
@@ -146,7 +149,7 @@ impl ApplicationHandler for App {
                         .seconds
                         .is_some_and(|s| view.started.elapsed().as_secs_f32() >= s)
                 {
-                    self.result = view.finish(&self.options);
+                    self.result = view.finish(&self.options, &self.scene);
                     event_loop.exit();
                 }
             }
@@ -156,7 +159,7 @@ impl ApplicationHandler for App {
                 };
                 if event.state == ElementState::Pressed {
                     view.input.keys.insert(code);
-                    if let Err(e) = view.key(code, event_loop) {
+                    if let Err(e) = view.key(code, event_loop, &self.scene) {
                         log::error!("{e}");
                     }
                 } else {
@@ -165,8 +168,21 @@ impl ApplicationHandler for App {
             }
             WindowEvent::MouseInput { state, button, .. } => {
                 let down = state == ElementState::Pressed;
+                let width = f64::from(view.window.inner_size().width.max(1));
+                let near_divider = view.input.cursor.is_some_and(|(x, _)| {
+                    view.truth.mode == truth::Mode::Split
+                        && (x - f64::from(view.truth.divider) * width).abs() <= 6.0
+                });
                 match button {
-                    MouseButton::Left => view.input.orbiting = down,
+                    // Grabbing the split's divider drags it; elsewhere the
+                    // left button orbits.
+                    MouseButton::Left if down && near_divider => view.input.dragging = true,
+                    MouseButton::Left => {
+                        view.input.orbiting = down && !view.input.dragging;
+                        if !down {
+                            view.input.dragging = false;
+                        }
+                    }
                     MouseButton::Right => view.input.looking = down,
                     _ => {}
                 }
@@ -174,7 +190,10 @@ impl ApplicationHandler for App {
             WindowEvent::CursorMoved { position, .. } => {
                 if let Some((x, y)) = view.input.cursor {
                     let (dx, dy) = ((position.x - x) as f32, (position.y - y) as f32);
-                    if view.input.orbiting {
+                    if view.input.dragging {
+                        let width = f64::from(view.window.inner_size().width.max(1));
+                        view.truth.divider = (position.x / width).clamp(0.0, 1.0) as f32;
+                    } else if view.input.orbiting {
                         view.controls.orbit(dx, dy);
                     } else if view.input.looking {
                         view.controls.look(dx, dy);
@@ -266,6 +285,10 @@ impl App {
             started: Instant::now(),
             last_frame: Instant::now(),
             watched,
+            truth: truth::Truth::new(self.options.truth),
+            scene_generation: 0,
+            frame_seconds: 0.0,
+            truth_image: None,
             window,
         })
     }

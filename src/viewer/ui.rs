@@ -16,6 +16,8 @@ use crate::render::timing::PASSES;
 use crate::scene::{ReflectTechnique, RefractTechnique, Scene};
 use crate::Renderer;
 
+use super::truth::Mode;
+
 /// egui's state and its Vulkan renderer.
 pub struct Ui {
     egui: egui::Context,
@@ -30,6 +32,10 @@ pub struct Ui {
     pub visible: bool,
     /// The last scene reload's error, shown until a good edit replaces it.
     pub error: Option<String>,
+    /// What the window shows against the truth, and the tracer's status.
+    pub truth: Option<(Mode, String)>,
+    /// The split's divider, as a fraction of the width.
+    pub divider: f32,
 }
 
 /// What the user changed in the panel this frame.
@@ -45,6 +51,8 @@ pub enum Change {
     Probe(usize, Kind, u32, f32),
     /// A curved reflector's technique and map (or cube) size.
     Curved(usize, ReflectTechnique, u32),
+    /// What the window shows against the reference.
+    Truth(Mode),
 }
 
 fn ui_error(e: impl std::fmt::Display) -> Error {
@@ -89,6 +97,8 @@ impl Ui {
             frame_ms: 0.0,
             visible: true,
             error: None,
+            truth: None,
+            divider: 0.5,
         })
     }
 
@@ -130,8 +140,21 @@ impl Ui {
             frame_ms: self.frame_ms,
             error: self.error.as_deref(),
             pass_times: renderer.pass_times(slot),
+            truth: self.truth.as_ref(),
         };
+        let split = matches!(self.truth, Some((Mode::Split, _)));
+        let divider = self.divider;
         let mut output = self.egui.run_ui(input, |ui| {
+            if split {
+                // The line between the real-time frame and the reference.
+                let screen = ui.ctx().viewport_rect();
+                let x = screen.left() + screen.width() * divider;
+                ui.ctx().layer_painter(egui::LayerId::background()).vline(
+                    x,
+                    screen.y_range(),
+                    egui::Stroke::new(1.5, egui::Color32::WHITE),
+                );
+            }
             if visible {
                 panel(ui.ctx(), scene, renderer, &status, &mut changes);
             }
@@ -200,6 +223,7 @@ struct Status<'a> {
     frame_ms: f32,
     error: Option<&'a str>,
     pass_times: Option<Vec<f64>>,
+    truth: Option<&'a (Mode, String)>,
 }
 
 fn panel(
@@ -216,6 +240,19 @@ fn panel(
             ui.separator();
         }
         ui.label(format!("frame {frame_ms:.1} ms ({:.0} fps)", 1000.0 / frame_ms.max(0.001)));
+        if let Some((mode, line)) = status.truth {
+            ui.horizontal(|ui| {
+                ui.label("truth (T)");
+                for m in Mode::ALL {
+                    if ui.selectable_label(*mode == m, m.name()).clicked() && *mode != m {
+                        changes.push(Change::Truth(m));
+                    }
+                }
+            });
+            if *mode != Mode::RealTime {
+                ui.label(line.as_str());
+            }
+        }
         if let Some(times) = &status.pass_times {
             for (name, ms) in PASSES.iter().zip(times) {
                 ui.label(format!("  {name}: {ms:.2} ms"));
@@ -313,6 +350,6 @@ fn panel(
             });
         }
         ui.separator();
-        ui.small("drag: orbit · right-drag: look · WASD QE: fly · wheel: zoom\nR: reset · C: print camera · F12: screenshot · Tab: panel · Esc: quit");
+        ui.small("drag: orbit · right-drag: look · WASD QE: fly · wheel: zoom\nR: reset · C: print camera · F12: screenshot · T: truth · [ ]: split\nTab: panel · Esc: quit");
     });
 }

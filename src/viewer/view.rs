@@ -12,13 +12,14 @@ use winit::event_loop::ActiveEventLoop;
 use winit::keyboard::KeyCode;
 use winit::window::Window;
 
-use super::frame::{record_blit, record_present};
+use super::frame::{record_blit, record_present, Overlay};
+use super::truth::{self, Key, Mode, Truth};
 use super::ui::{Change, Ui};
 use super::{modified, Controls, ViewerOptions, FRAMES_IN_FLIGHT, SCREENSHOT_KEY};
 use crate::error::{Error, Result, VkContext};
 use crate::gpu::swapchain::Swapchain;
 use crate::gpu::sync::FrameSync;
-use crate::gpu::Context;
+use crate::gpu::{Context, Image};
 use crate::output::write_png;
 use crate::{Renderer, Scene};
 
@@ -26,6 +27,8 @@ use crate::{Renderer, Scene};
 /// order: GPU objects, then the context (which destroys the surface), then
 /// the window the surface belongs to.
 pub(super) struct View {
+    /// The reference on screen (split or heatmap), uploaded from `truth`.
+    pub(super) truth_image: Option<Image>,
     pub(super) ui: Option<Ui>,
     /// One per frame in flight; `slot` is the one the next frame uses.
     pub(super) syncs: Vec<FrameSync>,
@@ -43,6 +46,12 @@ pub(super) struct View {
     pub(super) started: Instant,
     pub(super) last_frame: Instant,
     pub(super) watched: Option<(PathBuf, Option<SystemTime>, Instant)>,
+    /// The background reference and what the window shows of it.
+    pub(super) truth: Truth,
+    /// Bumped at each scene reload (part of the reference's key).
+    pub(super) scene_generation: u64,
+    /// Sum of frame times so far, for the scripted run's report.
+    pub(super) frame_seconds: f64,
     pub(super) window: Arc<Window>,
 }
 
@@ -52,6 +61,8 @@ pub(super) struct Input {
     pub(super) orbiting: bool,
     pub(super) looking: bool,
     pub(super) cursor: Option<(f64, f64)>,
+    /// The split view's divider is being dragged.
+    pub(super) dragging: bool,
 }
 
 impl Drop for View {
@@ -76,6 +87,9 @@ impl View {
         }
         let now = Instant::now();
         let frame_s = now.duration_since(self.last_frame).as_secs_f32();
+        if self.frames > 0 {
+            self.frame_seconds += f64::from(frame_s);
+        }
         self.step_camera(
             options,
             now.duration_since(self.last_frame).as_secs_f32().min(0.1),
@@ -104,6 +118,12 @@ impl View {
             self.stale = false;
             self.swapchains += 1;
         }
+        let Some(extent) = self.swapchain.as_ref().map(|s| s.extent) else {
+            return Ok(());
+        };
+        self.renderer.set_size(extent.width, extent.height);
+        self.renderer.set_camera(self.controls.camera);
+        self.follow_truth(scene, extent)?;
         let Some(swapchain) = self.swapchain.as_ref() else {
             return Ok(());
         };
@@ -115,14 +135,21 @@ impl View {
         let device = self.ctx.device();
         // The fence was waited for above, so the command buffer is free.
         let cmd = sync.begin()?;
-        self.renderer
-            .set_size(swapchain.extent.width, swapchain.extent.height);
-        self.renderer.set_camera(self.controls.camera);
         let output = self.renderer.record_for_present(cmd, slot)?;
         let image = swapchain.images[index as usize];
-        record_blit(device, cmd, output, image, swapchain.extent);
+        let overlay = self.truth_image.as_ref().map(|i| Overlay {
+            image: i.handle(),
+            extent: i.desc().extent,
+            from_column: match self.truth.mode {
+                Mode::Split => truth::split_column(swapchain.extent.width, self.truth.divider),
+                _ => 0,
+            },
+        });
+        record_blit(device, cmd, output, (image, swapchain.extent), overlay);
         let mut changes = Vec::new();
         if let Some(ui) = &mut self.ui {
+            ui.truth = Some((self.truth.mode, self.truth.status()));
+            ui.divider = self.truth.divider;
             let target = (
                 swapchain.views[index as usize],
                 swapchain.extent,
@@ -164,7 +191,11 @@ impl View {
         self.frames += 1;
         self.slot = (slot + 1) % FRAMES_IN_FLIGHT;
         for change in changes {
+            // Any change of technique changes the real-time frame, so the
+            // heatmap (and, for bounces, the reference) must be made again.
+            self.truth.invalidate();
             match change {
+                Change::Truth(mode) => self.truth.mode = mode,
                 Change::Bounces(b) => self.renderer.set_bounces(b)?,
                 Change::Mirror(object, technique, resolution) => {
                     self.renderer.set_mirror(object, technique, resolution)
@@ -217,7 +248,12 @@ impl View {
         }
     }
 
-    pub(super) fn key(&mut self, code: KeyCode, event_loop: &ActiveEventLoop) -> Result<()> {
+    pub(super) fn key(
+        &mut self,
+        code: KeyCode,
+        event_loop: &ActiveEventLoop,
+        scene: &Scene,
+    ) -> Result<()> {
         match code {
             KeyCode::Escape => event_loop.exit(),
             KeyCode::KeyR => self.controls.reset(),
@@ -227,9 +263,15 @@ impl View {
                 }
             }
             KeyCode::KeyC => println!("{}", self.controls.toml()),
+            KeyCode::KeyT => {
+                self.truth.mode = self.truth.mode.next();
+                self.truth.invalidate();
+            }
+            KeyCode::BracketLeft => self.truth.divider = (self.truth.divider - 0.05).max(0.0),
+            KeyCode::BracketRight => self.truth.divider = (self.truth.divider + 0.05).min(1.0),
             SCREENSHOT_KEY => {
                 let path = next_screenshot_path();
-                self.screenshot(&path)?;
+                self.screenshot(&path, scene)?;
                 println!("wrote {}", path.display());
             }
             _ => {}
@@ -237,18 +279,104 @@ impl View {
         Ok(())
     }
 
+    /// Keeps the background reference in step with what is on screen:
+    /// restarts it when its key changes, gives the heatmap its real-time
+    /// frame, and uploads what is new to show.
+    fn follow_truth(&mut self, scene: &Scene, extent: vk::Extent2D) -> Result<()> {
+        self.truth.poll();
+        if self.truth.mode != Mode::RealTime {
+            let key = Key {
+                camera: self.controls.camera,
+                bounces: self.renderer.bounces(),
+                size: (extent.width, extent.height),
+                scene: self.scene_generation,
+            };
+            self.truth.want(key, scene);
+            if self.truth.needs_frame() {
+                // Once per key, when the full-size reference is in: the
+                // frame as `mirage render` makes it, to compare with.
+                self.idle()?;
+                let frame = self.renderer.render()?;
+                self.truth.compare_with(frame);
+            }
+        }
+        if self.truth.take_changed() {
+            // The old image may be in a frame still in flight.
+            self.idle()?;
+            self.truth_image = None;
+            if let Some(image) = self.truth.overlay() {
+                let rgba = image::DynamicImage::ImageRgb8(image.clone()).into_rgba8();
+                let (w, h) = rgba.dimensions();
+                self.truth_image = Some(crate::gpu::upload::blit_source_rgba8(
+                    &self.ctx,
+                    "reference on screen",
+                    w,
+                    h,
+                    rgba.as_raw(),
+                )?);
+            }
+        }
+        Ok(())
+    }
+
     /// The frame as `mirage render` writes it: same renderer, camera and size.
-    pub(super) fn screenshot(&mut self, path: &Path) -> Result<()> {
+    /// In split or heatmap mode, what the window shows once the reference is
+    /// complete (waited for): the halves of the frame and the reference, or
+    /// their FLIP heatmap.
+    pub(super) fn screenshot(&mut self, path: &Path, scene: &Scene) -> Result<()> {
         self.idle()?;
         let image = self.renderer.render()?;
+        let image = match self.truth.mode {
+            Mode::RealTime => image,
+            mode => {
+                let (w, h) = image.dimensions();
+                let key = Key {
+                    camera: self.controls.camera,
+                    bounces: self.renderer.bounces(),
+                    size: (w, h),
+                    scene: self.scene_generation,
+                };
+                self.truth.want(key, scene);
+                let deadline = Instant::now() + Duration::from_secs(600);
+                while !self.truth.complete() {
+                    if Instant::now() > deadline {
+                        return Err(Error::Timeout {
+                            what: "the reference for the screenshot",
+                            seconds: 600.0,
+                        });
+                    }
+                    if self.truth.needs_frame() {
+                        self.truth.compare_with(image.clone());
+                    }
+                    std::thread::sleep(Duration::from_millis(10));
+                    self.truth.poll();
+                }
+                match (mode, &self.truth.reference, &self.truth.heat) {
+                    (Mode::Split, Some((reference, true)), _) => {
+                        truth::split(&image, reference, self.truth.divider)
+                    }
+                    (_, _, Some((heat, _))) => heat.clone(),
+                    _ => image,
+                }
+            }
+        };
         write_png(&image, path)
     }
 
     /// Scripted runs end here: screenshot and the final camera on stdout.
-    pub(super) fn finish(&mut self, options: &ViewerOptions) -> Result<()> {
+    pub(super) fn finish(&mut self, options: &ViewerOptions, scene: &Scene) -> Result<()> {
+        let frames = self.frames.saturating_sub(1).max(1);
+        println!(
+            "# mean frame {:.1} ms over {} frames",
+            self.frame_seconds * 1e3 / f64::from(frames),
+            frames
+        );
         if let Some(path) = &options.screenshot {
-            self.screenshot(path)?;
+            self.screenshot(path, scene)?;
             println!("wrote {}", path.display());
+        }
+        if self.truth.mode != Mode::RealTime {
+            println!("# truth: {}", self.truth.status());
         }
         // The size of the last frame drawn (the window may be changing already).
         let size = self
@@ -302,6 +430,7 @@ impl View {
                 }
                 self.renderer = renderer;
                 *scene = new;
+                self.scene_generation += 1;
                 self.window
                     .set_title(&format!("mirage — {}", path.display()));
                 if let Some(ui) = &mut self.ui {
