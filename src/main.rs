@@ -77,6 +77,14 @@ enum Command {
         /// for it.
         #[arg(long, default_value = "off", value_name = "MODE", value_parser = parse_truth)]
         truth: mirage::viewer::truth::Mode,
+        /// Where K's keyframes are saved as a capture set (default
+        /// mirage-keyframes.toml; a scripted run saves them at its end).
+        #[arg(long, value_name = "SET.toml")]
+        keyframes: Option<PathBuf>,
+        /// Scripted run: add a keyframe after each of these frames (a
+        /// comma-separated list), with a screenshot keyframe-N.png.
+        #[arg(long, value_name = "N,M,..", value_delimiter = ',')]
+        keyframe_at: Vec<u32>,
     },
     /// Time each technique the scene can use (and virtual scenes off) on a scene.
     Bench {
@@ -340,6 +348,8 @@ fn main() -> ExitCode {
             orbit,
             resize,
             truth,
+            keyframes,
+            keyframe_at,
         }) => view(mirage::viewer::ViewerOptions {
             scene,
             size,
@@ -350,6 +360,8 @@ fn main() -> ExitCode {
             orbit,
             resize,
             truth,
+            keyframes,
+            keyframe_at,
         }),
         Some(Command::Compare {
             reference,

@@ -404,3 +404,74 @@ fn moving_the_camera_cancels_the_trace_in_progress() {
     assert!(cancelled >= 1, "{line}");
     assert!(cancelled + finished <= started, "{line}");
 }
+
+/// Keyframes added during a scripted run (`--keyframe-at`) are saved as a
+/// capture set; `mirage capture` of that set renders exactly the
+/// screenshots taken at those keyframes.
+#[test]
+fn saved_keyframes_capture_the_frames_seen_at_them() {
+    let Some(x) = Xvfb::start() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/floor_mirror.toml");
+    let out = x.mirage(
+        dir.path(),
+        &[
+            "view",
+            scene.to_str().unwrap(),
+            "--validate",
+            "--size",
+            "160x90",
+            "--frames",
+            "6",
+            "--orbit",
+            "7",
+            "--keyframe-at",
+            "2,5",
+            "--keyframes",
+            "set.toml",
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let set = dir.path().join("set.toml");
+    let caps = dir.path().join("caps");
+    headless(
+        dir.path(),
+        &[
+            "capture",
+            set.to_str().unwrap(),
+            "-o",
+            caps.to_str().unwrap(),
+        ],
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&caps)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".png"))
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 2, "{names:?}");
+    let shots: Vec<image::RgbImage> = (1..=2)
+        .map(|i| {
+            image::open(dir.path().join(format!("keyframe-{i}.png")))
+                .unwrap()
+                .to_rgb8()
+        })
+        .collect();
+    assert!(
+        shots[0] != shots[1],
+        "the camera did not move between keyframes"
+    );
+    for (name, shot) in names.iter().zip(&shots) {
+        let captured = image::open(caps.join(name)).unwrap().to_rgb8();
+        assert!(
+            &captured == shot,
+            "{name} differs from its keyframe's screenshot"
+        );
+    }
+}

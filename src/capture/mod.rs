@@ -3,6 +3,7 @@
 //! changed (docs/capture.md).
 
 pub mod index;
+pub mod keyframes;
 pub mod png_text;
 pub mod set;
 

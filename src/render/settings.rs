@@ -170,6 +170,11 @@ impl Renderer {
         self.bounces
     }
 
+    /// The size of later frames.
+    pub fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
     /// What the last frame drew (mirror paths per depth, draw calls).
     pub fn last_frame_stats(&self) -> &FrameStats {
         &self.stats

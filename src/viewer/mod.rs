@@ -48,6 +48,12 @@ pub struct ViewerOptions {
     pub resize: bool,
     /// What the window shows against the reference at first (`T` cycles).
     pub truth: truth::Mode,
+    /// Where the keyframes (`K`) are saved as a capture set (the panel's
+    /// button, or the end of a scripted run).
+    pub keyframes: Option<PathBuf>,
+    /// Scripted run: add a keyframe, and take a screenshot
+    /// `keyframe-N.png`, after each of these frames.
+    pub keyframe_at: Vec<u32>,
 }
 
 /// Frames the CPU may record ahead of the GPU.
@@ -289,6 +295,7 @@ impl App {
             scene_generation: 0,
             frame_seconds: 0.0,
             truth_image: None,
+            keyframes: Vec::new(),
             window,
         })
     }

@@ -36,6 +36,8 @@ pub struct Ui {
     pub truth: Option<(Mode, String)>,
     /// The split's divider, as a fraction of the width.
     pub divider: f32,
+    /// Keyframes recorded so far, and where they are saved.
+    pub keyframes: (usize, String),
 }
 
 /// What the user changed in the panel this frame.
@@ -53,6 +55,8 @@ pub enum Change {
     Curved(usize, ReflectTechnique, u32),
     /// What the window shows against the reference.
     Truth(Mode),
+    /// Save the keyframes as a capture set.
+    SaveKeyframes,
 }
 
 fn ui_error(e: impl std::fmt::Display) -> Error {
@@ -99,6 +103,7 @@ impl Ui {
             error: None,
             truth: None,
             divider: 0.5,
+            keyframes: (0, String::new()),
         })
     }
 
@@ -141,6 +146,7 @@ impl Ui {
             error: self.error.as_deref(),
             pass_times: renderer.pass_times(slot),
             truth: self.truth.as_ref(),
+            keyframes: &self.keyframes,
         };
         let split = matches!(self.truth, Some((Mode::Split, _)));
         let divider = self.divider;
@@ -224,6 +230,7 @@ struct Status<'a> {
     error: Option<&'a str>,
     pass_times: Option<Vec<f64>>,
     truth: Option<&'a (Mode, String)>,
+    keyframes: &'a (usize, String),
 }
 
 fn panel(
@@ -253,6 +260,13 @@ fn panel(
                 ui.label(line.as_str());
             }
         }
+        ui.horizontal(|ui| {
+            let (count, path) = status.keyframes;
+            ui.label(format!("keyframes (K): {count}"));
+            if *count > 0 && ui.button("save as capture set").on_hover_text(path.as_str()).clicked() {
+                changes.push(Change::SaveKeyframes);
+            }
+        });
         if let Some(times) = &status.pass_times {
             for (name, ms) in PASSES.iter().zip(times) {
                 ui.label(format!("  {name}: {ms:.2} ms"));
@@ -350,6 +364,6 @@ fn panel(
             });
         }
         ui.separator();
-        ui.small("drag: orbit · right-drag: look · WASD QE: fly · wheel: zoom\nR: reset · C: print camera · F12: screenshot · T: truth · [ ]: split\nTab: panel · Esc: quit");
+        ui.small("drag: orbit · right-drag: look · WASD QE: fly · wheel: zoom\nR: reset · C: print camera · F12: screenshot · T: truth · [ ]: split\nK: keyframe · Tab: panel · Esc: quit");
     });
 }

@@ -52,6 +52,8 @@ pub(super) struct View {
     pub(super) scene_generation: u64,
     /// Sum of frame times so far, for the scripted run's report.
     pub(super) frame_seconds: f64,
+    /// Cameras added with `K`, in order.
+    pub(super) keyframes: Vec<crate::scene::Camera>,
     pub(super) window: Arc<Window>,
 }
 
@@ -150,6 +152,10 @@ impl View {
         if let Some(ui) = &mut self.ui {
             ui.truth = Some((self.truth.mode, self.truth.status()));
             ui.divider = self.truth.divider;
+            ui.keyframes = (
+                self.keyframes.len(),
+                keyframes_path(options).display().to_string(),
+            );
             let target = (
                 swapchain.views[index as usize],
                 swapchain.extent,
@@ -190,12 +196,28 @@ impl View {
         }
         self.frames += 1;
         self.slot = (slot + 1) % FRAMES_IN_FLIGHT;
+        if options.keyframe_at.contains(&self.frames) {
+            self.add_keyframe();
+            let shot = PathBuf::from(format!("keyframe-{}.png", self.keyframes.len()));
+            self.screenshot(&shot, scene)?;
+            println!("wrote {}", shot.display());
+        }
         for change in changes {
+            if change == Change::SaveKeyframes {
+                if let Err(e) = self.save_keyframes(options) {
+                    log::error!("{e}");
+                    if let Some(ui) = &mut self.ui {
+                        ui.error = Some(e.to_string());
+                    }
+                }
+                continue;
+            }
             // Any change of technique changes the real-time frame, so the
             // heatmap (and, for bounces, the reference) must be made again.
             self.truth.invalidate();
             match change {
                 Change::Truth(mode) => self.truth.mode = mode,
+                Change::SaveKeyframes => {}
                 Change::Bounces(b) => self.renderer.set_bounces(b)?,
                 Change::Mirror(object, technique, resolution) => {
                     self.renderer.set_mirror(object, technique, resolution)
@@ -263,6 +285,7 @@ impl View {
                 }
             }
             KeyCode::KeyC => println!("{}", self.controls.toml()),
+            KeyCode::KeyK => self.add_keyframe(),
             KeyCode::KeyT => {
                 self.truth.mode = self.truth.mode.next();
                 self.truth.invalidate();
@@ -276,6 +299,50 @@ impl View {
             }
             _ => {}
         }
+        Ok(())
+    }
+
+    /// Adds the current camera as a keyframe.
+    fn add_keyframe(&mut self) {
+        self.keyframes.push(self.controls.camera);
+        let c = self.controls.camera;
+        println!(
+            "keyframe {}: eye {:?}, target {:?}, fov_y {:?}",
+            self.keyframes.len(),
+            c.eye.to_array(),
+            c.target.to_array(),
+            c.fov_y
+        );
+    }
+
+    /// Writes the keyframes as a capture set (docs/capture.md) over the
+    /// scene file, at the window's size and the current bounces.
+    pub(super) fn save_keyframes(&self, options: &ViewerOptions) -> Result<()> {
+        let Some(file) = &options.scene else {
+            return Err(Error::Usage(
+                "the built-in showcase has no scene file for a capture set to name;                  open scenes/showcase.toml to record keyframes"
+                    .into(),
+            ));
+        };
+        let file = std::fs::canonicalize(file).map_err(|source| Error::Io {
+            path: file.clone(),
+            source,
+        })?;
+        let (w, h) = self.renderer.size();
+        let text = crate::capture::keyframes::capture_set(
+            &file,
+            (w, h),
+            self.renderer.bounces(),
+            &self.keyframes,
+        );
+        let path = keyframes_path(options);
+        crate::output::write_atomically(&path, text.as_bytes())?;
+        println!(
+            "wrote {} ({} keyframes; mirage capture {} -o DIR renders them)",
+            path.display(),
+            self.keyframes.len(),
+            path.display()
+        );
         Ok(())
     }
 
@@ -378,6 +445,9 @@ impl View {
         if self.truth.mode != Mode::RealTime {
             println!("# truth: {}", self.truth.status());
         }
+        if !self.keyframes.is_empty() && options.keyframes.is_some() {
+            self.save_keyframes(options)?;
+        }
         // The size of the last frame drawn (the window may be changing already).
         let size = self
             .swapchain
@@ -448,6 +518,15 @@ impl View {
             }
         }
     }
+}
+
+/// Where the keyframes are saved: `--keyframes`, else
+/// `mirage-keyframes.toml` in the current directory.
+fn keyframes_path(options: &ViewerOptions) -> PathBuf {
+    options
+        .keyframes
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("mirage-keyframes.toml"))
 }
 
 fn next_screenshot_path() -> PathBuf {
