@@ -85,6 +85,12 @@ enum Command {
         /// comma-separated list), with a screenshot keyframe-N.png.
         #[arg(long, value_name = "N,M,..", value_delimiter = ',')]
         keyframe_at: Vec<u32>,
+        /// Open the technique gallery of this object (by its scene name):
+        /// every technique that applies to it side by side, each with its
+        /// FLIP against the reference. G opens it for the object under the
+        /// cursor.
+        #[arg(long, value_name = "OBJECT")]
+        gallery: Option<String>,
     },
     /// Time each technique the scene can use (and virtual scenes off) on a scene.
     Bench {
@@ -350,6 +356,7 @@ fn main() -> ExitCode {
             truth,
             keyframes,
             keyframe_at,
+            gallery,
         }) => view(mirage::viewer::ViewerOptions {
             scene,
             size,
@@ -362,6 +369,7 @@ fn main() -> ExitCode {
             truth,
             keyframes,
             keyframe_at,
+            gallery,
         }),
         Some(Command::Compare {
             reference,

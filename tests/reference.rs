@@ -126,3 +126,18 @@ fn rendering_is_deterministic_and_sized() {
     assert_eq!(a.dimensions(), (160, 90));
     assert!(a.as_raw() == b.as_raw());
 }
+
+/// The viewer's picking: the object the eye ray of a pixel meets first.
+#[test]
+fn object_at_names_the_first_object_a_pixel_sees() {
+    let scene = mirror_scene(1);
+    let reference = Reference::new(&scene);
+    let index = |name: &str| scene.objects.iter().position(|o| o.name == name);
+    let ball = pixel_towards(&scene, Vec3::new(0.6, 0.3, 1.0));
+    assert_eq!(reference.object_at(ball.0, ball.1), index("ball"));
+    // Beside the ball, the mirror behind it; at the image's corner, beyond
+    // the 4-unit mirror, nothing.
+    let beside = pixel_towards(&scene, Vec3::new(-0.6, -0.3, 0.0));
+    assert_eq!(reference.object_at(beside.0, beside.1), index("mirror"));
+    assert_eq!(reference.object_at(0, 0), None);
+}

@@ -475,3 +475,110 @@ fn saved_keyframes_capture_the_frames_seen_at_them() {
         );
     }
 }
+
+/// The gallery of an object shows exactly the techniques that apply to it,
+/// each labelled with the FLIP that `mirage compare` gives for `mirage
+/// render` with that technique against `mirage reference`, at the tile's
+/// size; an object no technique applies to is refused.
+#[test]
+fn the_gallery_shows_exactly_the_techniques_of_the_picked_object() {
+    let Some(x) = Xvfb::start() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let gallery = |scene: &str, object: &str| {
+        let path = scenes.join(scene);
+        x.mirage(
+            dir.path(),
+            &[
+                "view",
+                path.to_str().unwrap(),
+                "--validate",
+                "--size",
+                "320x180",
+                "--frames",
+                "2",
+                "--gallery",
+                object,
+            ],
+        )
+    };
+    let cases = [
+        (
+            "floor_mirror.toml",
+            "floor mirror",
+            "stencil, stencil-erase, texture",
+        ),
+        (
+            "chrome_sphere.toml",
+            "chrome sphere",
+            "envmap, facets, interpolated, explosion",
+        ),
+        ("pool_30.toml", "water", "virtual-eye, exact"),
+        (
+            "glass_ball_1m.toml",
+            "glass ball",
+            "envmap-vertex, envmap-pixel",
+        ),
+    ];
+    let mut floor_mirror_line = String::new();
+    for (scene, object, expected) in cases {
+        let out = gallery(scene, object);
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{scene}: {stdout}\n{stderr}");
+        assert!(!stderr.contains("validation"), "{stderr}");
+        let line = stdout
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("# gallery {object}: ")))
+            .unwrap_or_else(|| panic!("{scene}: no gallery line in {stdout}"))
+            .to_string();
+        let names: Vec<&str> = line
+            .split(", ")
+            .map(|t| t.split(" · ").next().unwrap())
+            .collect();
+        assert_eq!(names.join(", "), expected, "{scene}: {line}");
+        if scene == "floor_mirror.toml" {
+            floor_mirror_line = line;
+        }
+    }
+    // Three tiles make a 2x2 grid of 160x90 tiles; the texture tile's FLIP
+    // is what the command-line tools give for that technique and size.
+    let s = scenes.join("floor_mirror.toml");
+    let s = s.to_str().unwrap();
+    headless(
+        dir.path(),
+        &[
+            "render",
+            s,
+            "--reflect",
+            "texture",
+            "--size",
+            "160x90",
+            "-o",
+            "t.png",
+        ],
+    );
+    headless(
+        dir.path(),
+        &["reference", s, "--size", "160x90", "-o", "r.png"],
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(["compare", "r.png", "t.png"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let figures = String::from_utf8_lossy(&out.stdout);
+    let mean = figures
+        .split_whitespace()
+        .nth(2)
+        .expect("FLIP mean in compare's output");
+    assert!(
+        floor_mirror_line.contains(&format!("texture · FLIP {mean}")),
+        "{floor_mirror_line} vs compare: {figures}"
+    );
+    let refused = gallery("floor_mirror.toml", "ball");
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&refused.stderr).contains("no reflection or refraction technique")
+    );
+}

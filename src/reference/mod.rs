@@ -85,6 +85,18 @@ impl<'a> Reference<'a> {
         )
     }
 
+    /// The object the eye sees first through pixel (`x`, `y`) (row 0 at the
+    /// top), between the near and far planes; None for the background.
+    pub fn object_at(&self, x: u32, y: u32) -> Option<usize> {
+        let (w, h) = (self.scene.render.width, self.scene.render.height);
+        let cam = &self.scene.camera;
+        let dir = cam.ray_direction(x as f32 + 0.5, y as f32 + 0.5, w, h);
+        let axis_cos = dir.dot((cam.target - cam.eye).normalize());
+        self.accel
+            .intersect(cam.eye, dir, cam.near / axis_cos, cam.far / axis_cos)
+            .map(|hit| hit.object)
+    }
+
     /// How many mirror reflections in a row the eye path through pixel (`x`, `y`)
     /// makes before it meets something that is not a mirror (or nothing),
     /// counting at most `limit`. Raising `render.bounces` from N to N + 1 can

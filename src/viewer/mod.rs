@@ -3,6 +3,8 @@
 
 mod camera;
 mod frame;
+mod gallery;
+mod lab;
 pub mod truth;
 mod ui;
 mod view;
@@ -54,6 +56,8 @@ pub struct ViewerOptions {
     /// Scripted run: add a keyframe, and take a screenshot
     /// `keyframe-N.png`, after each of these frames.
     pub keyframe_at: Vec<u32>,
+    /// Open the technique gallery of the object of this name.
+    pub gallery: Option<String>,
 }
 
 /// Frames the CPU may record ahead of the GPU.
@@ -270,6 +274,27 @@ impl App {
         })?;
         let mut renderer = Renderer::with_context(ctx.clone(), &self.scene)?;
         renderer.set_frames_in_flight(FRAMES_IN_FLIGHT);
+        let gallery = match &self.options.gallery {
+            None => None,
+            Some(name) => {
+                let object = self
+                    .scene
+                    .objects
+                    .iter()
+                    .position(|o| o.name == *name)
+                    .ok_or_else(|| {
+                        Error::Usage(format!(
+                            "--gallery {name}: the scene has no object of that name"
+                        ))
+                    })?;
+                if gallery::techniques(&renderer, object).is_empty() {
+                    return Err(Error::Usage(format!(
+                        "--gallery {name}: no reflection or refraction technique applies to it"
+                    )));
+                }
+                Some(gallery::Gallery::new(object))
+            }
+        };
         let watched = self.options.scene.clone().map(|p| {
             let t = modified(&p);
             (p, t, Instant::now())
@@ -296,6 +321,8 @@ impl App {
             frame_seconds: 0.0,
             truth_image: None,
             keyframes: Vec::new(),
+            gallery,
+            gallery_image: None,
             window,
         })
     }

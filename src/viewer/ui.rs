@@ -38,7 +38,13 @@ pub struct Ui {
     pub divider: f32,
     /// Keyframes recorded so far, and where they are saved.
     pub keyframes: (usize, String),
+    /// The gallery's object, and each tile's place (window pixels) and label.
+    pub gallery: Option<(usize, Vec<TileLabel>)>,
 }
+
+/// A gallery tile's place in the window (x, y, width, height, pixels) and
+/// its label.
+pub type TileLabel = ([u32; 4], String);
 
 /// What the user changed in the panel this frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,6 +63,8 @@ pub enum Change {
     Truth(Mode),
     /// Save the keyframes as a capture set.
     SaveKeyframes,
+    /// Show the technique gallery of this object (None: close it).
+    Gallery(Option<usize>),
 }
 
 fn ui_error(e: impl std::fmt::Display) -> Error {
@@ -104,6 +112,7 @@ impl Ui {
             truth: None,
             divider: 0.5,
             keyframes: (0, String::new()),
+            gallery: None,
         })
     }
 
@@ -147,10 +156,15 @@ impl Ui {
             pass_times: renderer.pass_times(slot),
             truth: self.truth.as_ref(),
             keyframes: &self.keyframes,
+            gallery: self.gallery.as_ref().map(|g| g.0),
         };
-        let split = matches!(self.truth, Some((Mode::Split, _)));
+        let split = matches!(self.truth, Some((Mode::Split, _))) && self.gallery.is_none();
         let divider = self.divider;
+        let gallery = self.gallery.clone();
         let mut output = self.egui.run_ui(input, |ui| {
+            if let Some((_, tiles)) = &gallery {
+                gallery_labels(ui.ctx(), tiles);
+            }
             if split {
                 // The line between the real-time frame and the reference.
                 let screen = ui.ctx().viewport_rect();
@@ -203,22 +217,22 @@ impl Ui {
     }
 }
 
-const CUBE_REFRACTION: [RefractTechnique; 2] = [
+pub(super) const CUBE_REFRACTION: [RefractTechnique; 2] = [
     RefractTechnique::EnvmapVertex,
     RefractTechnique::EnvmapPixel,
 ];
 
-const CURVED: [ReflectTechnique; 4] = [
+pub(super) const CURVED: [ReflectTechnique; 4] = [
     ReflectTechnique::Envmap,
     ReflectTechnique::Facets,
     ReflectTechnique::Interpolated,
     ReflectTechnique::Explosion,
 ];
 
-const PLANAR_REFRACTION: [RefractTechnique; 2] =
+pub(super) const PLANAR_REFRACTION: [RefractTechnique; 2] =
     [RefractTechnique::VirtualEye, RefractTechnique::Exact];
 
-const PLANAR: [ReflectTechnique; 3] = [
+pub(super) const PLANAR: [ReflectTechnique; 3] = [
     ReflectTechnique::Stencil,
     ReflectTechnique::StencilErase,
     ReflectTechnique::Texture,
@@ -231,6 +245,21 @@ struct Status<'a> {
     pass_times: Option<Vec<f64>>,
     truth: Option<&'a (Mode, String)>,
     keyframes: &'a (usize, String),
+    gallery: Option<usize>,
+}
+
+/// Each gallery tile's label, in its top-left corner.
+fn gallery_labels(c: &egui::Context, tiles: &[TileLabel]) {
+    let ppp = c.pixels_per_point();
+    let painter = c.layer_painter(egui::LayerId::background());
+    for ([x, y, _, _], label) in tiles {
+        let at = egui::pos2(*x as f32 / ppp + 4.0, *y as f32 / ppp + 4.0);
+        let font = egui::FontId::proportional(13.0);
+        let galley = painter.layout_no_wrap(label.clone(), font, egui::Color32::WHITE);
+        let back = egui::Rect::from_min_size(at, galley.size()).expand(3.0);
+        painter.rect_filled(back, 3.0, egui::Color32::from_black_alpha(170));
+        painter.galley(at, galley, egui::Color32::WHITE);
+    }
 }
 
 fn panel(
@@ -259,6 +288,31 @@ fn panel(
             if *mode != Mode::RealTime {
                 ui.label(line.as_str());
             }
+        }
+        let pickable: Vec<(usize, &str)> = scene
+            .objects
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !super::gallery::techniques(renderer, *i).is_empty())
+            .map(|(i, o)| (i, o.name.as_str()))
+            .collect();
+        if !pickable.is_empty() {
+            ui.horizontal(|ui| {
+                ui.label("gallery (G)");
+                let name = |o: Option<usize>| {
+                    o.and_then(|o| pickable.iter().find(|p| p.0 == o)).map_or("none", |p| p.1)
+                };
+                let mut chosen = status.gallery;
+                egui::ComboBox::from_id_salt("gallery").selected_text(name(chosen)).show_ui(ui, |ui| {
+                    ui.selectable_value(&mut chosen, None, "none");
+                    for (i, n) in &pickable {
+                        ui.selectable_value(&mut chosen, Some(*i), *n);
+                    }
+                });
+                if chosen != status.gallery {
+                    changes.push(Change::Gallery(chosen));
+                }
+            });
         }
         ui.horizontal(|ui| {
             let (count, path) = status.keyframes;
@@ -364,6 +418,6 @@ fn panel(
             });
         }
         ui.separator();
-        ui.small("drag: orbit · right-drag: look · WASD QE: fly · wheel: zoom\nR: reset · C: print camera · F12: screenshot · T: truth · [ ]: split\nK: keyframe · Tab: panel · Esc: quit");
+        ui.small("drag: orbit · right-drag: look · WASD QE: fly · wheel: zoom\nR: reset · C: print camera · F12: screenshot · T: truth · [ ]: split\nK: keyframe · G: gallery of the object under the cursor · Tab: panel · Esc: quit");
     });
 }

@@ -2,7 +2,7 @@
 //! record the renderer's frame, blit it, draw the panel, present.
 
 use std::collections::HashSet;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 
@@ -13,7 +13,9 @@ use winit::keyboard::KeyCode;
 use winit::window::Window;
 
 use super::frame::{record_blit, record_present, Overlay};
-use super::truth::{self, Key, Mode, Truth};
+use super::gallery::Gallery;
+use super::lab::keyframes_path;
+use super::truth::{self, Mode, Truth};
 use super::ui::{Change, Ui};
 use super::{modified, Controls, ViewerOptions, FRAMES_IN_FLIGHT, SCREENSHOT_KEY};
 use crate::error::{Error, Result, VkContext};
@@ -54,6 +56,10 @@ pub(super) struct View {
     pub(super) frame_seconds: f64,
     /// Cameras added with `K`, in order.
     pub(super) keyframes: Vec<crate::scene::Camera>,
+    /// The technique gallery, when one is open.
+    pub(super) gallery: Option<Gallery>,
+    /// Its grid on screen.
+    pub(super) gallery_image: Option<Image>,
     pub(super) window: Arc<Window>,
 }
 
@@ -139,14 +145,22 @@ impl View {
         let cmd = sync.begin()?;
         let output = self.renderer.record_for_present(cmd, slot)?;
         let image = swapchain.images[index as usize];
-        let overlay = self.truth_image.as_ref().map(|i| Overlay {
-            image: i.handle(),
-            extent: i.desc().extent,
-            from_column: match self.truth.mode {
-                Mode::Split => truth::split_column(swapchain.extent.width, self.truth.divider),
-                _ => 0,
-            },
-        });
+        let overlay = match (&self.gallery_image, &self.truth_image) {
+            (Some(i), _) => Some(Overlay {
+                image: i.handle(),
+                extent: i.desc().extent,
+                from_column: 0,
+            }),
+            (None, Some(i)) => Some(Overlay {
+                image: i.handle(),
+                extent: i.desc().extent,
+                from_column: match self.truth.mode {
+                    Mode::Split => truth::split_column(swapchain.extent.width, self.truth.divider),
+                    _ => 0,
+                },
+            }),
+            (None, None) => None,
+        };
         record_blit(device, cmd, output, (image, swapchain.extent), overlay);
         let mut changes = Vec::new();
         if let Some(ui) = &mut self.ui {
@@ -156,6 +170,10 @@ impl View {
                 self.keyframes.len(),
                 keyframes_path(options).display().to_string(),
             );
+            ui.gallery = self.gallery.as_ref().map(|g| {
+                let labels = g.labels();
+                (g.object, g.tiles.iter().copied().zip(labels).collect())
+            });
             let target = (
                 swapchain.views[index as usize],
                 swapchain.extent,
@@ -212,12 +230,19 @@ impl View {
                 }
                 continue;
             }
+            if let Change::Gallery(object) = change {
+                self.open_gallery(object)?;
+                continue;
+            }
             // Any change of technique changes the real-time frame, so the
             // heatmap (and, for bounces, the reference) must be made again.
             self.truth.invalidate();
+            if let Some(g) = &mut self.gallery {
+                g.invalidate();
+            }
             match change {
                 Change::Truth(mode) => self.truth.mode = mode,
-                Change::SaveKeyframes => {}
+                Change::SaveKeyframes | Change::Gallery(_) => {}
                 Change::Bounces(b) => self.renderer.set_bounces(b)?,
                 Change::Mirror(object, technique, resolution) => {
                     self.renderer.set_mirror(object, technique, resolution)
@@ -286,6 +311,14 @@ impl View {
             }
             KeyCode::KeyC => println!("{}", self.controls.toml()),
             KeyCode::KeyK => self.add_keyframe(),
+            KeyCode::KeyG => {
+                let picked = if self.gallery.is_some() {
+                    None
+                } else {
+                    self.object_under_cursor(scene)
+                };
+                self.open_gallery(picked)?;
+            }
             KeyCode::KeyT => {
                 self.truth.mode = self.truth.mode.next();
                 self.truth.invalidate();
@@ -302,134 +335,6 @@ impl View {
         Ok(())
     }
 
-    /// Adds the current camera as a keyframe.
-    fn add_keyframe(&mut self) {
-        self.keyframes.push(self.controls.camera);
-        let c = self.controls.camera;
-        println!(
-            "keyframe {}: eye {:?}, target {:?}, fov_y {:?}",
-            self.keyframes.len(),
-            c.eye.to_array(),
-            c.target.to_array(),
-            c.fov_y
-        );
-    }
-
-    /// Writes the keyframes as a capture set (docs/capture.md) over the
-    /// scene file, at the window's size and the current bounces.
-    pub(super) fn save_keyframes(&self, options: &ViewerOptions) -> Result<()> {
-        let Some(file) = &options.scene else {
-            return Err(Error::Usage(
-                "the built-in showcase has no scene file for a capture set to name;                  open scenes/showcase.toml to record keyframes"
-                    .into(),
-            ));
-        };
-        let file = std::fs::canonicalize(file).map_err(|source| Error::Io {
-            path: file.clone(),
-            source,
-        })?;
-        let (w, h) = self.renderer.size();
-        let text = crate::capture::keyframes::capture_set(
-            &file,
-            (w, h),
-            self.renderer.bounces(),
-            &self.keyframes,
-        );
-        let path = keyframes_path(options);
-        crate::output::write_atomically(&path, text.as_bytes())?;
-        println!(
-            "wrote {} ({} keyframes; mirage capture {} -o DIR renders them)",
-            path.display(),
-            self.keyframes.len(),
-            path.display()
-        );
-        Ok(())
-    }
-
-    /// Keeps the background reference in step with what is on screen:
-    /// restarts it when its key changes, gives the heatmap its real-time
-    /// frame, and uploads what is new to show.
-    fn follow_truth(&mut self, scene: &Scene, extent: vk::Extent2D) -> Result<()> {
-        self.truth.poll();
-        if self.truth.mode != Mode::RealTime {
-            let key = Key {
-                camera: self.controls.camera,
-                bounces: self.renderer.bounces(),
-                size: (extent.width, extent.height),
-                scene: self.scene_generation,
-            };
-            self.truth.want(key, scene);
-            if self.truth.needs_frame() {
-                // Once per key, when the full-size reference is in: the
-                // frame as `mirage render` makes it, to compare with.
-                self.idle()?;
-                let frame = self.renderer.render()?;
-                self.truth.compare_with(frame);
-            }
-        }
-        if self.truth.take_changed() {
-            // The old image may be in a frame still in flight.
-            self.idle()?;
-            self.truth_image = None;
-            if let Some(image) = self.truth.overlay() {
-                let rgba = image::DynamicImage::ImageRgb8(image.clone()).into_rgba8();
-                let (w, h) = rgba.dimensions();
-                self.truth_image = Some(crate::gpu::upload::blit_source_rgba8(
-                    &self.ctx,
-                    "reference on screen",
-                    w,
-                    h,
-                    rgba.as_raw(),
-                )?);
-            }
-        }
-        Ok(())
-    }
-
-    /// The frame as `mirage render` writes it: same renderer, camera and size.
-    /// In split or heatmap mode, what the window shows once the reference is
-    /// complete (waited for): the halves of the frame and the reference, or
-    /// their FLIP heatmap.
-    pub(super) fn screenshot(&mut self, path: &Path, scene: &Scene) -> Result<()> {
-        self.idle()?;
-        let image = self.renderer.render()?;
-        let image = match self.truth.mode {
-            Mode::RealTime => image,
-            mode => {
-                let (w, h) = image.dimensions();
-                let key = Key {
-                    camera: self.controls.camera,
-                    bounces: self.renderer.bounces(),
-                    size: (w, h),
-                    scene: self.scene_generation,
-                };
-                self.truth.want(key, scene);
-                let deadline = Instant::now() + Duration::from_secs(600);
-                while !self.truth.complete() {
-                    if Instant::now() > deadline {
-                        return Err(Error::Timeout {
-                            what: "the reference for the screenshot",
-                            seconds: 600.0,
-                        });
-                    }
-                    if self.truth.needs_frame() {
-                        self.truth.compare_with(image.clone());
-                    }
-                    std::thread::sleep(Duration::from_millis(10));
-                    self.truth.poll();
-                }
-                match (mode, &self.truth.reference, &self.truth.heat) {
-                    (Mode::Split, Some((reference, true)), _) => {
-                        truth::split(&image, reference, self.truth.divider)
-                    }
-                    (_, _, Some((heat, _))) => heat.clone(),
-                    _ => image,
-                }
-            }
-        };
-        write_png(&image, path)
-    }
-
     /// Scripted runs end here: screenshot and the final camera on stdout.
     pub(super) fn finish(&mut self, options: &ViewerOptions, scene: &Scene) -> Result<()> {
         let frames = self.frames.saturating_sub(1).max(1);
@@ -438,7 +343,20 @@ impl View {
             self.frame_seconds * 1e3 / f64::from(frames),
             frames
         );
-        if let Some(path) = &options.screenshot {
+        if let Some(g) = &mut self.gallery {
+            // Scripted runs report the gallery once its figures are in.
+            let deadline = Instant::now() + Duration::from_secs(600);
+            while !g.complete() && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(10));
+                g.poll();
+            }
+            let name = scene.objects.get(g.object).map_or("?", |o| o.name.as_str());
+            println!("# gallery {name}: {}", g.labels().join(", "));
+            if let (Some(path), Some(grid)) = (&options.screenshot, &g.image) {
+                write_png(grid, path)?;
+                println!("wrote {}", path.display());
+            }
+        } else if let Some(path) = &options.screenshot {
             self.screenshot(path, scene)?;
             println!("wrote {}", path.display());
         }
@@ -518,15 +436,6 @@ impl View {
             }
         }
     }
-}
-
-/// Where the keyframes are saved: `--keyframes`, else
-/// `mirage-keyframes.toml` in the current directory.
-fn keyframes_path(options: &ViewerOptions) -> PathBuf {
-    options
-        .keyframes
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("mirage-keyframes.toml"))
 }
 
 fn next_screenshot_path() -> PathBuf {
