@@ -170,6 +170,12 @@ impl Renderer {
         self.bounces
     }
 
+    /// `render.max_edge` of the geometry that exact refraction and the
+    /// curved techniques bend; None when the scene has none to bend.
+    pub fn max_edge(&self) -> Option<f32> {
+        self.resources.fine.as_ref().map(|f| f.max_edge)
+    }
+
     /// The size of later frames.
     pub fn size(&self) -> (u32, u32) {
         self.size

@@ -81,7 +81,7 @@ pub fn apply(renderer: &mut Renderer, change: &Change) -> Result<()> {
         Change::Refractor(object, t, ior) => renderer.set_refractor(object, t, ior),
         Change::Probe(object, t, resolution, ior) => renderer.set_probe(object, t, resolution, ior),
         Change::Curved(object, t, size) => renderer.set_curved(object, t, size),
-        Change::Truth(_) | Change::SaveKeyframes | Change::Gallery(_) => {}
+        Change::Truth(_) | Change::SaveKeyframes | Change::Gallery(_) | Change::MaxEdge(_) => {}
     }
     Ok(())
 }
@@ -169,10 +169,11 @@ impl Gallery {
         // The reference at the tile's size, and each tile's FLIP, off the
         // render thread; a newer key makes the old result worthless.
         let generation = self.generation.fetch_add(1, Ordering::SeqCst) + 1;
-        let mut traced = scene.clone();
-        traced.camera = key.camera;
-        traced.render.bounces = key.bounces;
-        (traced.render.width, traced.render.height) = (tw, th);
+        let traced = Key {
+            size: (tw, th),
+            ..key.clone()
+        }
+        .scene(scene);
         let (outbox, results) = channel();
         let live = self.generation.clone();
         std::thread::Builder::new()

@@ -17,6 +17,31 @@ use crate::output::write_png;
 use crate::Scene;
 
 impl View {
+    /// What the reference of a `size` frame depends on now: the camera, the
+    /// panel's bounces and refractive indices, the scene.
+    pub(super) fn truth_key(&self, size: (u32, u32)) -> Key {
+        let mut iors: Vec<(usize, f32)> = self
+            .renderer
+            .refractors()
+            .into_iter()
+            .map(|(o, _, ior)| (o, ior))
+            .collect();
+        iors.extend(
+            self.renderer
+                .probes()
+                .into_iter()
+                .filter(|p| matches!(p.1, crate::render::portal::Kind::Refract(_)))
+                .map(|(o, _, _, ior)| (o, ior)),
+        );
+        Key {
+            camera: self.controls.camera,
+            bounces: self.renderer.bounces(),
+            size,
+            scene: self.scene_generation,
+            iors,
+        }
+    }
+
     /// Opens the gallery of `object` (None: closes it). An object no
     /// technique applies to opens nothing.
     pub(super) fn open_gallery(&mut self, object: Option<usize>) -> Result<()> {
@@ -90,12 +115,7 @@ impl View {
     pub(super) fn follow_truth(&mut self, scene: &Scene, extent: vk::Extent2D) -> Result<()> {
         self.truth.poll();
         if self.truth.mode != Mode::RealTime {
-            let key = Key {
-                camera: self.controls.camera,
-                bounces: self.renderer.bounces(),
-                size: (extent.width, extent.height),
-                scene: self.scene_generation,
-            };
+            let key = self.truth_key((extent.width, extent.height));
             self.truth.want(key, scene);
             if self.truth.needs_frame() {
                 // Once per key, when the full-size reference is in: the
@@ -105,13 +125,8 @@ impl View {
                 self.truth.compare_with(frame);
             }
         }
+        let key = self.truth_key((extent.width, extent.height));
         if let Some(g) = &mut self.gallery {
-            let key = Key {
-                camera: self.controls.camera,
-                bounces: self.renderer.bounces(),
-                size: (extent.width, extent.height),
-                scene: self.scene_generation,
-            };
             g.update(&self.ctx, scene, key, &self.renderer)?;
             if g.take_changed() {
                 // The old grid may be on screen in a frame still in flight.
@@ -145,12 +160,7 @@ impl View {
             Mode::RealTime => image,
             mode => {
                 let (w, h) = image.dimensions();
-                let key = Key {
-                    camera: self.controls.camera,
-                    bounces: self.renderer.bounces(),
-                    size: (w, h),
-                    scene: self.scene_generation,
-                };
+                let key = self.truth_key((w, h));
                 self.truth.want(key, scene);
                 let deadline = Instant::now() + Duration::from_secs(600);
                 while !self.truth.complete() {

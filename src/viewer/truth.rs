@@ -69,6 +69,32 @@ pub struct Key {
     pub size: (u32, u32),
     /// Bumped at every scene reload.
     pub scene: u64,
+    /// Refractive indices set in the panel, per object.
+    pub iors: Vec<(usize, f32)>,
+}
+
+impl Key {
+    /// `scene` as this key sees it: its camera, bounces, size, and the
+    /// panel's refractive indices (each changed object gets a material of
+    /// its own, so objects sharing its material keep theirs).
+    pub fn scene(&self, scene: &Scene) -> Scene {
+        let mut s = scene.clone();
+        s.camera = self.camera;
+        s.render.bounces = self.bounces;
+        (s.render.width, s.render.height) = self.size;
+        for &(object, ior) in &self.iors {
+            let Some(m) = s.objects.get(object).map(|o| o.material) else {
+                continue;
+            };
+            if s.materials[m].ior != ior {
+                let mut own = s.materials[m].clone();
+                own.ior = ior;
+                s.materials.push(own);
+                s.objects[object].material = s.materials.len() - 1;
+            }
+        }
+        s
+    }
 }
 
 /// Counts of traces, for the panel and the tests.
@@ -169,10 +195,7 @@ impl Truth {
             return;
         }
         let generation = self.generation.fetch_add(1, Ordering::SeqCst) + 1;
-        let mut traced = scene.clone();
-        traced.camera = key.camera;
-        traced.render.bounces = key.bounces;
-        (traced.render.width, traced.render.height) = key.size;
+        let traced = key.scene(scene);
         self.key = Some(key);
         self.reference = None;
         self.heat = None;
@@ -424,6 +447,45 @@ mod tests {
             assert_eq!(Mode::parse(m.name()), Some(m));
         }
         assert_eq!(Mode::parse("sideways"), None);
+    }
+
+    #[test]
+    fn a_panel_ior_reaches_only_its_own_object() {
+        let text = r#"
+[camera]
+eye = [0.0, 1.0, 4.0]
+target = [0.0, 0.0, 0.0]
+[materials.glass]
+diffuse = [0.0, 0.0, 0.0]
+transmittance = [1.0, 1.0, 1.0]
+ior = 1.5
+[[object]]
+primitive = "sphere"
+material = "glass"
+[[object]]
+primitive = "cube"
+material = "glass"
+translate = [2.0, 0.0, 0.0]
+"#;
+        let scene = Scene::from_toml(
+            text,
+            std::path::Path::new("t.toml"),
+            crate::scene::Files::disk("."),
+        )
+        .unwrap();
+        let key = Key {
+            camera: scene.camera,
+            bounces: 2,
+            size: (64, 36),
+            scene: 0,
+            iors: vec![(0, 1.33), (1, 1.5)],
+        };
+        let traced = key.scene(&scene);
+        let ior = |o: usize| traced.materials[traced.objects[o].material].ior;
+        assert_eq!((ior(0), ior(1)), (1.33, 1.5));
+        assert_eq!(traced.render.bounces, 2);
+        assert_eq!((traced.render.width, traced.render.height), (64, 36));
+        assert_eq!(scene.materials.len() + 1, traced.materials.len());
     }
 
     #[test]

@@ -65,6 +65,9 @@ pub enum Change {
     SaveKeyframes,
     /// Show the technique gallery of this object (None: close it).
     Gallery(Option<usize>),
+    /// `render.max_edge`: the longest edge of the geometry that exact
+    /// refraction and the curved techniques bend.
+    MaxEdge(f32),
 }
 
 fn ui_error(e: impl std::fmt::Display) -> Error {
@@ -332,6 +335,24 @@ fn panel(
         let mut bounces = renderer.bounces();
         if ui.add(egui::Slider::new(&mut bounces, 0..=8).text("bounces")).changed() {
             changes.push(Change::Bounces(bounces));
+        }
+        if let Some(edge) = renderer.max_edge() {
+            // Applied when the slider is let go, since it rebuilds the
+            // renderer; the value being dragged is kept in egui's memory.
+            let id = egui::Id::new("max edge being dragged");
+            let mut e = ui.data_mut(|d| *d.get_temp_mut_or(id, edge));
+            let slider = egui::Slider::new(&mut e, 0.005..=1.0)
+                .logarithmic(true)
+                .text("max edge (bent geometry)");
+            let response = ui.add(slider);
+            if response.dragged() {
+                ui.data_mut(|d| d.insert_temp(id, e));
+            } else {
+                ui.data_mut(|d| d.remove::<f32>(id));
+                if e != edge {
+                    changes.push(Change::MaxEdge(e));
+                }
+            }
         }
         for (object, technique, resolution) in renderer.mirrors() {
             let name = scene.objects.get(object).map_or("mirror", |o| o.name.as_str());

@@ -54,6 +54,10 @@ pub(super) struct View {
     pub(super) scene_generation: u64,
     /// Sum of frame times so far, for the scripted run's report.
     pub(super) frame_seconds: f64,
+    /// The panel's technique changes so far, in order.
+    pub(super) applied: Vec<Change>,
+    /// `render.max_edge` as the panel set it (None: the scene's).
+    pub(super) max_edge: Option<f32>,
     /// Cameras added with `K`, in order.
     pub(super) keyframes: Vec<crate::scene::Camera>,
     /// The technique gallery, when one is open.
@@ -242,19 +246,11 @@ impl View {
             }
             match change {
                 Change::Truth(mode) => self.truth.mode = mode,
-                Change::SaveKeyframes | Change::Gallery(_) => {}
-                Change::Bounces(b) => self.renderer.set_bounces(b)?,
-                Change::Mirror(object, technique, resolution) => {
-                    self.renderer.set_mirror(object, technique, resolution)
-                }
-                Change::Refractor(object, technique, ior) => {
-                    self.renderer.set_refractor(object, technique, ior)
-                }
-                Change::Probe(object, technique, resolution, ior) => {
-                    self.renderer.set_probe(object, technique, resolution, ior)
-                }
-                Change::Curved(object, technique, size) => {
-                    self.renderer.set_curved(object, technique, size)
+                Change::MaxEdge(edge) => self.rebuild_with_max_edge(scene, edge)?,
+                change => {
+                    super::gallery::apply(&mut self.renderer, &change)?;
+                    // Kept, to be applied again to a rebuilt renderer.
+                    self.applied.push(change);
                 }
             }
         }
@@ -268,6 +264,23 @@ impl View {
                 .window
                 .request_inner_size(PhysicalSize::new(w.max(16), h.max(16)));
         }
+        Ok(())
+    }
+
+    /// Rebuilds the renderer with the scene's geometry subdivided to `edge`
+    /// (`render.max_edge`, which only the renderer's building uses), then
+    /// applies the panel's earlier changes to it again.
+    fn rebuild_with_max_edge(&mut self, scene: &Scene, edge: f32) -> Result<()> {
+        self.idle()?;
+        let mut fine = scene.clone();
+        fine.render.max_edge = Some(edge);
+        let mut renderer = Renderer::with_context(self.ctx.clone(), &fine)?;
+        renderer.set_frames_in_flight(FRAMES_IN_FLIGHT);
+        for change in &self.applied {
+            super::gallery::apply(&mut renderer, change)?;
+        }
+        self.renderer = renderer;
+        self.max_edge = Some(edge);
         Ok(())
     }
 
@@ -419,6 +432,9 @@ impl View {
                 self.renderer = renderer;
                 *scene = new;
                 self.scene_generation += 1;
+                // A new scene starts from its own settings.
+                self.applied.clear();
+                self.max_edge = None;
                 self.window
                     .set_title(&format!("mirage — {}", path.display()));
                 if let Some(ui) = &mut self.ui {
