@@ -184,6 +184,13 @@ impl ApplicationHandler for App {
                         && (x - f64::from(view.truth.divider) * width).abs() <= 6.0
                 });
                 match button {
+                    // Ctrl+click opens the gallery of the object clicked.
+                    MouseButton::Left if down && view.input.ctrl => {
+                        let picked = view.object_under_cursor(&self.scene);
+                        if let Err(e) = view.open_gallery(picked) {
+                            log::error!("{e}");
+                        }
+                    }
                     // Grabbing the split's divider drags it; elsewhere the
                     // left button orbits.
                     MouseButton::Left if down && near_divider => view.input.dragging = true,
@@ -197,6 +204,7 @@ impl ApplicationHandler for App {
                     _ => {}
                 }
             }
+            WindowEvent::ModifiersChanged(m) => view.input.ctrl = m.state().control_key(),
             WindowEvent::CursorMoved { position, .. } => {
                 if let Some((x, y)) = view.input.cursor {
                     let (dx, dy) = ((position.x - x) as f32, (position.y - y) as f32);

@@ -75,6 +75,8 @@ pub(super) struct Input {
     pub(super) cursor: Option<(f64, f64)>,
     /// The split view's divider is being dragged.
     pub(super) dragging: bool,
+    /// Ctrl is held (Ctrl+click picks the gallery's object).
+    pub(super) ctrl: bool,
 }
 
 impl Drop for View {
