@@ -589,6 +589,13 @@ fn reference(
         PathBuf::from(format!("{stem}-reference.png"))
     });
     check_png_path(&output)?;
+    // The image (3 bytes a pixel) and its PNG encoding's buffers: refused
+    // before tracing when the machine cannot hold them.
+    let (w, h) = (scene.render.width, scene.render.height);
+    mirage::host::check_memory(u64::from(w) * u64::from(h) * 4, || {
+        format!("tracing a {w}x{h} image")
+    })
+    .map_err(Error::Usage)?;
     let image = mirage::reference::render(&scene, progress_bar());
     write_png(&image, &output)?;
     print_wrote(&output, &scene, start);

@@ -115,3 +115,69 @@ fn concurrent_writers_of_one_path_leave_one_whole_image() {
     );
     assert!(temporaries(dir.path()).is_empty());
 }
+
+/// SIGINT or SIGTERM while `mirage capture` writes its images: the process
+/// ends with 128 + the signal, no temporary file is left, and every PNG in
+/// the output directory is whole (a capture written before the signal, or
+/// none).
+#[test]
+fn a_signal_during_a_capture_leaves_whole_images_only() {
+    let scenes = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+    for signal in [libc::SIGINT, libc::SIGTERM] {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("set.toml"),
+            format!(
+                "[defaults]\nsizes = [\"64x36\"]\n\n[[scene]]\nfile = \"{scenes}/floor_mirror.toml\"\nbounces = [0, 1, 2]\n"
+            ),
+        )
+        .unwrap();
+        let out = dir.path().join("caps");
+        let mut child = Command::new(env!("CARGO_BIN_EXE_mirage"))
+            .args(["capture", "set.toml", "-o", "caps", "--jobs", "1"])
+            .current_dir(dir.path())
+            .env("MIRAGE_TEST_WRITE_DELAY_MS", "20000")
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        while !out.is_dir() || temporaries(&out).is_empty() {
+            if let Some(status) = child.try_wait().unwrap() {
+                let mut stderr = String::new();
+                use std::io::Read;
+                child
+                    .stderr
+                    .take()
+                    .unwrap()
+                    .read_to_string(&mut stderr)
+                    .unwrap();
+                if stderr.contains("Vulkan") && std::env::var_os("CI").is_none() {
+                    eprintln!("SKIPPED (no Vulkan here): {stderr}");
+                    return;
+                }
+                panic!("capture ended ({status}) before writing: {stderr}");
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "capture: no temporary file appeared"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        // SAFETY: signalling our own child.
+        assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
+        let status = child.wait().unwrap();
+        assert_eq!(
+            status.code(),
+            Some(128 + signal),
+            "capture after signal {signal}"
+        );
+        assert!(temporaries(&out).is_empty(), "a temporary file was left");
+        for entry in std::fs::read_dir(&out).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "png") {
+                image::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            }
+        }
+    }
+}

@@ -135,18 +135,26 @@ impl<'a> Reference<'a> {
             ProgressStyle::with_template("reference {bar:40} {pos}/{len} rows {elapsed}")
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
-        let rows: Vec<Vec<u8>> = (0..h)
-            .into_par_iter()
-            .map(|y| {
-                let row = (0..w)
-                    .flat_map(|x| self.pixel(x, y).to_array().map(linear_to_srgb))
-                    .collect();
+        // One buffer, written row by row in place: the image is all the
+        // memory a trace needs beyond the scene (3 bytes a pixel).
+        let mut image = RgbImage::new(w, h);
+        image
+            .par_chunks_mut((w as usize * 3).max(1))
+            .enumerate()
+            .for_each(|(y, row)| {
+                self.fill_row(y as u32, row);
                 bar.inc(1);
-                row
-            })
-            .collect();
+            });
         bar.finish_and_clear();
-        RgbImage::from_raw(w, h, rows.concat()).unwrap_or_else(|| RgbImage::new(w, h))
+        image
+    }
+
+    /// Row `y` of the 8-bit sRGB image into `row` (3 bytes a pixel).
+    fn fill_row(&self, y: u32, row: &mut [u8]) {
+        for (x, texel) in row.chunks_exact_mut(3).enumerate() {
+            let c = self.pixel(x as u32, y).to_array().map(linear_to_srgb);
+            texel.copy_from_slice(&c);
+        }
     }
 
     fn trace(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, path: Path) -> Vec3 {
@@ -266,19 +274,14 @@ pub fn render(scene: &Scene, progress: bool) -> RgbImage {
 pub fn render_unless(scene: &Scene, cancelled: &(dyn Fn() -> bool + Sync)) -> Option<RgbImage> {
     let reference = Reference::new(scene);
     let (w, h) = (scene.render.width, scene.render.height);
-    let rows: Vec<Vec<u8>> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            if cancelled() {
-                return Vec::new();
+    let mut image = RgbImage::new(w, h);
+    image
+        .par_chunks_mut((w as usize * 3).max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            if !cancelled() {
+                reference.fill_row(y as u32, row);
             }
-            (0..w)
-                .flat_map(|x| reference.pixel(x, y).to_array().map(linear_to_srgb))
-                .collect()
-        })
-        .collect();
-    if cancelled() {
-        return None;
-    }
-    RgbImage::from_raw(w, h, rows.concat())
+        });
+    (!cancelled()).then_some(image)
 }
