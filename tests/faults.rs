@@ -5,9 +5,13 @@
 //! leak report at `vkDestroyDevice` included) and no leaked allocation, and
 //! leave the file already at the output path exactly as it was.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
 use std::sync::atomic::{AtomicU64, Ordering};
+
+use common::pngs;
 
 const SCENES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
 const OLD: &[u8] = b"the old file";
@@ -236,21 +240,4 @@ bounces = [0, 1, 2, 3]
         let same = clean.iter().find(|(n, _)| n == name);
         assert_eq!(same.map(|(_, b)| b), Some(bytes), "{name} differs");
     }
-}
-
-fn pngs(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .map(|d| d.flatten().collect::<Vec<_>>())
-        .unwrap_or_default()
-        .into_iter()
-        .filter(|e| e.file_name().to_string_lossy().ends_with(".png"))
-        .map(|e| {
-            (
-                e.file_name().to_string_lossy().into_owned(),
-                std::fs::read(e.path()).unwrap(),
-            )
-        })
-        .collect();
-    v.sort();
-    v
 }

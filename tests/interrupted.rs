@@ -15,6 +15,35 @@ fn temporaries(dir: &Path) -> Vec<String> {
         .collect()
 }
 
+/// Waits until `child` has a write in progress in `dir` (a temporary file
+/// there); false (skipped) when it ended for want of Vulkan outside CI.
+fn wait_for_a_temporary(child: &mut std::process::Child, dir: &Path, what: &str) -> bool {
+    let start = Instant::now();
+    while !dir.is_dir() || temporaries(dir).is_empty() {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut stderr = String::new();
+            use std::io::Read;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut stderr)
+                .unwrap();
+            if stderr.contains("Vulkan") && std::env::var_os("CI").is_none() {
+                eprintln!("SKIPPED {what} (no Vulkan here): {stderr}");
+                return false;
+            }
+            panic!("{what} ended ({status}) before writing: {stderr}");
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "{what}: no temporary file appeared"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    true
+}
+
 fn interrupt_a_write(args: &[&str], signal: i32) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out.png");
@@ -28,28 +57,8 @@ fn interrupt_a_write(args: &[&str], signal: i32) {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let start = Instant::now();
-    while temporaries(dir.path()).is_empty() {
-        if let Some(status) = child.try_wait().unwrap() {
-            let mut stderr = String::new();
-            use std::io::Read;
-            child
-                .stderr
-                .take()
-                .unwrap()
-                .read_to_string(&mut stderr)
-                .unwrap();
-            if stderr.contains("Vulkan") && std::env::var_os("CI").is_none() {
-                eprintln!("SKIPPED {args:?} (no Vulkan here): {stderr}");
-                return;
-            }
-            panic!("{args:?} ended ({status}) before writing: {stderr}");
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "{args:?}: no temporary file appeared"
-        );
-        std::thread::sleep(Duration::from_millis(10));
+    if !wait_for_a_temporary(&mut child, dir.path(), &format!("{args:?}")) {
+        return;
     }
     // SAFETY: signalling our own child.
     assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
@@ -141,28 +150,8 @@ fn a_signal_during_a_capture_leaves_whole_images_only() {
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        let start = Instant::now();
-        while !out.is_dir() || temporaries(&out).is_empty() {
-            if let Some(status) = child.try_wait().unwrap() {
-                let mut stderr = String::new();
-                use std::io::Read;
-                child
-                    .stderr
-                    .take()
-                    .unwrap()
-                    .read_to_string(&mut stderr)
-                    .unwrap();
-                if stderr.contains("Vulkan") && std::env::var_os("CI").is_none() {
-                    eprintln!("SKIPPED (no Vulkan here): {stderr}");
-                    return;
-                }
-                panic!("capture ended ({status}) before writing: {stderr}");
-            }
-            assert!(
-                start.elapsed() < Duration::from_secs(60),
-                "capture: no temporary file appeared"
-            );
-            std::thread::sleep(Duration::from_millis(10));
+        if !wait_for_a_temporary(&mut child, &out, "capture") {
+            return;
         }
         // SAFETY: signalling our own child.
         assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
