@@ -13,11 +13,20 @@ struct Xvfb {
 
 impl Xvfb {
     fn start() -> Option<Xvfb> {
-        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-        let display = format!(":{}", 100 + (std::process::id() % 400) * 4 + n);
-        let child = match Command::new("Xvfb")
-            .args([&display, "-screen", "0", "1024x768x24", "-nolisten", "tcp"])
+        // -displayfd: the server picks a free display itself and writes its
+        // number once it accepts connections, so neither a display in use
+        // nor the lock of one killed earlier gets in the way.
+        let mut child = match Command::new("Xvfb")
+            .args([
+                "-displayfd",
+                "1",
+                "-screen",
+                "0",
+                "1024x768x24",
+                "-nolisten",
+                "tcp",
+            ])
+            .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
         {
@@ -28,15 +37,17 @@ impl Xvfb {
             }
             Err(e) => panic!("Xvfb is needed for the viewer tests: {e}"),
         };
-        // Wait until the server accepts connections.
-        let socket = format!("/tmp/.X11-unix/X{}", &display[1..]);
-        for _ in 0..100 {
-            if Path::new(&socket).exists() {
-                break;
-            }
-            std::thread::sleep(std::time::Duration::from_millis(50));
-        }
-        Some(Xvfb { child, display })
+        let mut line = String::new();
+        let stdout = child.stdout.take().expect("piped");
+        std::io::BufRead::read_line(&mut std::io::BufReader::new(stdout), &mut line).unwrap();
+        let number: u32 = line
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("Xvfb gave no display number: {line:?}"));
+        Some(Xvfb {
+            child,
+            display: format!(":{number}"),
+        })
     }
 
     fn mirage(&self, dir: &Path, args: &[&str]) -> Output {
@@ -52,7 +63,9 @@ impl Xvfb {
 
 impl Drop for Xvfb {
     fn drop(&mut self) {
-        let _ = self.child.kill();
+        // SIGTERM, not SIGKILL: the server removes its socket and lock file.
+        // SAFETY: signalling our own child.
+        unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
         let _ = self.child.wait();
     }
 }
