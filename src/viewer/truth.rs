@@ -191,7 +191,19 @@ impl Truth {
     /// Called each frame with what the reference would depend on now: a new
     /// key cancels the trace in progress and starts another.
     pub fn want(&mut self, key: Key, scene: &Scene) {
-        if self.mode == Mode::RealTime || self.key.as_ref() == Some(&key) {
+        if self.mode == Mode::RealTime {
+            // Nothing to trace; what was traced or on screen goes.
+            if self.key.is_some() || self.reference.is_some() || self.heat.is_some() {
+                self.generation.fetch_add(1, Ordering::SeqCst);
+                self.key = None;
+                self.reference = None;
+                self.heat = None;
+                self.heat_asked = false;
+                self.changed = true;
+            }
+            return;
+        }
+        if self.key.as_ref() == Some(&key) {
             return;
         }
         let generation = self.generation.fetch_add(1, Ordering::SeqCst) + 1;
@@ -449,9 +461,43 @@ mod tests {
         assert_eq!(Mode::parse("sideways"), None);
     }
 
+    fn glass_scene() -> Scene {
+        Scene::from_toml(
+            GLASS,
+            std::path::Path::new("t.toml"),
+            crate::scene::Files::disk("."),
+        )
+        .unwrap()
+    }
+
+    /// Back to real-time, the trace stops and what was shown goes.
     #[test]
-    fn a_panel_ior_reaches_only_its_own_object() {
-        let text = r#"
+    fn switching_to_real_time_clears_the_overlay() {
+        let scene = glass_scene();
+        let key = Key {
+            camera: scene.camera,
+            bounces: 1,
+            size: (32, 18),
+            scene: 0,
+            iors: Vec::new(),
+        };
+        let mut truth = Truth::new(Mode::Split);
+        truth.want(key.clone(), &scene);
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        while !truth.complete() && std::time::Instant::now() < deadline {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+            truth.poll();
+        }
+        assert!(truth.overlay().is_some(), "{}", truth.status());
+        assert_eq!(truth.stats.finished.load(Ordering::SeqCst), 1);
+        truth.take_changed();
+        truth.mode = Mode::RealTime;
+        truth.want(key, &scene);
+        assert!(truth.take_changed(), "the overlay would stay on screen");
+        assert!(truth.overlay().is_none() && truth.reference.is_none());
+    }
+
+    const GLASS: &str = r#"
 [camera]
 eye = [0.0, 1.0, 4.0]
 target = [0.0, 0.0, 0.0]
@@ -467,12 +513,10 @@ primitive = "cube"
 material = "glass"
 translate = [2.0, 0.0, 0.0]
 "#;
-        let scene = Scene::from_toml(
-            text,
-            std::path::Path::new("t.toml"),
-            crate::scene::Files::disk("."),
-        )
-        .unwrap();
+
+    #[test]
+    fn a_panel_ior_reaches_only_its_own_object() {
+        let scene = glass_scene();
         let key = Key {
             camera: scene.camera,
             bounces: 2,
