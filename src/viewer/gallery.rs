@@ -142,13 +142,16 @@ impl Gallery {
         if self.key.as_ref() == Some(&key) {
             return Ok(());
         }
+        self.entries = techniques(main, self.object);
+        if self.entries.is_empty() {
+            return Ok(()); // nothing applies (any more): nothing to show
+        }
         let renderer = match &mut self.renderer {
             Some(r) => r,
             None => self
                 .renderer
                 .insert(Renderer::with_context(ctx.clone(), scene)?),
         };
-        self.entries = techniques(main, self.object);
         let (cols, rows) = grid(self.entries.len());
         let (w, h) = key.size;
         let (tw, th) = ((w / cols).max(1), (h / rows).max(1));

@@ -62,7 +62,8 @@ impl View {
         seen.camera = self.controls.camera;
         (seen.render.width, seen.render.height) = (w, h);
         let (x, y) = (x.max(0.0) as u32, y.max(0.0) as u32);
-        crate::reference::Reference::new(&seen).object_at(x.min(w - 1), y.min(h - 1))
+        let (x, y) = (x.min(w.saturating_sub(1)), y.min(h.saturating_sub(1)));
+        crate::reference::Reference::new(&seen).object_at(x, y)
     }
 
     /// Adds the current camera as a keyframe.

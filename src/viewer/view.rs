@@ -434,9 +434,12 @@ impl View {
                 self.renderer = renderer;
                 *scene = new;
                 self.scene_generation += 1;
-                // A new scene starts from its own settings.
+                // A new scene starts from its own settings; its objects
+                // may not be the old ones, so the gallery closes.
                 self.applied.clear();
                 self.max_edge = None;
+                self.gallery = None;
+                self.gallery_image = None;
                 self.window
                     .set_title(&format!("mirage — {}", path.display()));
                 if let Some(ui) = &mut self.ui {
