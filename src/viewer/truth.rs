@@ -484,12 +484,14 @@ mod tests {
         let mut truth = Truth::new(Mode::Split);
         truth.want(key.clone(), &scene);
         let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-        while !truth.complete() && std::time::Instant::now() < deadline {
+        // The last image arrives just before the trace is counted finished.
+        let finished = |t: &Truth| t.stats.finished.load(Ordering::SeqCst) == 1;
+        while !(truth.complete() && finished(&truth)) && std::time::Instant::now() < deadline {
             std::thread::sleep(std::time::Duration::from_millis(5));
             truth.poll();
         }
         assert!(truth.overlay().is_some(), "{}", truth.status());
-        assert_eq!(truth.stats.finished.load(Ordering::SeqCst), 1);
+        assert!(finished(&truth), "{}", truth.status());
         truth.take_changed();
         truth.mode = Mode::RealTime;
         truth.want(key, &scene);
