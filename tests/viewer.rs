@@ -595,3 +595,124 @@ fn the_gallery_shows_exactly_the_techniques_of_the_picked_object() {
         String::from_utf8_lossy(&refused.stderr).contains("no reflection or refraction technique")
     );
 }
+
+/// The root window of `display` as captured by `xwd` (RGB, row 0 at the top,
+/// cropped to `w`×`h`); None (skipped) where xwd is not installed outside CI.
+fn grab_screen(display: &str, w: u32, h: u32) -> Option<image::RgbImage> {
+    let out = match Command::new("xwd")
+        .args(["-root", "-silent", "-display", display])
+        .output()
+    {
+        Ok(o) => o,
+        Err(e) if std::env::var_os("CI").is_none() => {
+            eprintln!("SKIPPED (xwd is not installed: {e}; under CI this fails)");
+            return None;
+        }
+        Err(e) => panic!("xwd (x11-apps) is needed to check what the window shows: {e}"),
+    };
+    assert!(out.status.success(), "xwd failed");
+    let d = &out.stdout;
+    let field = |i: usize| u32::from_be_bytes([d[4 * i], d[4 * i + 1], d[4 * i + 2], d[4 * i + 3]]);
+    let (header, byte_order, bits, bytes_per_line) = (field(0), field(7), field(11), field(12));
+    let (red, green, blue, colours) = (field(14), field(15), field(16), field(19));
+    assert_eq!(bits, 32, "xwd: {bits} bits a pixel");
+    let start = header as usize + colours as usize * 12;
+    let channel = |p: u32, mask: u32| ((p & mask) >> mask.trailing_zeros()) as u8;
+    Some(image::RgbImage::from_fn(w, h, |x, y| {
+        let i = start + y as usize * bytes_per_line as usize + x as usize * 4;
+        let b = [d[i], d[i + 1], d[i + 2], d[i + 3]];
+        let p = if byte_order == 0 {
+            u32::from_le_bytes(b)
+        } else {
+            u32::from_be_bytes(b)
+        };
+        image::Rgb([channel(p, red), channel(p, green), channel(p, blue)])
+    }))
+}
+
+/// What the window itself shows in split and heatmap mode, grabbed from the
+/// X server once the viewer says the comparison is on screen: right of the
+/// divider the reference, left of it (beside the panel) the frame, and the
+/// heatmap, each pixel as the command-line tools make them.
+#[test]
+fn the_window_shows_the_split_and_the_heatmap_pixel_for_pixel() {
+    let Some(x) = Xvfb::start() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/floor_mirror.toml");
+    let s = scene.to_str().unwrap();
+    let (w, h) = (960u32, 540u32);
+    headless(
+        dir.path(),
+        &["render", s, "--size", "960x540", "-o", "render.png"],
+    );
+    headless(
+        dir.path(),
+        &["reference", s, "--size", "960x540", "-o", "reference.png"],
+    );
+    headless(
+        dir.path(),
+        &[
+            "compare",
+            "reference.png",
+            "render.png",
+            "--heatmap",
+            "heat.png",
+        ],
+    );
+    let load = |n: &str| image::open(dir.path().join(n)).unwrap().to_rgb8();
+    let (render, reference, heat) = (load("render.png"), load("reference.png"), load("heat.png"));
+    // The panel sits at the top left; what lies right of this is the image.
+    let beside_panel = 400;
+    assert!(
+        render
+            .enumerate_pixels()
+            .any(|(x, y, p)| x > w / 2 + 4 && p != reference.get_pixel(x, y)),
+        "frame and reference agree right of the divider: the test would prove nothing"
+    );
+    for mode in ["split", "heatmap"] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_mirage"))
+            .args([
+                "view",
+                s,
+                "--size",
+                "960x540",
+                "--seconds",
+                "60",
+                "--truth",
+                mode,
+            ])
+            .current_dir(dir.path())
+            .env("DISPLAY", &x.display)
+            .env_remove("WAYLAND_DISPLAY")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let stdout = child.stdout.take().unwrap();
+        let done = format!("# truth: {mode} complete on screen");
+        let seen = std::io::BufRead::lines(std::io::BufReader::new(stdout))
+            .map_while(Result::ok)
+            .any(|l| l == done);
+        assert!(
+            seen,
+            "{mode}: the viewer never said the comparison was on screen"
+        );
+        // A few frames for it to be presented.
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let screen = grab_screen(&x.display, w, h);
+        // SAFETY: signalling our own child.
+        unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+        let _ = child.wait();
+        let Some(screen) = screen else { return };
+        let divider = w / 2;
+        for (px, py, p) in screen.enumerate_pixels() {
+            let want = match mode {
+                "split" if px >= divider + 4 => reference.get_pixel(px, py),
+                "split" if px >= beside_panel && px + 4 < divider => render.get_pixel(px, py),
+                "heatmap" if px >= beside_panel => heat.get_pixel(px, py),
+                _ => continue,
+            };
+            assert_eq!(p, want, "{mode}: window pixel ({px}, {py})");
+        }
+    }
+}

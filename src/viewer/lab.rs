@@ -146,6 +146,11 @@ impl View {
                 Some(image) => Some(upload_for_blit(&self.ctx, image)?),
                 None => None,
             };
+            if self.truth.complete() && self.truth_image.is_some() {
+                // For scripts (and the tests): from the next frame on, the
+                // window shows the finished comparison.
+                println!("# truth: {} complete on screen", self.truth.mode.name());
+            }
         }
         Ok(())
     }
