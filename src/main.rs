@@ -652,9 +652,8 @@ fn compare(
             ),
         ));
     }
-    let pixels = u64::from(a.width()) * u64::from(a.height());
     mirage::host::check_memory(
-        mirage::compare::working_memory(pixels, heatmap.is_some()),
+        mirage::compare::working_memory(a.width(), a.height(), heatmap.is_some()),
         || format!("comparing two {}x{} images", a.width(), a.height()),
     )
     .map_err(|m| {

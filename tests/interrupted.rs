@@ -44,11 +44,33 @@ fn wait_for_a_temporary(child: &mut std::process::Child, dir: &Path, what: &str)
     true
 }
 
+/// Sends `signal` to `child` once it is writing into `dir`, and checks that
+/// it ended with 128 + the signal and left no temporary file there. False
+/// when skipped (see [`wait_for_a_temporary`]).
+fn signal_mid_write(mut child: std::process::Child, dir: &Path, signal: i32, what: &str) -> bool {
+    if !wait_for_a_temporary(&mut child, dir, what) {
+        return false;
+    }
+    // SAFETY: signalling our own child.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
+    let status = child.wait().unwrap();
+    assert_eq!(
+        status.code(),
+        Some(128 + signal),
+        "{what}: exit status after signal {signal}"
+    );
+    assert!(
+        temporaries(dir).is_empty(),
+        "{what}: a temporary file was left"
+    );
+    true
+}
+
 fn interrupt_a_write(args: &[&str], signal: i32) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out.png");
     std::fs::write(&out, b"the old file").unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mirage"))
+    let child = Command::new(env!("CARGO_BIN_EXE_mirage"))
         .args(args)
         .args(["-o", "out.png"])
         .current_dir(dir.path())
@@ -57,21 +79,9 @@ fn interrupt_a_write(args: &[&str], signal: i32) {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    if !wait_for_a_temporary(&mut child, dir.path(), &format!("{args:?}")) {
+    if !signal_mid_write(child, dir.path(), signal, &format!("{args:?}")) {
         return;
     }
-    // SAFETY: signalling our own child.
-    assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
-    let status = child.wait().unwrap();
-    assert_eq!(
-        status.code(),
-        Some(128 + signal),
-        "{args:?}: exit status after signal {signal}"
-    );
-    assert!(
-        temporaries(dir.path()).is_empty(),
-        "{args:?}: a temporary file was left"
-    );
     assert_eq!(
         std::fs::read(&out).unwrap(),
         b"the old file",
@@ -142,7 +152,7 @@ fn a_signal_during_a_capture_leaves_whole_images_only() {
         )
         .unwrap();
         let out = dir.path().join("caps");
-        let mut child = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        let child = Command::new(env!("CARGO_BIN_EXE_mirage"))
             .args(["capture", "set.toml", "-o", "caps", "--jobs", "1"])
             .current_dir(dir.path())
             .env("MIRAGE_TEST_WRITE_DELAY_MS", "20000")
@@ -150,18 +160,9 @@ fn a_signal_during_a_capture_leaves_whole_images_only() {
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        if !wait_for_a_temporary(&mut child, &out, "capture") {
+        if !signal_mid_write(child, &out, signal, "capture") {
             return;
         }
-        // SAFETY: signalling our own child.
-        assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
-        let status = child.wait().unwrap();
-        assert_eq!(
-            status.code(),
-            Some(128 + signal),
-            "capture after signal {signal}"
-        );
-        assert!(temporaries(&out).is_empty(), "a temporary file was left");
         for entry in std::fs::read_dir(&out).unwrap() {
             let path = entry.unwrap().path();
             if path.extension().is_some_and(|e| e == "png") {

@@ -305,6 +305,43 @@ fn truth_screenshot(x: &Xvfb, dir: &Path, scene: &Path, mode: &str) -> (image::R
     (shot, size)
 }
 
+/// `mirage render`, `mirage reference` and `mirage compare --heatmap` of
+/// `scene` at `size`, made in `dir`. The render and the reference differ in
+/// the right half (checked), so a split that showed one image throughout
+/// would fail the tests that use them.
+fn what_the_tools_make(
+    dir: &Path,
+    scene: &Path,
+    size: &str,
+) -> (image::RgbImage, image::RgbImage, image::RgbImage) {
+    let s = scene.to_str().unwrap();
+    headless(dir, &["render", s, "--size", size, "-o", "render.png"]);
+    headless(
+        dir,
+        &["reference", s, "--size", size, "-o", "reference.png"],
+    );
+    headless(
+        dir,
+        &[
+            "compare",
+            "reference.png",
+            "render.png",
+            "--heatmap",
+            "heat.png",
+        ],
+    );
+    let load = |n: &str| image::open(dir.join(n)).unwrap().to_rgb8();
+    let (render, reference) = (load("render.png"), load("reference.png"));
+    let column = render.width() / 2 + 4;
+    assert!(
+        render
+            .enumerate_pixels()
+            .any(|(x, y, p)| x >= column && p != reference.get_pixel(x, y)),
+        "render and reference agree on the right half: the split tests would prove nothing"
+    );
+    (render, reference, load("heat.png"))
+}
+
 /// Split and heatmap modes show exactly what the command-line tools make of
 /// the same camera and size: the halves of `mirage render` and `mirage
 /// reference`, and `mirage compare --heatmap` of the two.
@@ -316,39 +353,9 @@ fn truth_modes_show_what_render_reference_and_compare_make() {
     let (heat, size) = truth_screenshot(&x, dir.path(), &scene, "heatmap");
     let (split, split_size) = truth_screenshot(&x, dir.path(), &scene, "split");
     assert_eq!(size, split_size);
-    let s = scene.to_str().unwrap();
-    headless(
-        dir.path(),
-        &["render", s, "--size", &size, "-o", "render.png"],
-    );
-    headless(
-        dir.path(),
-        &["reference", s, "--size", &size, "-o", "reference.png"],
-    );
-    headless(
-        dir.path(),
-        &[
-            "compare",
-            "reference.png",
-            "render.png",
-            "--heatmap",
-            "heat.png",
-        ],
-    );
-    let load = |n: &str| image::open(dir.path().join(n)).unwrap().to_rgb8();
-    let (render, reference) = (load("render.png"), load("reference.png"));
-    assert!(
-        heat == load("heat.png"),
-        "the heatmap mode's screenshot differs"
-    );
+    let (render, reference, want_heat) = what_the_tools_make(dir.path(), &scene, &size);
+    assert!(heat == want_heat, "the heatmap mode's screenshot differs");
     let column = render.width() / 2;
-    // The test can tell the halves apart: they differ on the right.
-    assert!(
-        render
-            .enumerate_pixels()
-            .any(|(x, y, p)| x >= column && p != reference.get_pixel(x, y)),
-        "render and reference agree on the right half: the split test would prove nothing"
-    );
     for (x, y, p) in split.enumerate_pixels() {
         let want = if x < column { &render } else { &reference };
         assert_eq!(p, want.get_pixel(x, y), "split pixel ({x}, {y})");
@@ -641,34 +648,9 @@ fn the_window_shows_the_split_and_the_heatmap_pixel_for_pixel() {
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/floor_mirror.toml");
     let s = scene.to_str().unwrap();
     let (w, h) = (960u32, 540u32);
-    headless(
-        dir.path(),
-        &["render", s, "--size", "960x540", "-o", "render.png"],
-    );
-    headless(
-        dir.path(),
-        &["reference", s, "--size", "960x540", "-o", "reference.png"],
-    );
-    headless(
-        dir.path(),
-        &[
-            "compare",
-            "reference.png",
-            "render.png",
-            "--heatmap",
-            "heat.png",
-        ],
-    );
-    let load = |n: &str| image::open(dir.path().join(n)).unwrap().to_rgb8();
-    let (render, reference, heat) = (load("render.png"), load("reference.png"), load("heat.png"));
+    let (render, reference, heat) = what_the_tools_make(dir.path(), &scene, "960x540");
     // The panel sits at the top left; what lies right of this is the image.
     let beside_panel = 400;
-    assert!(
-        render
-            .enumerate_pixels()
-            .any(|(x, y, p)| x > w / 2 + 4 && p != reference.get_pixel(x, y)),
-        "frame and reference agree right of the divider: the test would prove nothing"
-    );
     for mode in ["split", "heatmap"] {
         let mut child = Command::new(env!("CARGO_BIN_EXE_mirage"))
             .args([

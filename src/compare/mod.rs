@@ -170,10 +170,7 @@ const BAND_PIXELS: u64 = 1 << 22;
 fn evaluate(reference: &RgbImage, test: &RgbImage, want: Want) -> Result<Evaluation> {
     same_size(reference, test)?;
     let (w, h) = reference.dimensions();
-    let rows = (BAND_PIXELS / u64::from(w.max(1)))
-        .max(16)
-        .min(u64::from(h.max(1))) as u32;
-    evaluate_in_bands(reference, test, want, rows)
+    evaluate_in_bands(reference, test, want, band_rows(w, h))
 }
 
 fn evaluate_in_bands(
@@ -313,11 +310,21 @@ pub fn load(path: &std::path::Path) -> Result<RgbImage> {
         .map_err(|e| bad(&e))
 }
 
-/// Bytes [`compare`] needs beyond the two images of `pixels` pixels each:
-/// FLIP's working memory for one band per core, and the heatmap if asked for.
-pub fn working_memory(pixels: u64, heatmap: bool) -> u64 {
+/// Rows of a band for images `w`×`h` ([`BAND_PIXELS`], at least 16).
+fn band_rows(w: u32, h: u32) -> u32 {
+    (BAND_PIXELS / u64::from(w.max(1)))
+        .max(16)
+        .min(u64::from(h.max(1))) as u32
+}
+
+/// Bytes comparing two `w`×`h` images needs beyond the images: FLIP's
+/// working memory for one band (with its halo) per core, and the heatmap if
+/// asked for.
+pub fn working_memory(w: u32, h: u32, heatmap: bool) -> u64 {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
-    let band = pixels.min(BAND_PIXELS + 2 * u64::from(BAND_HALO) * 16384);
+    let rows = (band_rows(w, h) + 2 * BAND_HALO).min(h);
+    let band = u64::from(w) * u64::from(rows);
+    let pixels = u64::from(w) * u64::from(h);
     // About 96 bytes a pixel in FLIP (see BAND_PIXELS), 3 for the heatmap.
     cores * band * 96 + if heatmap { pixels * 3 } else { 0 }
 }

@@ -458,6 +458,20 @@ unsafe fn destroy_instance(
     unsafe { instance.destroy_instance(None) };
 }
 
+/// A context for the crate's unit tests: None (the test is skipped) without
+/// Vulkan locally; under `CI` that fails instead.
+#[cfg(test)]
+pub(crate) fn test_context(options: &ContextOptions) -> Option<Arc<Context>> {
+    match Context::new(options) {
+        Ok(ctx) => Some(ctx),
+        Err(Error::NoVulkan(why)) if std::env::var_os("CI").is_none() => {
+            eprintln!("SKIPPED (no Vulkan; under CI this fails): {why}");
+            None
+        }
+        Err(e) => panic!("{e}"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -468,13 +482,8 @@ mod tests {
     /// error when the context shuts down.
     #[test]
     fn a_leaked_allocation_is_reported_at_shutdown() {
-        let ctx = match Context::new(&ContextOptions::default()) {
-            Ok(ctx) => ctx,
-            Err(Error::NoVulkan(why)) if std::env::var_os("CI").is_none() => {
-                eprintln!("SKIPPED (no Vulkan; under CI this fails): {why}");
-                return;
-            }
-            Err(e) => panic!("{e}"),
+        let Some(ctx) = test_context(&ContextOptions::default()) else {
+            return;
         };
         let counts = ctx.validation();
         let requirements = vk::MemoryRequirements {

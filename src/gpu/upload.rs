@@ -149,7 +149,6 @@ const TO_SHADER: Transition = Transition {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::error::Error;
     use crate::gpu::readback::{readback_buffer, record_copy};
     use crate::gpu::ContextOptions;
 
@@ -157,17 +156,13 @@ mod tests {
     /// back exactly as given.
     #[test]
     fn banded_upload_places_every_row() {
-        let ctx = match Context::new(&ContextOptions {
+        let options = ContextOptions {
             validation: true,
             device: None,
             window: None,
-        }) {
-            Ok(ctx) => ctx,
-            Err(Error::NoVulkan(why)) if std::env::var_os("CI").is_none() => {
-                eprintln!("SKIPPED (no Vulkan; under CI this fails): {why}");
-                return;
-            }
-            Err(e) => panic!("{e}"),
+        };
+        let Some(ctx) = crate::gpu::context::test_context(&options) else {
+            return;
         };
         let counts = ctx.validation();
         let (w, h) = (37u32, 50u32);

@@ -134,7 +134,7 @@ impl Gallery {
     pub fn update(
         &mut self,
         ctx: &Arc<Context>,
-        scene: &Scene,
+        scene: &Arc<Scene>,
         key: Key,
         main: &Renderer,
     ) -> Result<()> {
@@ -172,16 +172,17 @@ impl Gallery {
         // The reference at the tile's size, and each tile's FLIP, off the
         // render thread; a newer key makes the old result worthless.
         let generation = self.generation.fetch_add(1, Ordering::SeqCst) + 1;
-        let traced = Key {
+        let tile_key = Key {
             size: (tw, th),
             ..key.clone()
-        }
-        .scene(scene);
+        };
+        let base = scene.clone();
         let (outbox, results) = channel();
         let live = self.generation.clone();
         std::thread::Builder::new()
             .name("mirage-gallery".into())
             .spawn(move || {
+                let traced = tile_key.scene(&base);
                 let cancelled = || live.load(Ordering::SeqCst) != generation;
                 let Some(reference) = crate::reference::render_unless(&traced, &cancelled) else {
                     return;

@@ -42,6 +42,19 @@ impl View {
         }
     }
 
+    /// The scene, shared with the background tracers: copied once per scene
+    /// (at its first use after a load or reload), not once per trace.
+    pub(super) fn shared_scene(&mut self, scene: &Scene) -> Arc<Scene> {
+        match &self.shared {
+            Some((generation, shared)) if *generation == self.scene_generation => shared.clone(),
+            _ => {
+                let shared = Arc::new(scene.clone());
+                self.shared = Some((self.scene_generation, shared.clone()));
+                shared
+            }
+        }
+    }
+
     /// Opens the gallery of `object` (None: closes it). An object no
     /// technique applies to opens nothing.
     pub(super) fn open_gallery(&mut self, object: Option<usize>) -> Result<()> {
@@ -115,9 +128,11 @@ impl View {
     /// frame, and uploads what is new to show.
     pub(super) fn follow_truth(&mut self, scene: &Scene, extent: vk::Extent2D) -> Result<()> {
         self.truth.poll();
+        let size = (extent.width, extent.height);
         if self.truth.mode != Mode::RealTime {
-            let key = self.truth_key((extent.width, extent.height));
-            self.truth.want(key, scene);
+            let key = self.truth_key(size);
+            let base = self.shared_scene(scene);
+            self.truth.want(key, &base);
             if self.truth.needs_frame() {
                 // Once per key, when the full-size reference is in: the
                 // frame as `mirage render` makes it, to compare with.
@@ -126,9 +141,13 @@ impl View {
                 self.truth.compare_with(frame);
             }
         }
-        let key = self.truth_key((extent.width, extent.height));
-        if let Some(g) = &mut self.gallery {
-            g.update(&self.ctx, scene, key, &self.renderer)?;
+        // Worked out only while a gallery is open: no cost per frame otherwise.
+        let inputs = self
+            .gallery
+            .is_some()
+            .then(|| (self.truth_key(size), self.shared_scene(scene)));
+        if let (Some(g), Some((key, base))) = (&mut self.gallery, inputs) {
+            g.update(&self.ctx, &base, key, &self.renderer)?;
             if g.take_changed() {
                 // The old grid may be on screen in a frame still in flight.
                 // SAFETY: plain wait.
@@ -167,7 +186,8 @@ impl View {
             mode => {
                 let (w, h) = image.dimensions();
                 let key = self.truth_key((w, h));
-                self.truth.want(key, scene);
+                let base = self.shared_scene(scene);
+                self.truth.want(key, &base);
                 let deadline = Instant::now() + Duration::from_secs(600);
                 while !self.truth.complete() {
                     if Instant::now() > deadline {

@@ -326,6 +326,7 @@ impl App {
             watched,
             truth: truth::Truth::new(self.options.truth),
             scene_generation: 0,
+            shared: None,
             frame_seconds: 0.0,
             truth_image: None,
             keyframes: Vec::new(),

@@ -109,9 +109,13 @@ pub struct Stats {
 }
 
 enum Job {
+    /// Trace `base` as `key` sees it. The scene is shared, not copied, so a
+    /// camera that moves every frame costs the render thread no clone; the
+    /// worker makes the one copy a trace it starts needs.
     Trace {
         generation: u64,
-        scene: Box<Scene>,
+        key: Key,
+        base: Arc<Scene>,
     },
     Heatmap {
         generation: u64,
@@ -190,7 +194,7 @@ impl Truth {
 
     /// Called each frame with what the reference would depend on now: a new
     /// key cancels the trace in progress and starts another.
-    pub fn want(&mut self, key: Key, scene: &Scene) {
+    pub fn want(&mut self, key: Key, base: &Arc<Scene>) {
         if self.mode == Mode::RealTime {
             // Nothing to trace; what was traced or on screen goes.
             if self.key.is_some() || self.reference.is_some() || self.heat.is_some() {
@@ -207,15 +211,15 @@ impl Truth {
             return;
         }
         let generation = self.generation.fetch_add(1, Ordering::SeqCst) + 1;
-        let traced = key.scene(scene);
-        self.key = Some(key);
+        self.key = Some(key.clone());
         self.reference = None;
         self.heat = None;
         self.heat_asked = false;
         self.changed = true;
         self.send(Job::Trace {
             generation,
-            scene: Box::new(traced),
+            key,
+            base: base.clone(),
         });
     }
 
@@ -357,19 +361,17 @@ fn work(inbox: &Receiver<Job>, outbox: &Sender<Done>, generation: &AtomicU64, st
         match job {
             Job::Trace {
                 generation: g,
-                scene,
+                key,
+                base,
             } => {
                 if !live(g) {
                     continue; // superseded before it began
                 }
                 stats.started.fetch_add(1, Ordering::SeqCst);
-                let traced = pool.install(|| trace_steps(&scene, g, outbox, &live));
-                let counter = if traced {
-                    &stats.finished
-                } else {
-                    &stats.cancelled
-                };
-                counter.fetch_add(1, Ordering::SeqCst);
+                let mut scene = key.scene(&base);
+                if !pool.install(|| trace_steps(&mut scene, g, outbox, &live, stats)) {
+                    stats.cancelled.fetch_add(1, Ordering::SeqCst);
+                }
             }
             Job::Heatmap {
                 generation: g,
@@ -396,24 +398,29 @@ fn work(inbox: &Receiver<Job>, outbox: &Sender<Done>, generation: &AtomicU64, st
     }
 }
 
-/// Traces `scene` at each of [`STEPS`], sending each image; false when
-/// cancelled on the way.
+/// Traces `scene` at each of [`STEPS`] (resizing it in place), sending each
+/// image; false when cancelled on the way. A trace is counted finished
+/// before its full-size image is sent, so whoever sees that image sees the
+/// count too.
 fn trace_steps(
-    scene: &Scene,
+    scene: &mut Scene,
     g: u64,
     outbox: &Sender<Done>,
     live: &(dyn Fn(u64) -> bool + Sync),
+    stats: &Stats,
 ) -> bool {
     let (w, h) = (scene.render.width, scene.render.height);
     for divisor in STEPS {
-        let mut step = scene.clone();
-        step.render.width = (w / divisor).max(1);
-        step.render.height = (h / divisor).max(1);
+        scene.render.width = (w / divisor).max(1);
+        scene.render.height = (h / divisor).max(1);
         let cancelled = || !live(g);
-        let Some(image) = crate::reference::render_unless(&step, &cancelled) else {
+        let Some(image) = crate::reference::render_unless(scene, &cancelled) else {
             return false;
         };
         let full = divisor == 1;
+        if full {
+            stats.finished.fetch_add(1, Ordering::SeqCst);
+        }
         if outbox
             .send(Done::Level {
                 generation: g,
@@ -481,17 +488,16 @@ mod tests {
             scene: 0,
             iors: Vec::new(),
         };
+        let scene = Arc::new(scene);
         let mut truth = Truth::new(Mode::Split);
         truth.want(key.clone(), &scene);
         let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-        // The last image arrives just before the trace is counted finished.
-        let finished = |t: &Truth| t.stats.finished.load(Ordering::SeqCst) == 1;
-        while !(truth.complete() && finished(&truth)) && std::time::Instant::now() < deadline {
+        while !truth.complete() && std::time::Instant::now() < deadline {
             std::thread::sleep(std::time::Duration::from_millis(5));
             truth.poll();
         }
         assert!(truth.overlay().is_some(), "{}", truth.status());
-        assert!(finished(&truth), "{}", truth.status());
+        assert_eq!(truth.stats.finished.load(Ordering::SeqCst), 1);
         truth.take_changed();
         truth.mode = Mode::RealTime;
         truth.want(key, &scene);

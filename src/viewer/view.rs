@@ -52,6 +52,9 @@ pub(super) struct View {
     pub(super) truth: Truth,
     /// Bumped at each scene reload (part of the reference's key).
     pub(super) scene_generation: u64,
+    /// The scene shared with the background tracers, and its generation
+    /// (`lab::shared_scene`).
+    pub(super) shared: Option<(u64, Arc<Scene>)>,
     /// Sum of frame times so far, for the scripted run's report.
     pub(super) frame_seconds: f64,
     /// The panel's technique changes so far, in order.
