@@ -187,6 +187,33 @@ impl Transition {
         dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
     };
 
+    /// The frame's output, rendered, becomes the source of a copy back to
+    /// the host or of the viewer's blit to the swapchain.
+    pub const OUTPUT_TO_TRANSFER: Transition = Transition {
+        old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        new: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+        dst_stage: vk::PipelineStageFlags2::from_raw(
+            vk::PipelineStageFlags2::COPY.as_raw() | vk::PipelineStageFlags2::BLIT.as_raw(),
+        ),
+        dst_access: vk::AccessFlags2::TRANSFER_READ,
+    };
+
+    /// A depth-stencil attachment's writes, made visible to the depth tests
+    /// of a later rendering scope that reads it (same layout).
+    pub const DEPTH_WRITTEN_TO_TESTED: Transition = Transition {
+        old: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+        new: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+        src_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        dst_stage: vk::PipelineStageFlags2::from_raw(
+            vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
+                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
+        ),
+        dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
+    };
+
     /// Discard a colour image's contents and make it a writable attachment,
     /// after earlier reads of it (sampling, copies, blits) have finished.
     pub const COLOR_ATTACHMENT: Transition = Transition {

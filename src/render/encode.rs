@@ -1,17 +1,57 @@
 //! The final pass: linear HDR colour to exact 8-bit sRGB (see
 //! `shaders/base/encode.frag` for why the driver's sRGB formats are not used).
+//!
+//! Only pixels where something was drawn are encoded: the pass tests the
+//! frame's depth, and everywhere it is still at the far plane (the clear, or
+//! a region reset to the background) the output is cleared to the encoded
+//! background instead. Every draw of the main pass that writes colour also
+//! writes depth, and the only colour written at the far plane is the
+//! background itself, so this is the same image for a fraction of the cost
+//! where the background shows (the encode pass is most of an empty frame's
+//! time on lavapipe). The encoded background itself comes from the pass,
+//! run once on a 1×1 image ([`Encoder::encode_on_device`]), so it is exactly
+//! what the pass would have written.
 
 use std::sync::Arc;
 
 use ash::vk;
 
+use glam::Vec4;
+
 use super::state::{self, Depth, Stencil};
-use crate::error::Result;
+use crate::error::{Error, Result};
+use crate::gpu::commands::{submit_once, transition, Transition};
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
 use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
-use crate::gpu::rendering::{self, AttachmentSet, ColorAttachment, ColorLoad};
+use crate::gpu::rendering::{
+    self, AttachmentSet, ColorAttachment, ColorLoad, DepthAttachment, DepthLoad,
+};
 use crate::gpu::shaders::spirv;
-use crate::gpu::{Context, Image, Sampler};
+use crate::gpu::{readback, Context, Image, ImageDesc, Sampler};
+
+/// Where the encode pass runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Coverage {
+    /// Every pixel.
+    All,
+    /// Only where the depth is nearer than the far plane, within `rect`;
+    /// elsewhere the output is cleared to `clear` (the encoded background,
+    /// each channel k / 255).
+    Drawn {
+        /// What the pixels nothing was drawn on get.
+        clear: [f32; 4],
+        /// Where anything can have been drawn (`screen::drawn_rect`).
+        rect: vk::Rect2D,
+    },
+}
+
+/// Depth tested but not written, passing where the stored depth is nearer
+/// than the full-screen triangle's (at the far plane): where something was drawn.
+const DRAWN: Depth = Depth {
+    test: true,
+    write: false,
+    compare: vk::CompareOp::GREATER,
+};
 
 /// The encode pipeline, built once per renderer.
 pub struct Encoder {
@@ -23,8 +63,13 @@ pub struct Encoder {
 }
 
 impl Encoder {
-    /// Builds the pipeline for an output image of `output_format`.
-    pub fn new(ctx: &Arc<Context>, output_format: vk::Format) -> Result<Encoder> {
+    /// Builds the pipeline for an output image of `output_format`, with the
+    /// frame's depth-stencil attachment of `depth_format`.
+    pub fn new(
+        ctx: &Arc<Context>,
+        output_format: vk::Format,
+        depth_format: vk::Format,
+    ) -> Result<Encoder> {
         let set_layout = SetLayout::new(ctx, &[(vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1)])?;
         let layout = PipelineLayout::new(ctx, &[&set_layout], 4)?;
         let pipeline = Pipeline::graphics(
@@ -35,7 +80,7 @@ impl Encoder {
                 fragment: spirv::BASE_ENCODE_FRAG,
                 vertices: None,
                 color_formats: &[output_format],
-                depth_format: None,
+                depth_format: Some(depth_format),
                 color_write: true,
                 blend: Blend::Off,
                 per_attachment: &[],
@@ -58,23 +103,45 @@ impl Encoder {
         Ok(set)
     }
 
-    /// Records the pass into `output` (in COLOR_ATTACHMENT_OPTIMAL), reading through `set`.
-    pub fn record(&self, cmd: vk::CommandBuffer, set: &DescriptorSet, output: &Image) {
+    /// Records the pass into `output` (in COLOR_ATTACHMENT_OPTIMAL), reading
+    /// through `set`, over the pixels `coverage` says; `depth` is the
+    /// frame's depth-stencil image (in DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    /// its writes made visible to fragment tests).
+    pub fn record(
+        &self,
+        cmd: vk::CommandBuffer,
+        set: &DescriptorSet,
+        output: &Image,
+        depth: &Image,
+        coverage: Coverage,
+    ) {
         let device = self.ctx.device();
         let extent = output.desc().extent;
-        let colors = [ColorAttachment::new(output.view(), ColorLoad::Discard)];
-        rendering::begin_rendering(device, cmd, &AttachmentSet::new(extent, &colors));
         let area = vk::Rect2D {
             offset: vk::Offset2D::default(),
             extent,
         };
+        let (load, depth_state, scissor) = match coverage {
+            Coverage::All => (ColorLoad::Discard, Depth::OFF, area),
+            Coverage::Drawn { clear, rect } => (ColorLoad::Clear(clear), DRAWN, rect),
+        };
+        let colors = [ColorAttachment::new(output.view(), load)];
+        let depth_attachment = DepthAttachment {
+            view: depth.view(),
+            layout: vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+            load: DepthLoad::Keep,
+            store: false,
+            stencil: true,
+        };
+        let set_of = AttachmentSet::new(extent, &colors).with_depth(depth_attachment);
+        rendering::begin_rendering(device, cmd, &set_of);
         state::record(
             device,
             cmd,
             area,
-            area,
+            scissor,
             vk::FrontFace::COUNTER_CLOCKWISE,
-            Depth::OFF,
+            depth_state,
             Stencil::OFF,
         );
         // SAFETY: the pipeline matches this rendering scope; the set matches its layout.
@@ -93,5 +160,80 @@ impl Encoder {
             device.cmd_draw(cmd, 3, 1, 0, 0);
             device.cmd_end_rendering(cmd);
         }
+    }
+}
+
+impl Encoder {
+    /// The output the pass writes for a pixel of linear colour `color`, as
+    /// the clear value of an 8-bit UNORM image (each channel k / 255): run
+    /// through the pass itself on a 1×1 image cleared to `color`, so that
+    /// it is exactly what the pass computes on this device.
+    pub fn encode_on_device(&self, color: Vec4) -> Result<[f32; 4]> {
+        let ctx = &self.ctx;
+        let hdr = Image::new(
+            ctx,
+            "encode probe hdr",
+            ImageDesc::hdr_target(1, 1, ctx.hdr_format()),
+        )?;
+        let depth = Image::new(
+            ctx,
+            "encode probe depth",
+            ImageDesc::depth_stencil(1, 1, ctx.depth_format()),
+        )?;
+        let output = Image::new(ctx, "encode probe output", ImageDesc::output_target(1, 1))?;
+        let buffer = readback::readback_buffer(ctx, &output)?;
+        let set = self.bind(&hdr)?;
+        submit_once(ctx, "encoding the background", |cmd| {
+            let device = ctx.device();
+            for image in [&hdr, &output] {
+                let range = image.desc().full_range();
+                transition(
+                    device,
+                    cmd,
+                    image.handle(),
+                    range,
+                    Transition::COLOR_ATTACHMENT,
+                );
+            }
+            let range = depth.desc().full_range();
+            transition(
+                device,
+                cmd,
+                depth.handle(),
+                range,
+                Transition::DEPTH_STENCIL_ATTACHMENT,
+            );
+            super::begin_rendering(device, cmd, &hdr, &depth, color, false);
+            rendering::end_rendering(device, cmd);
+            let range = hdr.desc().full_range();
+            transition(
+                device,
+                cmd,
+                hdr.handle(),
+                range,
+                Transition::COLOR_ATTACHMENT_TO_SAMPLED,
+            );
+            self.record(cmd, &set, &output, &depth, Coverage::All);
+            let range = output.desc().full_range();
+            transition(
+                device,
+                cmd,
+                output.handle(),
+                range,
+                Transition::OUTPUT_TO_TRANSFER,
+            );
+            readback::record_copy(device, cmd, &output, &buffer);
+            Ok(())
+        })?;
+        let bytes = buffer.read()?;
+        let texel: [u8; 4] =
+            bytes
+                .get(..4)
+                .and_then(|b| b.try_into().ok())
+                .ok_or(Error::Vulkan {
+                    context: "reading back the encoded background",
+                    result: vk::Result::ERROR_UNKNOWN,
+                })?;
+        Ok(texel.map(|k| f32::from(k) / 255.0))
     }
 }

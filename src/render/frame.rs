@@ -10,7 +10,9 @@ use ash::vk;
 use glam::Vec4;
 
 use super::draw::Recorder;
+use super::encode::Coverage;
 use super::paths::{PathNode, PathTree};
+use super::screen::drawn_rect;
 use super::targets::FrameTargets;
 use super::techniques::interreflection::draw_region;
 use super::techniques::{decide_roles, Frame, FrameStats, Technique};
@@ -99,7 +101,15 @@ impl Renderer {
         }
         // 2. The main pass: clear to the background, far depth, stencil 0.
         attachments_writable(device, cmd, targets);
-        begin_rendering(device, cmd, &targets.hdr, &targets.depth, frame.background);
+        // Its depth is kept: the encode pass reads where something was drawn.
+        begin_rendering(
+            device,
+            cmd,
+            &targets.hdr,
+            &targets.depth,
+            frame.background,
+            true,
+        );
         // 3. Portals finished before the real scene (they need the untouched
         //    image around them).
         each(&|t, node, own| t.before_scene(&frame, node, own));
@@ -114,7 +124,8 @@ impl Renderer {
         if let Some(t) = timer {
             t.end_of(cmd, 1);
         }
-        // 6. Linear HDR to exact 8-bit sRGB, then back to the host.
+        // 6. Linear HDR to exact 8-bit sRGB where something was drawn (the
+        //    background elsewhere), then back to the host.
         let hdr = (targets.hdr.handle(), targets.hdr.desc().full_range());
         transition(
             device,
@@ -123,8 +134,25 @@ impl Renderer {
             hdr.1,
             Transition::COLOR_ATTACHMENT_TO_SAMPLED,
         );
-        self.encoder
-            .record(cmd, &targets.encode_set, &targets.output);
+        let depth = (targets.depth.handle(), targets.depth.desc().full_range());
+        let area = frame.rec.area();
+        transition(
+            device,
+            cmd,
+            depth.0,
+            depth.1,
+            Transition::DEPTH_WRITTEN_TO_TESTED,
+        );
+        self.encoder.record(
+            cmd,
+            &targets.encode_set,
+            &targets.output,
+            &targets.depth,
+            Coverage::Drawn {
+                clear: self.encoded_background,
+                rect: drawn_rect(&tree.root.view, self.resources.bounds.iter().copied(), area),
+            },
+        );
         if let Some(t) = timer {
             t.end_of(cmd, 2);
         }
@@ -133,15 +161,7 @@ impl Renderer {
             cmd,
             targets.output.handle(),
             targets.output.desc().full_range(),
-            Transition {
-                old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                new: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-                src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-                // A copy back to the host, or the viewer's blit to the swapchain.
-                dst_stage: vk::PipelineStageFlags2::COPY | vk::PipelineStageFlags2::BLIT,
-                dst_access: vk::AccessFlags2::TRANSFER_READ,
-            },
+            Transition::OUTPUT_TO_TRANSFER,
         );
         if readback {
             readback::record_copy(device, cmd, &targets.output, &targets.readback);
@@ -192,19 +212,23 @@ fn attachments_writable(device: &ash::Device, cmd: vk::CommandBuffer, targets: &
 /// Begins dynamic rendering into `color` and `depth` (depth + stencil), cleared
 /// to the linear `background` (its alpha: what a cube map stores as the
 /// distance of what it does not see), far depth and stencil 0: how the main pass and
-/// every offscreen image of a virtual scene start.
+/// every offscreen image of a virtual scene start. Depth and stencil are kept
+/// after the scope when `keep_depth`.
 pub fn begin_rendering(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
     color: &Image,
     depth: &Image,
     background: Vec4,
+    keep_depth: bool,
 ) {
     let colors = [ColorAttachment::new(
         color.view(),
         ColorLoad::Clear(background.to_array()),
     )];
-    let set = AttachmentSet::new(color.desc().extent, &colors)
-        .with_depth(DepthAttachment::cleared(depth.view()));
+    let set = AttachmentSet::new(color.desc().extent, &colors).with_depth(DepthAttachment {
+        store: keep_depth,
+        ..DepthAttachment::cleared(depth.view())
+    });
     rendering::begin_rendering(device, cmd, &set);
 }

@@ -14,6 +14,7 @@ pub mod pipelines;
 pub mod portal;
 pub mod probe;
 pub mod resources;
+mod screen;
 mod settings;
 pub mod state;
 mod targets;
@@ -104,6 +105,9 @@ pub struct Renderer {
     pipelines: Pipelines,
     techniques: Techniques,
     encoder: Encoder,
+    /// What the encode pass makes of the background, for the pixels it
+    /// leaves to a clear.
+    encoded_background: [f32; 4],
     /// Per frame in flight: its targets, and whether they must be remade
     /// before use (set while another frame may still be using them).
     slots: Vec<Slot>,
@@ -162,7 +166,12 @@ impl Renderer {
         );
         let pipelines = Pipelines::new(&ctx, &resources)?;
         let techniques = Techniques::new(&ctx, &resources, &pipelines)?;
-        let encoder = Encoder::new(&ctx, ImageDesc::output_target(1, 1).format)?;
+        let encoder = Encoder::new(
+            &ctx,
+            ImageDesc::output_target(1, 1).format,
+            ctx.depth_format(),
+        )?;
+        let encoded_background = encoder.encode_on_device(scene.render.background.extend(1.0))?;
         Ok(Renderer {
             ctx,
             source: scene.source.clone(),
@@ -171,6 +180,7 @@ impl Renderer {
             pipelines,
             techniques,
             encoder,
+            encoded_background,
             slots: vec![Slot::default()],
             camera: scene.camera,
             background: scene.render.background,

@@ -57,7 +57,14 @@ impl ViewImage {
             depth.1,
             Transition::DEPTH_STENCIL_ATTACHMENT,
         );
-        crate::render::begin_rendering(device, cmd, &self.color, &self.depth, frame.background);
+        crate::render::begin_rendering(
+            device,
+            cmd,
+            &self.color,
+            &self.depth,
+            frame.background,
+            false,
+        );
         draw_region(&Frame { rec, ..*frame }, node, 0, None);
         // SAFETY: rendering began above.
         unsafe { device.cmd_end_rendering(cmd) };
