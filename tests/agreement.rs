@@ -57,3 +57,11 @@ fn both_light_types_agree() {
     agree("light_point");
     agree("light_directional");
 }
+
+/// The shaders' light loop has the scene's light count built into the
+/// pipelines: every one of nine lights must count, and none at all must work.
+#[test]
+fn any_number_of_lights_agrees() {
+    agree("many_lights");
+    agree("no_lights");
+}

@@ -86,6 +86,7 @@ fn pipeline(
         blend: Blend::Off,
         per_attachment: &[AttachmentOutput::REPLACE],
         view_mask,
+        constants: &[],
     };
     Pipeline::graphics(ctx, layout, &desc).unwrap()
 }

@@ -11,12 +11,19 @@ vec3 diffuse_color(Material m, vec2 uv) {
     return kd;
 }
 
+// The scene's light count, fixed when its pipelines are made. A loop with a
+// constant trip count is unrolled, and llvmpipe then loads each light once
+// for all pixels instead of pixel by pixel at a loop index: with the count
+// read from the Frame buffer, the light loop was half the shading time of a
+// frame on lavapipe (docs/performance.md).
+layout(constant_id = 0) const uint LIGHT_COUNT = 0u;
+
 vec3 local_color(Material m, vec3 p, vec3 n, vec2 uv, vec3 eye) {
     vec3 kd = diffuse_color(m, uv);
     vec3 c = m.emissive.rgb + frame.ambient.rgb * kd;
     vec3 N = normalize(n);
     vec3 V = normalize(eye - p);
-    for (uint i = 0u; i < frame.counts.x; ++i) {
+    for (uint i = 0u; i < LIGHT_COUNT; ++i) {
         Light l = frame.lights[i];
         vec3 L = l.position.w > 0.5 ? normalize(l.position.xyz - p) : normalize(-l.position.xyz);
         float ndl = dot(N, L);

@@ -120,6 +120,9 @@ pub struct GraphicsDesc<'a> {
     /// shader's `gl_ViewIndex`); 0 without multiview. Must equal the view
     /// mask of the rendering scope, and needs [`Context::multiview_feature`].
     pub view_mask: u32,
+    /// Specialization constants 0, 1, … of both stages, in order (IDs a
+    /// stage does not declare are ignored).
+    pub constants: &'a [u32],
 }
 
 /// How fragments reach one colour attachment.
@@ -196,15 +199,32 @@ impl Pipeline {
     ) -> Result<Pipeline> {
         let vs = ShaderModule::new(ctx, desc.vertex)?;
         let fs = ShaderModule::new(ctx, desc.fragment)?;
+        let entries: Vec<vk::SpecializationMapEntry> = (0..desc.constants.len() as u32)
+            .map(|id| vk::SpecializationMapEntry {
+                constant_id: id,
+                offset: 4 * id,
+                size: 4,
+            })
+            .collect();
+        let data: Vec<u8> = desc
+            .constants
+            .iter()
+            .flat_map(|c| c.to_le_bytes())
+            .collect();
+        let specialization = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(&data);
         let stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
                 .module(vs.handle())
-                .name(c"main"),
+                .name(c"main")
+                .specialization_info(&specialization),
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::FRAGMENT)
                 .module(fs.handle())
-                .name(c"main"),
+                .name(c"main")
+                .specialization_info(&specialization),
         ];
         let bindings: Vec<vk::VertexInputBindingDescription> = desc
             .vertices

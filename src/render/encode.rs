@@ -85,6 +85,7 @@ impl Encoder {
                 blend: Blend::Off,
                 per_attachment: &[],
                 view_mask: 0,
+                constants: &[],
             },
         )?;
         Ok(Encoder {

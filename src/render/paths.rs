@@ -47,7 +47,8 @@ pub struct PathTree {
     /// Every node's view; `views[node.slot] == node.view`.
     pub views: Vec<View>,
     /// Words of explosion maps the views need, each curved `explosion`
-    /// view's maps starting at its `curved[2]`.
+    /// view's maps starting at its `curved[2]` (views whose maps would be
+    /// the same share them).
     pub map_words: u64,
 }
 
@@ -95,6 +96,7 @@ impl PathTree {
             views: &mut views,
             limit,
             map_words: 0,
+            maps: Vec::new(),
         };
         let children = builder.children(&camera, Excluded::Nothing, 1, bounces)?;
         let mut faces = Vec::with_capacity(probes.len());
@@ -150,9 +152,43 @@ struct Builder<'a> {
     views: &'a mut Vec<View>,
     limit: u32,
     map_words: u64,
+    /// The explosion maps laid out so far: what each was made for, and its
+    /// first word.
+    maps: Vec<(MapKey, u32)>,
+}
+
+/// Everything a view's explosion maps depend on (`shaders/curved/map.vert`):
+/// the eye and near radius, the centre and far radius, the reflector's
+/// triangles and the map side, bit for bit. Views that differ only in what
+/// applies before or after the program (mirrors seen inside the
+/// reflection, the projection of a cube face) share their maps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct MapKey([u32; 11]);
+
+impl MapKey {
+    fn of(view: &View) -> MapKey {
+        let [p0, p1] = view.params.map(|p| p.to_array().map(f32::to_bits));
+        let [first, count, _, side] = view.curved;
+        MapKey([
+            p0[0], p0[1], p0[2], p0[3], p1[0], p1[1], p1[2], p1[3], first, count, side,
+        ])
+    }
 }
 
 impl Builder<'_> {
+    /// The first word of the explosion maps of `view` (`words` long): those
+    /// of an earlier view with the same maps, else new ones.
+    fn maps_of(&mut self, view: &View, words: u64) -> u32 {
+        let key = MapKey::of(view);
+        if let Some((_, first)) = self.maps.iter().find(|(k, _)| *k == key) {
+            return *first;
+        }
+        let first = self.map_words as u32;
+        self.map_words += words;
+        self.maps.push((key, first));
+        first
+    }
+
     /// Gives `view` the next slot of the view buffer.
     fn push(&mut self, view: View) -> Result<u32, TooManyPaths> {
         let slot = self.views.len() as u32;
@@ -210,8 +246,7 @@ impl Builder<'_> {
             }
             let words = virtual_view.map_words();
             if words > 0 {
-                virtual_view.curved[2] = self.map_words as u32;
-                self.map_words += words;
+                virtual_view.curved[2] = self.maps_of(&virtual_view, words);
             }
             let slot = self.push(virtual_view)?;
             let left = remaining - u32::from(portal.reflects());

@@ -51,6 +51,7 @@ pub struct ScenePipelines {
 impl ScenePipelines {
     fn new(
         ctx: &Arc<Context>,
+        resources: &SceneResources,
         layout: &PipelineLayout,
         vertex: &'static [u8],
         fragment: &'static [u8],
@@ -59,7 +60,7 @@ impl ScenePipelines {
         let make = |color_write, blend| {
             let desc = GraphicsDesc {
                 vertex,
-                ..scene_desc(ctx, &hdr, fragment, color_write, blend)
+                ..scene_desc(ctx, resources, &hdr, fragment, color_write, blend)
             };
             Pipeline::graphics(ctx, layout, &desc)
         };
@@ -87,18 +88,21 @@ impl Pipelines {
         let hdr = [ctx.hdr_format()];
         let linear = ScenePipelines::new(
             ctx,
+            resources,
             &scene_layout,
             spirv::BASE_SCENE_VERT,
             spirv::BASE_SCENE_FRAG,
         )?;
         let refract_exact = ScenePipelines::new(
             ctx,
+            resources,
             &scene_layout,
             spirv::REFRACTION_EXACT_VERT,
             spirv::REFRACTION_EXACT_FRAG,
         )?;
         let curved = ScenePipelines::new(
             ctx,
+            resources,
             &scene_layout,
             spirv::CURVED_VIRTUAL_VERT,
             spirv::REFRACTION_EXACT_FRAG,
@@ -114,6 +118,7 @@ impl Pipelines {
             blend: Blend::Off,
             per_attachment: &[],
             view_mask: 0,
+            constants: &[],
         };
         let fill = Pipeline::graphics(ctx, &fill_layout, &fill_desc(true))?;
         let fill_depth = Pipeline::graphics(ctx, &fill_layout, &fill_desc(false))?;
@@ -145,9 +150,11 @@ impl Pipelines {
 
 /// A pipeline that draws scene geometry into the HDR colour and depth-stencil
 /// targets with the base vertex shader and `fragment` (a technique replaces
-/// what it needs, such as the vertex shader).
+/// what it needs, such as the vertex shader), specialized for the scene's
+/// lights (`SceneResources::shading_constants`).
 pub fn scene_desc<'a>(
     ctx: &Context,
+    resources: &'a SceneResources,
     hdr: &'a [vk::Format; 1],
     fragment: &'static [u8],
     color_write: bool,
@@ -163,5 +170,6 @@ pub fn scene_desc<'a>(
         blend,
         per_attachment: &[],
         view_mask: 0,
+        constants: &resources.shading_constants,
     }
 }

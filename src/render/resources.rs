@@ -93,6 +93,9 @@ pub struct SceneResources {
     pub set: DescriptorSet,
     /// Its layout.
     pub set_layout: SetLayout,
+    /// The specialization constants of every shader that shades the scene
+    /// (`include/shading.glsl`): the number of lights.
+    pub shading_constants: [u32; 1],
     // Kept alive for the descriptor set.
     _frame: Buffer,
     _materials: Buffer,
@@ -199,6 +202,7 @@ impl SceneResources {
             fine,
             set,
             set_layout,
+            shading_constants: [scene.lights.len() as u32],
             _frame: frame,
             _materials: materials,
             _curved: curved,

@@ -58,6 +58,7 @@ impl Curved {
             blend: Blend::Off,
             per_attachment: &[],
             view_mask: 0,
+            constants: &[],
         };
         Ok(Curved {
             map: Pipeline::graphics(ctx, &pipelines.scene_layout, &desc)?,
@@ -112,6 +113,9 @@ impl Technique for Curved {
         for face in frame.tree.probes.iter().flatten() {
             collect(face, &mut nodes);
         }
+        // Views with the same maps share them (`PathTree::map_words`): render each once.
+        let mut seen = std::collections::HashSet::new();
+        nodes.retain(|n| seen.insert(n.view.curved[2]));
         if nodes.is_empty() {
             return;
         }

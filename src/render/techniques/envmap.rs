@@ -110,7 +110,14 @@ impl Envmap {
             &layout,
             &GraphicsDesc {
                 vertex: spirv::ENVMAP_SURFACE_VERT,
-                ..scene_desc(ctx, &hdr, spirv::ENVMAP_SURFACE_FRAG, true, Blend::Off)
+                ..scene_desc(
+                    ctx,
+                    resources,
+                    &hdr,
+                    spirv::ENVMAP_SURFACE_FRAG,
+                    true,
+                    Blend::Off,
+                )
             },
         )?;
         let two = [ctx.hdr_format(), ctx.hdr_format()];
@@ -119,7 +126,14 @@ impl Envmap {
             &pipelines.scene_layout,
             &GraphicsDesc {
                 color_formats: &two,
-                ..scene_desc(ctx, &hdr, spirv::ENVMAP_BACKFACE_FRAG, true, Blend::Off)
+                ..scene_desc(
+                    ctx,
+                    resources,
+                    &hdr,
+                    spirv::ENVMAP_BACKFACE_FRAG,
+                    true,
+                    Blend::Off,
+                )
             },
         )?;
         Ok(Envmap {

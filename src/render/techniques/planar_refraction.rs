@@ -106,7 +106,14 @@ impl PlanarRefraction {
         let surface = Pipeline::graphics(
             ctx,
             &layout,
-            &scene_desc(ctx, &hdr, spirv::REFRACTION_SURFACE_FRAG, true, Blend::Off),
+            &scene_desc(
+                ctx,
+                resources,
+                &hdr,
+                spirv::REFRACTION_SURFACE_FRAG,
+                true,
+                Blend::Off,
+            ),
         )?;
         Ok(PlanarRefraction {
             images_layout,

@@ -80,7 +80,14 @@ impl Texture {
             &layout,
             &GraphicsDesc {
                 vertex: spirv::TEXTURE_MIRROR_VERT,
-                ..scene_desc(ctx, &hdr, spirv::TEXTURE_MIRROR_FRAG, true, Blend::Off)
+                ..scene_desc(
+                    ctx,
+                    resources,
+                    &hdr,
+                    spirv::TEXTURE_MIRROR_FRAG,
+                    true,
+                    Blend::Off,
+                )
             },
         )?;
         Ok(Texture {
