@@ -267,17 +267,17 @@ impl Recorder<'_> {
         keep: impl Fn(usize) -> bool,
     ) {
         // A split can leave a piece empty; it costs no draw. Neither does an
-        // object wholly outside a linear view's volume or behind its clip
-        // plane (a cube face sees about a sixth of the scene, a mirror only
-        // what is in front of it). Non-linear programs move vertices, so
-        // their views draw everything.
+        // object behind the view's clip plane (a mirror sees only what is in
+        // front of it), nor one wholly outside a linear view's volume (a
+        // cube face sees about a sixth of the scene). Every vertex program
+        // clips the real position, so the clip plane culls in all of them;
+        // non-linear programs move vertices, so their volume culls nothing.
         let view = &node.view;
-        let culls = view.program == VertexProgram::Linear;
+        let linear = view.program == VertexProgram::Linear;
         let seen = |p: usize| {
             let bounds = self.resources.bounds[self.pieces[p].object];
-            !culls
-                || (portal::in_view(view.clip_from_world, bounds)
-                    && !behind(view.clip_plane, bounds))
+            !behind(view.clip_plane, bounds)
+                && (!linear || portal::in_view(view.clip_from_world, bounds))
         };
         let drawable = |p: usize| self.pieces[p].index_count > 0 && keep(p) && seen(p);
         for piece in (0..self.pieces.len()).filter(|&p| drawable(p)) {
