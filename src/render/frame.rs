@@ -5,6 +5,7 @@
 
 use std::any::Any;
 use std::cell::{Cell, RefCell};
+use std::hash::{Hash, Hasher};
 
 use ash::vk;
 use glam::Vec4;
@@ -46,6 +47,19 @@ impl Renderer {
             &self.pieces,
             self.bounces,
         );
+        // A probe's cube map is kept from the frame that drew it while what
+        // its faces see is the same.
+        let kept_cubes: Vec<bool> = tree
+            .probes
+            .iter()
+            .zip(&targets.cubes)
+            .map(|(faces, drawn)| {
+                let key = (!faces.is_empty()).then(|| cube_key(self.generation, faces));
+                let kept = key.is_some() && drawn.get() == key;
+                drawn.set(key);
+                kept
+            })
+            .collect();
         let frame = Frame {
             rec: Recorder {
                 device,
@@ -69,6 +83,7 @@ impl Renderer {
             background: self.background.extend(1.0),
             stats: &stats,
             bounces: self.bounces,
+            kept_cubes: &kept_cubes,
         };
         // Each step visits the portals the camera sees, nearest first, with
         // the technique that draws each and that technique's targets.
@@ -186,6 +201,27 @@ impl Renderer {
             step(t, targets.techniques.get(i).and_then(|t| t.as_deref()));
         }
     }
+}
+
+/// Everything a cube map's faces show: the renderer's generation and each
+/// node of the face trees — its portal, what it leaves out, its depth and
+/// its view, bit for bit (the place of a view's explosion maps aside, which
+/// moves with the camera's paths).
+fn cube_key(generation: u64, faces: &[PathNode]) -> u64 {
+    fn node(n: &PathNode, h: &mut impl Hasher) {
+        (n.portal, n.excluded, n.depth).hash(h);
+        let mut view = n.view;
+        view.curved[2] = 0;
+        let mut bytes = Vec::new();
+        view.write(&mut bytes);
+        bytes.hash(h);
+        n.children.len().hash(h);
+        n.children.iter().for_each(|c| node(c, h));
+    }
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    generation.hash(&mut h);
+    faces.iter().for_each(|f| node(f, &mut h));
+    h.finish()
 }
 
 /// The main pass's attachments, from "don't care" to writable.

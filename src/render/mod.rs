@@ -129,6 +129,9 @@ pub struct Renderer {
     curved: Vec<Portal>,
     size: (u32, u32),
     stats: FrameStats,
+    /// Bumped by every change to what is drawn other than the camera and
+    /// the size ([`Frame::generation`](techniques::Frame)).
+    generation: u64,
 }
 
 #[derive(Default)]
@@ -192,6 +195,7 @@ impl Renderer {
             portals_on: true,
             size: (scene.render.width, scene.render.height),
             stats: FrameStats::default(),
+            generation: 0,
         })
     }
 
@@ -219,6 +223,9 @@ impl Renderer {
         });
         let wall = start.elapsed();
         self.slots[0].targets = Some(targets);
+        if result.is_err() {
+            self.remake_targets(); // what it kept (cube maps) may be half drawn
+        }
         let stats = result?;
         self.stats = stats;
         Ok(FrameTime {
@@ -373,6 +380,9 @@ impl Renderer {
             read_rgb(&targets, width, height)
         });
         self.slots[0].targets = Some(targets);
+        if result.is_err() {
+            self.remake_targets(); // what it kept (cube maps) may be half drawn
+        }
         result
     }
 }

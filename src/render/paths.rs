@@ -53,7 +53,7 @@ pub struct PathTree {
 }
 
 /// What a view leaves out of its scene.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Excluded {
     /// Nothing (the camera).
     Nothing,

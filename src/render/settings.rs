@@ -9,6 +9,13 @@ use crate::error::{Error, Result};
 use crate::scene::{self, Camera, ReflectTechnique, RefractTechnique, Scene};
 
 impl Renderer {
+    /// Marks what is drawn as changed, so that no image kept from an earlier
+    /// frame (a cube map) is reused. Every setter here calls it, except those
+    /// of the camera and the size, which no kept image depends on.
+    fn changed(&mut self) {
+        self.generation += 1;
+    }
+
     /// Replaces the camera for later frames.
     pub fn set_camera(&mut self, camera: Camera) {
         self.camera = camera;
@@ -21,6 +28,7 @@ impl Renderer {
 
     /// Changes the most mirror reflections per path for later frames.
     pub fn set_bounces(&mut self, bounces: u32) -> Result<()> {
+        self.changed();
         scene::check_bounces(bounces, self.mirror_count())
             .map_err(|m| Error::Usage(format!("bounces = {m}")))?;
         self.bounces = bounces;
@@ -30,11 +38,13 @@ impl Renderer {
     /// Turns every virtual scene (mirrors and refractors) on or off for later
     /// frames; off, reflectors and refractors show their local colour only.
     pub fn set_virtual_scenes(&mut self, on: bool) {
+        self.changed();
         self.portals_on = on;
     }
 
     /// Switches the virtual-scene corrections (see [`MirrorCorrections`]).
     pub fn set_mirror_corrections(&mut self, corrections: MirrorCorrections) {
+        self.changed();
         self.corrections = corrections;
     }
 
@@ -82,6 +92,7 @@ impl Renderer {
     /// Changes one planar refractor's technique and index of refraction for
     /// later frames (the reference tracer keeps the scene's `ior`).
     pub fn set_refractor(&mut self, object: usize, technique: RefractTechnique, ior: f32) {
+        self.changed();
         let mut changed = false;
         for p in self.portals.iter_mut().filter(|p| p.object == object) {
             if let Kind::Refract(old) = p.technique {
@@ -109,6 +120,7 @@ impl Renderer {
     /// Changes a cube-map object's technique (within its kind: a refractor
     /// stays a refractor), face size and `ior` for later frames.
     pub fn set_probe(&mut self, object: usize, technique: Kind, resolution: u32, ior: f32) {
+        self.changed();
         let mut remake = false;
         for p in self.probes.iter_mut().filter(|p| p.object == object) {
             let same_kind = matches!(
@@ -130,6 +142,7 @@ impl Renderer {
 
     /// Draws every planar refractor with `technique` in later frames.
     pub fn set_planar_refraction(&mut self, technique: RefractTechnique) {
+        self.changed();
         for p in &mut self.portals {
             if let Kind::Refract(_) = p.technique {
                 p.technique = Kind::Refract(technique);
@@ -152,6 +165,7 @@ impl Renderer {
         technique: ReflectTechnique,
         resolution: Option<u32>,
     ) {
+        self.changed();
         let mut changed = false;
         let kind = Kind::Reflect(technique);
         for m in self.portals.iter_mut().filter(|m| m.object == object) {
@@ -207,6 +221,7 @@ impl Renderer {
         triangles: std::ops::Range<usize>,
         technique: ReflectTechnique,
     ) -> Result<()> {
+        self.changed();
         let mut mirror = portal::triangle_mirror(scene, object, triangles.clone(), technique)?;
         scene::check_bounces(self.bounces, self.mirror_count() + 1)
             .map_err(|m| Error::Usage(format!("bounces = {m}")))?;
@@ -225,6 +240,7 @@ impl Renderer {
 
     /// Draws every planar mirror with `technique` in later frames.
     pub fn set_planar_technique(&mut self, technique: ReflectTechnique) {
+        self.changed();
         for mirror in self.portals.iter_mut().filter(|m| m.is_planar_mirror()) {
             mirror.technique = Kind::Reflect(technique);
         }
@@ -249,6 +265,7 @@ impl Renderer {
     /// a planar technique is ignored) and a map (explosion) or cube
     /// (envmap) of side `size` in later frames.
     pub fn set_curved(&mut self, object: usize, technique: ReflectTechnique, size: u32) {
+        self.changed();
         if technique.is_planar() {
             return;
         }

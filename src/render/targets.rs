@@ -41,6 +41,9 @@ pub struct FrameTargets {
     pub timer: Option<PassTimer>,
     /// Whether `timer` holds a recorded frame.
     pub timed: Cell<bool>,
+    /// Per probe: what its cube map holds (the key of the faces last drawn
+    /// into it), if anything.
+    pub cubes: Vec<Cell<Option<u64>>>,
 }
 
 impl Renderer {
@@ -100,6 +103,7 @@ impl Renderer {
             techniques,
             timer: PassTimer::new(ctx)?,
             timed: Cell::new(false),
+            cubes: self.probes.iter().map(|_| Cell::new(None)).collect(),
         })
     }
 }

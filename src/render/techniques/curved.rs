@@ -110,8 +110,11 @@ impl Technique for Curved {
         };
         let mut nodes = Vec::new();
         collect(&frame.tree.root, &mut nodes);
-        for face in frame.tree.probes.iter().flatten() {
-            collect(face, &mut nodes);
+        // Kept cube maps are not drawn again: their views need no maps.
+        for (faces, kept) in frame.tree.probes.iter().zip(frame.kept_cubes) {
+            if !kept {
+                faces.iter().for_each(|face| collect(face, &mut nodes));
+            }
         }
         // Views with the same maps share them (`PathTree::map_words`): render each once.
         let mut seen = std::collections::HashSet::new();

@@ -15,6 +15,10 @@
 //!   leaves there, refracted again (or internally reflected), and the exit
 //!   ray is parallax corrected.
 //!
+//! A cube map sees the scene from the object's centre, whatever the camera
+//! does: it is drawn again only when what its faces see changes
+//! (`Frame::kept_cubes`), so a frame whose camera moved reuses it.
+//!
 //! Objects with cube maps see each other's local colour only (one level:
 //! every map is rendered from the real scene, so a single frame never
 //! depends on an earlier one). Seen through a mirror, a probe shows its
@@ -280,6 +284,13 @@ fn mode(kind: Kind) -> u32 {
     }
 }
 
+/// Counts the paths of a kept cube map's face as if drawn (the frame's
+/// statistics do not depend on whether the map was kept).
+fn count_paths(frame: &Frame, node: &crate::render::paths::PathNode) {
+    frame.count_path(node.depth);
+    node.children.iter().for_each(|c| count_paths(frame, c));
+}
+
 fn to_attachment(rec: &Recorder, image: &Image, to: Transition) {
     let range = image.desc().full_range();
     transition(rec.device, rec.cmd, image.handle(), range, to);
@@ -326,13 +337,14 @@ impl Technique for Envmap {
                 continue;
             };
             // Every image the surface binds is made ready, drawn or not.
-            if frame
-                .tree
-                .probes
-                .get(t.probe)
-                .is_some_and(|f| !f.is_empty())
-            {
-                self.record_cube(frame, t);
+            let faces = frame.tree.probes.get(t.probe).filter(|f| !f.is_empty());
+            if let Some(faces) = faces {
+                if frame.kept_cubes.get(t.probe) == Some(&true) {
+                    // Still in the sampled layout the frame that drew it left.
+                    faces.iter().for_each(|f| count_paths(frame, f));
+                } else {
+                    self.record_cube(frame, t);
+                }
             } else {
                 to_attachment(&frame.rec, &t.cube, Transition::COLOR_ATTACHMENT);
                 to_sampled(&frame.rec, &t.cube);

@@ -77,6 +77,10 @@ pub struct Frame<'a> {
     pub stats: &'a RefCell<FrameStats>,
     /// `render.bounces` in force.
     pub bounces: u32,
+    /// Per probe: whether its cube map is kept from an earlier frame of these
+    /// targets, which drew the same faces (same views and paths, nothing
+    /// else changed in the renderer), and so is not drawn again.
+    pub kept_cubes: &'a [bool],
 }
 
 impl Frame<'_> {
