@@ -24,6 +24,9 @@ pub struct Row {
     pub median: Duration,
     /// Fastest frame.
     pub min: Duration,
+    /// The first frame after the row's change (the first warm-up frame):
+    /// it draws what later frames keep (cube maps) and makes new targets.
+    pub first: Duration,
     /// Mirror paths drawn per depth in the last frame.
     pub paths: Vec<u32>,
     /// Median CPU time recording a frame's commands.
@@ -197,7 +200,8 @@ fn median<T: Copy + Default + PartialOrd>(mut values: Vec<T>) -> T {
 }
 
 fn time(renderer: &mut Renderer, name: &str, frames: usize) -> Result<Row> {
-    for _ in 0..WARM_UP {
+    let first = renderer.time_frame()?.wall;
+    for _ in 1..WARM_UP {
         renderer.time_frame()?;
     }
     let timed = (0..frames.max(1))
@@ -219,6 +223,7 @@ fn time(renderer: &mut Renderer, name: &str, frames: usize) -> Result<Row> {
         name: name.to_string(),
         median: median(walls),
         min,
+        first,
         paths: renderer.last_frame_stats().paths.clone(),
         record: median(timed.iter().map(|t| t.record).collect()),
         passes,
@@ -231,7 +236,8 @@ impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "{}x{} on {}, median of {} frames after {} warm-up (planning to fence, copy back included)",
+            "{}x{} on {}, median of {} frames after {} warm-up (planning to fence, copy back included; \
+             first: the first warm-up frame, which draws the cube maps later frames keep)",
             self.size.0, self.size.1, self.device, self.frames, WARM_UP
         )?;
         let base = self.rows.first();
@@ -239,10 +245,11 @@ impl fmt::Display for Report {
         let with_reference = self.rows.iter().any(|r| r.reference.is_some());
         write!(
             f,
-            "{:<16}{:>12}{:>12}{:>14}",
+            "{:<16}{:>12}{:>12}{:>12}{:>14}",
             "",
             "median ms",
             "min ms",
+            "first ms",
             format!("vs {base_name}")
         )?;
         if with_reference {
@@ -254,10 +261,11 @@ impl fmt::Display for Report {
             let median = r.median.as_secs_f64();
             write!(
                 f,
-                "{:<16}{:>12.3}{:>12.3}{:>13.2}x",
+                "{:<16}{:>12.3}{:>12.3}{:>12.3}{:>13.2}x",
                 r.name,
                 median * 1e3,
                 r.min.as_secs_f64() * 1e3,
+                r.first.as_secs_f64() * 1e3,
                 median / base,
             )?;
             if let Some(reference) = r.reference {
