@@ -136,11 +136,9 @@ fn one_more_bounce_changes_only_the_next_regions() {
 /// facing mirrors, with only the front one in the camera's view, one path per
 /// depth; in a corner reflector each path meets each mirror at most once
 /// (3, then 3 × 2, then 3 × 2 × 1); in a 60° wedge at most three reflections.
-/// Draw calls follow: each region with a mirror in it draws its objects twice
-/// (depth pre-pass and colour) less the mirrors it excludes, and each mirror in
-/// it costs three more (mark, reset, surface); a region with no mirror in it
-/// needs no pre-pass and draws its objects once. Objects outside a region's
-/// view volume cost no draw.
+/// Draw calls follow: each region draws its objects once, less the mirrors it
+/// excludes, and each mirror in it costs three more (mark, reset, surface).
+/// Objects outside a region's view volume cost no draw.
 #[test]
 fn the_recorded_paths_match_the_mirrors_in_view() {
     for bounces in 1..=5u32 {
@@ -156,9 +154,8 @@ fn the_recorded_paths_match_the_mirrors_in_view() {
         // draws no object outside the camera's view (the back mirror behind
         // it, the ring below it): floor and ball. The ones between draw the
         // floor, ball and ring (both mirrors are their portals); the last
-        // region hides only the mirror it looks through and, with no mirror
-        // in it, needs no pre-pass.
-        let expected = (2 * 2 + 3) + (bounces - 1) * (2 * 3 + 3) + 4;
+        // region hides only the mirror it looks through.
+        let expected = (2 + 3) + (bounces - 1) * (3 + 3) + 4;
         assert_eq!(stats.draws, expected, "draw calls at bounces {bounces}");
     }
     let (_, corner) = render(&scene("corner_mirrors", 5)).unwrap();

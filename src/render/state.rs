@@ -21,9 +21,9 @@ impl Depth {
         write: true,
         compare: vk::CompareOp::LESS,
     };
-    /// The colour pass after a depth pre-pass of the same geometry: equal
-    /// depth passes.
-    pub const PREPASSED: Depth = Depth {
+    /// A region's scene: nearer or equal fragments win, so among equal
+    /// depths the last drawn (`interreflection::draw_region`).
+    pub const NEAREST_LAST: Depth = Depth {
         test: true,
         write: true,
         compare: vk::CompareOp::LESS_OR_EQUAL,

@@ -3,19 +3,21 @@
 //! own region, marked by incrementing the stencil where mk is visible inside
 //! the region of (m1, …, mk-1), so a region at depth k has stencil value k.
 //!
-//! Depth ordering: the deepest interreflection is drawn first. Within a region
-//! the scene's depth is laid down first (without the mirrors in it), so each
-//! mirror marks only where it is really visible; each mirror's own region is
-//! then reset to the background at the far plane, filled recursively, and
-//! covered by the mirror's surface — which leaves exactly the mirror's depth
-//! there. Only then is the region's scene drawn in colour, with the depth
-//! test letting it through wherever it is nearer than those surfaces. A
-//! region without mirrors in it skips the depth-only pass. So no
-//! region's depth ever mixes with another's, and sibling regions are ordered
-//! by the ordinary depth test.
+//! Depth ordering: within a region the scene is drawn first, in colour and
+//! depth, without the mirrors in it, so each mirror then marks only where it
+//! is nearer than the scene: where it is really visible. Each mirror's own
+//! region is then reset to the background at the far plane, filled
+//! recursively, and covered by the mirror's surface — which leaves exactly
+//! the mirror's depth there. Nothing of the region's scene is lost by the
+//! reset: where the mirror is marked, it is the nearest surface. So no
+//! region's depth ever mixes with another's, sibling regions are ordered by
+//! the ordinary depth test, and no two pipelines need to agree on a depth
+//! (an earlier order laid the region's depth down in a depth-only pass and
+//! then drew colour where depths were equal, which cost a second pass of the
+//! scene and let a fragment through where the two pipelines' curved vertex
+//! programs rounded differently).
 
 use super::{stencil, Frame, Role};
-use crate::render::draw::Pass;
 use crate::render::paths::PathNode;
 use crate::render::state::{Depth, Stencil};
 
@@ -50,24 +52,16 @@ pub fn draw_region(frame: &Frame, node: &PathNode, level: u32, roles: Option<&[R
         Stencil::equal(level)
     };
     let rec = &frame.rec;
-    let p = rec.pipelines;
     let front = node.view.front_face;
-    // 1. The region's scene into depth only, without the portals in it, so
-    //    that each portal marks only where it is really visible. A region
-    //    with no portals needs no such pass: step 3 alone (less-or-equal,
-    //    depth written) keeps the same fragments, the nearest and among equal
-    //    depths the last drawn. That halves the vertex work of every leaf
-    //    region, which for curved views is most of the frame.
-    if !children.is_empty() {
-        rec.state(front, Depth::OPAQUE, region);
-        rec.bind_scene(node, Pass::Mark);
-        rec.draw_pieces(&p.scene_layout, node, |piece| !hidden(piece));
-    }
-    // 2. Each portal in it, nearest first, deepest interreflection first.
+    // 1. The region's scene in colour, without the portals in it
+    //    (less-or-equal, depth written: the nearest fragments, and among
+    //    equal depths the last drawn).
+    rec.state(front, Depth::NEAREST_LAST, region);
+    rec.draw_scene(node, |piece| !hidden(piece));
+    // 2. Each portal in it, nearest first, deepest interreflection first:
+    //    it marks only where it is nearer than that scene, and all it draws
+    //    stays there.
     for child in &children {
         stencil::record_child(frame, node, child, level);
     }
-    // 3. The region's scene in colour, where it is in front of those portals.
-    rec.state(front, Depth::PREPASSED, region);
-    rec.draw_scene(node, |piece| !hidden(piece));
 }

@@ -50,8 +50,7 @@ pub enum Role {
     /// (`stencil-erase`): neither its depth nor its colour is drawn again.
     Finished,
     /// A portal its technique draws itself after the real scene, with an
-    /// ordinary depth test (`texture`: its shader differs from the depth
-    /// pre-pass's, so equal depths could not be relied on).
+    /// ordinary depth test (`texture`: with a shader of its own).
     Custom,
 }
 
