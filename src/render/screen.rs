@@ -56,6 +56,11 @@ pub fn intersect(a: vk::Rect2D, b: vk::Rect2D) -> vk::Rect2D {
     let y0 = a.offset.y.max(b.offset.y);
     let x1 = (a.offset.x + a.extent.width as i32).min(b.offset.x + b.extent.width as i32);
     let y1 = (a.offset.y + a.extent.height as i32).min(b.offset.y + b.extent.height as i32);
+    rect_between(x0, y0, x1, y1)
+}
+
+/// The rectangle from (x0, y0) to (x1, y1), empty where x1 < x0 or y1 < y0.
+fn rect_between(x0: i32, y0: i32, x1: i32, y1: i32) -> vk::Rect2D {
     vk::Rect2D {
         offset: vk::Offset2D { x: x0, y: y0 },
         extent: vk::Extent2D {
@@ -78,13 +83,7 @@ fn union(a: vk::Rect2D, b: vk::Rect2D) -> vk::Rect2D {
     let y0 = a.offset.y.min(b.offset.y);
     let x1 = (a.offset.x + a.extent.width as i32).max(b.offset.x + b.extent.width as i32);
     let y1 = (a.offset.y + a.extent.height as i32).max(b.offset.y + b.extent.height as i32);
-    vk::Rect2D {
-        offset: vk::Offset2D { x: x0, y: y0 },
-        extent: vk::Extent2D {
-            width: (x1 - x0) as u32,
-            height: (y1 - y0) as u32,
-        },
-    }
+    rect_between(x0, y0, x1, y1)
 }
 
 /// The pixels of `area` that objects of bounds `objects` can cover in the
