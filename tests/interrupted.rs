@@ -66,19 +66,25 @@ fn signal_mid_write(mut child: std::process::Child, dir: &Path, signal: i32, wha
     true
 }
 
-fn interrupt_a_write(args: &[&str], signal: i32) {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out.png");
-    std::fs::write(&out, b"the old file").unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_mirage"))
+/// `mirage ARGS` in `cwd`, every file write held for 20 s so that a signal
+/// lands mid-write ([`signal_mid_write`] reads its stderr).
+fn slow_writer(cwd: &Path, args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_mirage"))
         .args(args)
-        .args(["-o", "out.png"])
-        .current_dir(dir.path())
+        .current_dir(cwd)
         .env("MIRAGE_TEST_WRITE_DELAY_MS", "20000")
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+fn interrupt_a_write(args: &[&str], signal: i32) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.png");
+    std::fs::write(&out, b"the old file").unwrap();
+    let args: Vec<&str> = args.iter().copied().chain(["-o", "out.png"]).collect();
+    let child = slow_writer(dir.path(), &args);
     if !signal_mid_write(child, dir.path(), signal, &format!("{args:?}")) {
         return;
     }
@@ -152,22 +158,21 @@ fn a_signal_during_a_capture_leaves_whole_images_only() {
         )
         .unwrap();
         let out = dir.path().join("caps");
-        let child = Command::new(env!("CARGO_BIN_EXE_mirage"))
-            .args(["capture", "set.toml", "-o", "caps", "--jobs", "1"])
-            .current_dir(dir.path())
-            .env("MIRAGE_TEST_WRITE_DELAY_MS", "20000")
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
+        let args = ["capture", "set.toml", "-o", "caps", "--jobs", "1"];
+        let child = slow_writer(dir.path(), &args);
         if !signal_mid_write(child, &out, signal, "capture") {
             return;
         }
-        for entry in std::fs::read_dir(&out).unwrap() {
-            let path = entry.unwrap().path();
-            if path.extension().is_some_and(|e| e == "png") {
-                image::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            }
-        }
+        // Every write is held, so the signal lands in the first one: no PNG
+        // may have reached its name, whole or not.
+        let pngs: Vec<_> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "png"))
+            .collect();
+        assert!(
+            pngs.is_empty(),
+            "capture: PNGs written under the signal: {pngs:?}"
+        );
     }
 }

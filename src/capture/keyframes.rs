@@ -30,7 +30,7 @@ pub fn capture_set(scene_file: &Path, size: (u32, u32), bounces: u32, keys: &[Ca
     let _ = writeln!(
         text,
         "file = {}",
-        toml_string(&scene_file.display().to_string())
+        toml::Value::String(scene_file.display().to_string())
     );
     let _ = writeln!(text, "bounces = [{bounces}]");
     let _ = writeln!(text, "cameras = [");
@@ -49,24 +49,6 @@ pub fn capture_set(scene_file: &Path, size: (u32, u32), bounces: u32, keys: &[Ca
 
 fn vec3(v: [f32; 3]) -> String {
     format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2])
-}
-
-/// A TOML basic string: quoted, with backslashes, quotes and control
-/// characters escaped.
-fn toml_string(s: &str) -> String {
-    let mut out = String::from("\"");
-    for c in s.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            c if c.is_control() => {
-                let _ = write!(out, "\\u{:04X}", u32::from(c));
-            }
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
 }
 
 #[cfg(test)]
@@ -115,6 +97,9 @@ mod tests {
 
     #[test]
     fn odd_file_names_are_quoted() {
-        assert_eq!(toml_string("a\"b\\c\n"), "\"a\\\"b\\\\c\\u000A\"");
+        let name = "a\"b\\c\n'd";
+        let line = format!("file = {}", toml::Value::String(name.into()));
+        let parsed: toml::Table = line.parse().unwrap();
+        assert_eq!(parsed["file"].as_str(), Some(name));
     }
 }

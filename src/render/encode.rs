@@ -186,24 +186,7 @@ impl Encoder {
         let set = self.bind(&hdr)?;
         submit_once(ctx, "encoding the background", |cmd| {
             let device = ctx.device();
-            for image in [&hdr, &output] {
-                let range = image.desc().full_range();
-                transition(
-                    device,
-                    cmd,
-                    image.handle(),
-                    range,
-                    Transition::COLOR_ATTACHMENT,
-                );
-            }
-            let range = depth.desc().full_range();
-            transition(
-                device,
-                cmd,
-                depth.handle(),
-                range,
-                Transition::DEPTH_STENCIL_ATTACHMENT,
-            );
+            super::frame::attachments_writable(device, cmd, [&hdr, &output, &depth]);
             super::begin_rendering(device, cmd, &hdr, &depth, color, false);
             rendering::end_rendering(device, cmd);
             let range = hdr.desc().full_range();

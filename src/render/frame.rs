@@ -115,7 +115,7 @@ impl Renderer {
             t.end_of(cmd, 0);
         }
         // 2. The main pass: clear to the background, far depth, stencil 0.
-        attachments_writable(device, cmd, targets);
+        attachments_writable(device, cmd, [&targets.hdr, &targets.output, &targets.depth]);
         // Its depth is kept: the encode pass reads where something was drawn.
         begin_rendering(
             device,
@@ -208,25 +208,31 @@ impl Renderer {
 /// its view, bit for bit (the place of a view's explosion maps aside, which
 /// moves with the camera's paths).
 fn cube_key(generation: u64, faces: &[PathNode]) -> u64 {
-    fn node(n: &PathNode, h: &mut impl Hasher) {
+    fn node(n: &PathNode, h: &mut impl Hasher, bytes: &mut Vec<u8>) {
         (n.portal, n.excluded, n.depth).hash(h);
         let mut view = n.view;
         view.curved[2] = 0;
-        let mut bytes = Vec::new();
-        view.write(&mut bytes);
+        bytes.clear();
+        view.write(bytes);
         bytes.hash(h);
         n.children.len().hash(h);
-        n.children.iter().for_each(|c| node(c, h));
+        n.children.iter().for_each(|c| node(c, h, bytes));
     }
     let mut h = std::collections::hash_map::DefaultHasher::new();
+    let mut bytes = Vec::new();
     generation.hash(&mut h);
-    faces.iter().for_each(|f| node(f, &mut h));
+    faces.iter().for_each(|f| node(f, &mut h, &mut bytes));
     h.finish()
 }
 
-/// The main pass's attachments, from "don't care" to writable.
-fn attachments_writable(device: &ash::Device, cmd: vk::CommandBuffer, targets: &FrameTargets) {
-    for image in [&targets.hdr, &targets.output] {
+/// A frame's attachments — its HDR target and 8-bit output, and its depth —
+/// from "don't care" to writable.
+pub(super) fn attachments_writable(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    [hdr, output, depth]: [&Image; 3],
+) {
+    for image in [hdr, output] {
         transition(
             device,
             cmd,
@@ -235,7 +241,6 @@ fn attachments_writable(device: &ash::Device, cmd: vk::CommandBuffer, targets: &
             Transition::COLOR_ATTACHMENT,
         );
     }
-    let depth = &targets.depth;
     transition(
         device,
         cmd,

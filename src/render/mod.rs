@@ -130,7 +130,8 @@ pub struct Renderer {
     size: (u32, u32),
     stats: FrameStats,
     /// Bumped by every change to what is drawn other than the camera and
-    /// the size ([`Frame::generation`](techniques::Frame)).
+    /// the size: a kept cube map is valid only in the generation it was
+    /// drawn in (`frame.rs`, `cube_key`).
     generation: u64,
 }
 

@@ -86,6 +86,37 @@ pub fn apply(renderer: &mut Renderer, change: &Change) -> Result<()> {
     Ok(())
 }
 
+/// Every setting of `renderer` that [`apply`] can set, so that applying them
+/// to another renderer of the same scene makes it draw the same.
+pub fn settings(renderer: &Renderer) -> Vec<Change> {
+    let mut all = vec![Change::Bounces(renderer.bounces())];
+    all.extend(
+        renderer
+            .mirrors()
+            .into_iter()
+            .map(|(o, t, r)| Change::Mirror(o, t, r)),
+    );
+    all.extend(
+        renderer
+            .refractors()
+            .into_iter()
+            .map(|(o, t, ior)| Change::Refractor(o, t, ior)),
+    );
+    all.extend(
+        renderer
+            .probes()
+            .into_iter()
+            .map(|(o, t, size, ior)| Change::Probe(o, t, size, ior)),
+    );
+    all.extend(
+        renderer
+            .curved_reflectors()
+            .into_iter()
+            .map(|(o, t, size)| Change::Curved(o, t, size)),
+    );
+    all
+}
+
 /// Columns and rows of a grid of `n` tiles.
 pub fn grid(n: usize) -> (u32, u32) {
     let cols = (n as f64).sqrt().ceil().max(1.0) as u32;
@@ -256,6 +287,42 @@ impl Drop for Gallery {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use crate::scene::ReflectTechnique;
+
+    /// What the max-edge slider relies on: a rebuilt renderer given the old
+    /// one's settings has them all, changed ones included.
+    #[test]
+    fn settings_carry_over_to_another_renderer() {
+        let options = crate::gpu::ContextOptions::default();
+        let Some(ctx) = crate::gpu::context::test_context(&options) else {
+            return;
+        };
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/showcase.toml");
+        let scene = Scene::load(&path).unwrap();
+        let mut old = Renderer::with_context(ctx.clone(), &scene).unwrap();
+        let fresh = settings(&old);
+        let (mirror, ..) = old.mirrors()[0];
+        let (knot, ..) = old.curved_reflectors()[0];
+        apply(&mut old, &Change::Bounces(1)).unwrap();
+        apply(
+            &mut old,
+            &Change::Mirror(mirror, ReflectTechnique::Texture, Some(64)),
+        )
+        .unwrap();
+        apply(
+            &mut old,
+            &Change::Curved(knot, ReflectTechnique::Facets, 32),
+        )
+        .unwrap();
+        let changed = settings(&old);
+        assert_ne!(changed, fresh, "the changes show in the settings");
+        let mut rebuilt = Renderer::with_context(ctx, &scene).unwrap();
+        for change in &changed {
+            apply(&mut rebuilt, change).unwrap();
+        }
+        assert_eq!(settings(&rebuilt), changed);
+    }
 
     #[test]
     fn grids_hold_their_tiles() {

@@ -150,8 +150,10 @@ impl View {
             g.update(&self.ctx, &base, key, &self.renderer)?;
             if g.take_changed() {
                 // The old grid may be on screen in a frame still in flight.
-                // SAFETY: plain wait.
-                unsafe { self.ctx.device().device_wait_idle() }.ctx("waiting for the GPU")?;
+                if self.gallery_image.is_some() {
+                    // SAFETY: plain wait.
+                    unsafe { self.ctx.device().device_wait_idle() }.ctx("waiting for the GPU")?;
+                }
                 self.gallery_image = match &g.image {
                     Some(image) => Some(upload_for_blit(&self.ctx, image)?),
                     None => None,
@@ -159,8 +161,11 @@ impl View {
             }
         }
         if self.truth.take_changed() {
-            // The old image may be in a frame still in flight.
-            self.idle()?;
+            // The old image may be in a frame still in flight (while the
+            // camera moves there is none: no wait, frames stay in flight).
+            if self.truth_image.is_some() {
+                self.idle()?;
+            }
             self.truth_image = match self.truth.overlay() {
                 Some(image) => Some(upload_for_blit(&self.ctx, image)?),
                 None => None,

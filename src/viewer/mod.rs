@@ -330,8 +330,6 @@ impl App {
             frame_seconds: 0.0,
             truth_image: None,
             keyframes: Vec::new(),
-            applied: Vec::new(),
-            max_edge: None,
             gallery,
             gallery_image: None,
             window,

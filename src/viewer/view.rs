@@ -57,10 +57,6 @@ pub(super) struct View {
     pub(super) shared: Option<(u64, Arc<Scene>)>,
     /// Sum of frame times so far, for the scripted run's report.
     pub(super) frame_seconds: f64,
-    /// The panel's technique changes so far, in order.
-    pub(super) applied: Vec<Change>,
-    /// `render.max_edge` as the panel set it (None: the scene's).
-    pub(super) max_edge: Option<f32>,
     /// Cameras added with `K`, in order.
     pub(super) keyframes: Vec<crate::scene::Camera>,
     /// The technique gallery, when one is open.
@@ -252,11 +248,7 @@ impl View {
             match change {
                 Change::Truth(mode) => self.truth.mode = mode,
                 Change::MaxEdge(edge) => self.rebuild_with_max_edge(scene, edge)?,
-                change => {
-                    super::gallery::apply(&mut self.renderer, &change)?;
-                    // Kept, to be applied again to a rebuilt renderer.
-                    self.applied.push(change);
-                }
+                change => super::gallery::apply(&mut self.renderer, &change)?,
             }
         }
         if options.resize && self.frames % 4 == 0 {
@@ -273,19 +265,18 @@ impl View {
     }
 
     /// Rebuilds the renderer with the scene's geometry subdivided to `edge`
-    /// (`render.max_edge`, which only the renderer's building uses), then
-    /// applies the panel's earlier changes to it again.
+    /// (`render.max_edge`, which only the renderer's building uses), with
+    /// the old renderer's settings.
     fn rebuild_with_max_edge(&mut self, scene: &Scene, edge: f32) -> Result<()> {
         self.idle()?;
         let mut fine = scene.clone();
         fine.render.max_edge = Some(edge);
         let mut renderer = Renderer::with_context(self.ctx.clone(), &fine)?;
         renderer.set_frames_in_flight(FRAMES_IN_FLIGHT);
-        for change in &self.applied {
-            super::gallery::apply(&mut renderer, change)?;
+        for change in super::gallery::settings(&self.renderer) {
+            super::gallery::apply(&mut renderer, &change)?;
         }
         self.renderer = renderer;
-        self.max_edge = Some(edge);
         Ok(())
     }
 
@@ -439,8 +430,6 @@ impl View {
                 self.scene_generation += 1;
                 // A new scene starts from its own settings; its objects
                 // may not be the old ones, so the gallery closes.
-                self.applied.clear();
-                self.max_edge = None;
                 self.gallery = None;
                 self.gallery_image = None;
                 self.window
