@@ -49,11 +49,15 @@ Candidate map_lookup(uint m, vec3 eye, vec3 p) {
     mat3 frame = map_frame(centre, eye);
     vec3 u = safe_normalize(p - centre);
     Candidate c = no_candidate();
+    uint last = 0u;
     for (uint k = 0u; k < MAP_LOOKUPS; k++) {
         uint id = map_texel(m, map_coords(u * frame));
-        if (id == 0u) {
+        // The same triangle again gives the same candidate and the same next
+        // lookup: every lookup left would repeat this one.
+        if (id == 0u || id == last) {
             break;
         }
+        last = id;
         Candidate next = solve_triangle(load_tri(view.curved.x + id - 1u), eye, p);
         if (!next.found) {
             break;

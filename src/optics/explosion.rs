@@ -190,7 +190,9 @@ pub const MAP_LOOKUPS: u32 = 3;
 /// where the ray from the reflection point found towards P meets the map's
 /// sphere — the direction the map is indexed by — [`MAP_LOOKUPS`] times in
 /// all. The first lookup alone is off by the parallax between P and the
-/// sphere; the second mostly lands on the right triangle.
+/// sphere; the second mostly lands on the right triangle. A lookup that
+/// finds the triangle of the one before ends the search: the rest would
+/// repeat it (the GPU copy skips those solves).
 pub fn map_lookup(
     triangles: &[Triangle],
     eye: Vec3,
@@ -200,11 +202,16 @@ pub fn map_lookup(
 ) -> Option<Candidate> {
     let mut u = (p - frame.centre).normalize_or_zero();
     let mut found = None;
+    let mut last = None;
     for _ in 0..MAP_LOOKUPS {
-        let Some(c) = map
-            .lookup(frame.local(u))
-            .and_then(|t| solve_triangle(&triangles[t], eye, p))
-        else {
+        let t = map.lookup(frame.local(u));
+        // The same triangle again would give the same candidate and the
+        // same next lookup: the lookups left would all repeat this one.
+        if t.is_none() || t == last {
+            break;
+        }
+        last = t;
+        let Some(c) = t.and_then(|t| solve_triangle(&triangles[t], eye, p)) else {
             break;
         };
         found = Some(c);
