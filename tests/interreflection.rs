@@ -166,8 +166,8 @@ fn the_recorded_paths_match_the_mirrors_in_view() {
 
 #[test]
 fn too_many_paths_are_refused_with_a_clear_error() {
-    // Four mirrors facing into a square see each other endlessly: up to
-    // 4 × 3^(k-1) paths at depth k, more than the limit well within the 15
+    // Six mirrors facing into a box see each other endlessly: up to
+    // 6 × 5^(k-1) paths at depth k, more than the limit well within the 15
     // portals a path may have (16 segments, as in the reference).
     let mut text = String::from(
         "[render]\nwidth = 64\nheight = 36\nbounces = 40\n[camera]\neye = [0.0, 0.5, 0.0]\ntarget = [0.0, 0.5, -1.0]\nfov_y = 90.0\n",
@@ -178,6 +178,14 @@ fn too_many_paths_are_refused_with_a_clear_error() {
             "[[object]]\nprimitive = \"plane\"\ntranslate = [{:.4}, 0.5, {:.4}]\nrotate = [90.0, {angle}, 0.0]\nscale = [2.0, 1.0, 1.0]\n[object.reflect]\n",
             -s * 0.6,
             -c * 0.6
+        );
+    }
+    // A mirrored floor and ceiling make it a box: in the square alone the
+    // paths whose images miss the mirrors they would be seen in are left
+    // out (paths.rs), and it stays under the limit.
+    for (y, tilt) in [(0.0f32, 0.0f32), (1.0, 180.0)] {
+        text += &format!(
+            "[[object]]\nprimitive = \"plane\"\ntranslate = [0.0, {y}, 0.0]\nrotate = [{tilt}, 0.0, 0.0]\nscale = [1.2, 1.0, 1.2]\n[object.reflect]\n"
         );
     }
     let scene = Scene::from_toml(&text, Path::new("square.toml"), Files::disk(".")).unwrap();
@@ -200,7 +208,7 @@ fn too_many_paths_are_refused_with_a_clear_error() {
     let paths = &renderer.last_frame_stats().paths;
     assert_eq!(
         (paths.len(), paths[0]),
-        (3, 3),
-        "all three mirrors in view, three levels: {paths:?}"
+        (3, 5),
+        "all five mirrors ahead in view, three levels: {paths:?}"
     );
 }

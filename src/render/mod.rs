@@ -277,7 +277,7 @@ impl Renderer {
         } else {
             (&[][..], &[][..])
         };
-        PathTree::build(portals, probes, camera, bounces, self.corrections, MAX_PATHS).map_err(
+        PathTree::build(portals, probes, camera, self.size, bounces, self.corrections, MAX_PATHS).map_err(
             |TooManyPaths(_)| {
                 Error::input(
                     &self.source,

@@ -3,10 +3,14 @@
 //! of k portals, each with its virtual view. Recording walks this tree, and
 //! every view in it gets a slot in the frame's view buffer.
 
-use super::portal::Portal;
+use glam::Vec2;
+
+use super::portal::{Kind, Portal};
 use super::probe::Probe;
+use super::screen::ndc_rect;
 use super::view::View;
 use super::MirrorCorrections;
+use crate::scene::ReflectTechnique;
 
 /// Longest portal path: a path of k portals has k + 1 segments, and the
 /// scene format ends a path after 16 (`reference::MAX_SEGMENTS`).
@@ -74,17 +78,66 @@ impl Excluded {
     }
 }
 
+/// Where on its view's screen a path can show anything, in normalized
+/// device coordinates: within the screen bounds of each portal on it, as
+/// seen from the view before it (where those are known: from linear views).
+/// Everything drawn for a path lies inside its last portal, which is seen
+/// only through the portals before it, so a portal whose screen bounds miss
+/// the window of the view that sees it changes no pixel: its path and what
+/// lies beyond it are left out of the tree.
+#[derive(Debug, Clone, Copy)]
+struct Window {
+    min: Vec2,
+    max: Vec2,
+    /// The slack applied to what is seen through it.
+    margin: f32,
+}
+
+/// Slack around a portal's screen bounds before it counts as off its
+/// window, in NDC: the bounds are projected here and the portal drawn on the
+/// GPU, which may round differently. 1 % of the screen, more than a pixel
+/// at every size a frame is drawn at.
+const WINDOW_MARGIN: f32 = 0.02;
+
+impl Window {
+    /// A root view's whole screen.
+    const WHOLE: Window = Window {
+        min: Vec2::splat(-1.0),
+        max: Vec2::splat(1.0),
+        margin: WINDOW_MARGIN,
+    };
+
+    /// The part of this window where `portal` can show in `view` (the view
+    /// that sees it); None where it shows nowhere. Unchanged where its
+    /// screen bounds are unknown. `texels`: the side of the image a texture
+    /// mirror's reflection is drawn into, where `portal` is one.
+    fn through(self, view: &View, portal: &Portal, texels: Option<u32>) -> Option<Window> {
+        let Some((lo, hi)) = ndc_rect(view, portal.bounds) else {
+            return Some(self);
+        };
+        let min = self.min.max(lo - self.margin);
+        let max = self.max.min(hi + self.margin);
+        // A texture mirror samples its image bilinearly: a texel past the
+        // mirror's bounds still shows, so what lies beyond it is kept two
+        // texels (an NDC width of 2 / side each) further out.
+        let margin = texels.map_or(self.margin, |n| self.margin.max(4.0 / n.max(1) as f32));
+        (min.x < max.x && min.y < max.y).then_some(Window { min, max, margin })
+    }
+}
+
 /// Too many paths: how many were found before counting stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TooManyPaths(pub u32);
 
 impl PathTree {
-    /// Follows `portals` from `camera` up to `bounces` deep. Fails when the
-    /// tree would have more than `limit` paths.
+    /// Follows `portals` from `camera` (of a frame of `size` pixels) up to
+    /// `bounces` deep. Fails when the tree would have more than `limit`
+    /// paths.
     pub fn build(
         portals: &[Portal],
         probes: &[Probe],
         camera: View,
+        size: (u32, u32),
         bounces: u32,
         corrections: MirrorCorrections,
         limit: u32,
@@ -94,11 +147,12 @@ impl PathTree {
             portals,
             corrections,
             views: &mut views,
+            size,
             limit,
             map_words: 0,
             maps: Vec::new(),
         };
-        let children = builder.children(&camera, Excluded::Nothing, 1, bounces)?;
+        let children = builder.children(&camera, Excluded::Nothing, 1, bounces, Window::WHOLE)?;
         let mut faces = Vec::with_capacity(probes.len());
         for probe in probes {
             // A reflection seen in the map uses a bounce; a refraction none.
@@ -117,7 +171,7 @@ impl PathTree {
                 let view = View::cube_face(probe.centre, face, near.max(1e-4), far);
                 let slot = builder.push(view)?;
                 let excluded = Excluded::Object(probe.object);
-                let children = builder.children(&view, excluded, 1, remaining)?;
+                let children = builder.children(&view, excluded, 1, remaining, Window::WHOLE)?;
                 six.push(PathNode {
                     portal: None,
                     excluded,
@@ -150,6 +204,9 @@ struct Builder<'a> {
     portals: &'a [Portal],
     corrections: MirrorCorrections,
     views: &'a mut Vec<View>,
+    /// The frame's size in pixels (a texture mirror's image without a
+    /// resolution of its own has it).
+    size: (u32, u32),
     limit: u32,
     map_words: u64,
     /// The explosion maps laid out so far: what each was made for, and its
@@ -203,14 +260,16 @@ impl Builder<'_> {
     /// what `exclude` leaves out (a portal never shows itself), facing the eye
     /// (paths that meet a one-sided portal's back are pruned), at least
     /// partly on the kept side of the view's clip plane, and inside the view
-    /// volume. A reflection needs one of the `remaining` bounces; a
-    /// refraction needs none; no path is longer than [`MAX_DEPTH`].
+    /// volume and the `window` the view shows through (see [`Window`]). A
+    /// reflection needs one of the `remaining` bounces; a refraction needs
+    /// none; no path is longer than [`MAX_DEPTH`].
     fn children(
         &mut self,
         view: &View,
         exclude: Excluded,
         depth: u32,
         remaining: u32,
+        window: Window,
     ) -> Result<Vec<PathNode>, TooManyPaths> {
         if depth > MAX_DEPTH {
             return Ok(Vec::new());
@@ -233,6 +292,11 @@ impl Builder<'_> {
         let mut nodes = Vec::with_capacity(found.len());
         for i in found {
             let portal = &self.portals[i];
+            let texels = (portal.technique == Kind::Reflect(ReflectTechnique::Texture))
+                .then(|| portal.resolution.unwrap_or(self.size.0.min(self.size.1)));
+            let Some(seen) = window.through(view, portal, texels) else {
+                continue;
+            };
             let Some(mut virtual_view) =
                 portal.virtual_view(view, self.corrections.refraction_bending)
             else {
@@ -251,7 +315,7 @@ impl Builder<'_> {
             let slot = self.push(virtual_view)?;
             let left = remaining - u32::from(portal.reflects());
             let excluded = Excluded::Piece(portal.piece);
-            let children = self.children(&virtual_view, excluded, depth + 1, left)?;
+            let children = self.children(&virtual_view, excluded, depth + 1, left, seen)?;
             nodes.push(PathNode {
                 portal: Some(i),
                 excluded,
@@ -273,4 +337,101 @@ fn camera_far(view: &View) -> f32 {
     (far - view.eye)
         .length()
         .max((near - view.eye).length() * 2.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::render::portal::PortalTransform;
+    use crate::scene::{Camera, ReflectTechnique};
+
+    /// A stencil mirror facing `normal` through `point`, spanning `lo`..`hi`.
+    fn mirror(piece: usize, point: Vec3, normal: Vec3, lo: Vec3, hi: Vec3) -> Portal {
+        Portal {
+            object: piece,
+            piece,
+            transform: PortalTransform::Reflect { point, normal },
+            weight: Vec3::splat(0.9),
+            technique: Kind::Reflect(ReflectTechnique::Stencil),
+            two_sided: false,
+            camera_only: false,
+            bounds: (lo, hi),
+            resolution: None,
+        }
+    }
+
+    fn depths(portals: &[Portal]) -> Vec<Vec<usize>> {
+        let camera = Camera {
+            eye: Vec3::ZERO,
+            target: Vec3::new(0.0, 0.0, -1.0),
+            up: Vec3::Y,
+            fov_y: 60.0,
+            near: 0.1,
+            far: 100.0,
+        };
+        let view = View::camera(&camera, 1.0);
+        let tree = PathTree::build(
+            portals,
+            &[],
+            view,
+            (320, 320),
+            2,
+            MirrorCorrections::default(),
+            100,
+        )
+        .unwrap();
+        let mut out = vec![Vec::new(); 2];
+        for a in &tree.root.children {
+            out[0].push(a.portal.unwrap());
+            for b in &a.children {
+                out[1].push(b.portal.unwrap());
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_mirror_seen_beside_the_mirror_it_would_show_in_is_left_out() {
+        let back = Vec3::new(0.0, 0.0, 1.0);
+        // A small mirror ahead, in the middle of the screen, and two behind
+        // the camera facing it: one whose image lies inside it, one whose
+        // image lies beside it in the reflected view (in that view's volume,
+        // facing its eye, but off the small mirror's part of the screen).
+        let ahead = mirror(
+            0,
+            Vec3::new(0.0, 0.0, -5.0),
+            back,
+            Vec3::new(-0.5, -0.5, -5.0),
+            Vec3::new(0.5, 0.5, -5.0),
+        );
+        let behind = |piece, x0: f32, x1: f32| {
+            mirror(
+                piece,
+                Vec3::new(0.0, 0.0, 1.0),
+                -back,
+                Vec3::new(x0, -0.5, 1.0),
+                Vec3::new(x1, 0.5, 1.0),
+            )
+        };
+        let inside = behind(1, -0.2, 0.2);
+        let beside = behind(2, 3.0, 4.0);
+        assert_eq!(
+            depths(&[ahead.clone(), inside.clone(), beside.clone()]),
+            [vec![0], vec![1]]
+        );
+        // A texture mirror samples its image bilinearly: with 8 texels a
+        // side, one texel is a quarter of the screen, and the image beside
+        // it (0.3 of the screen's half-width away) is kept.
+        let coarse = Portal {
+            technique: Kind::Reflect(ReflectTechnique::Texture),
+            resolution: Some(8),
+            ..ahead.clone()
+        };
+        assert_eq!(depths(&[coarse, inside, beside]), [vec![0], vec![1, 2]]);
+        // Widened until its image reaches into the small mirror, it is kept.
+        let overlapping = behind(2, 0.3, 4.0);
+        assert_eq!(depths(&[ahead, overlapping]), [vec![0], vec![1]]);
+    }
 }

@@ -2,19 +2,21 @@
 //! the pixels it can touch.
 
 use ash::vk;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::portal;
 use super::view::{VertexProgram, View};
 
-/// Pixels of `area` that `bounds` can cover in `view`, rounded outwards; None
-/// when the view is not linear or a corner lies at or behind the eye.
-pub fn screen_rect(view: &View, bounds: (Vec3, Vec3), area: vk::Rect2D) -> Option<vk::Rect2D> {
+/// Where `bounds` can appear in `view`, in normalized device coordinates
+/// (x and y from -1 to 1; +y up): the smallest and largest corner of their
+/// projected corners. None when the view is not linear or a corner lies at
+/// or behind the eye, where the corners do not bound the projection.
+pub fn ndc_rect(view: &View, bounds: (Vec3, Vec3)) -> Option<(Vec2, Vec2)> {
     if view.program != VertexProgram::Linear {
         return None;
     }
     let (lo, hi) = bounds;
-    let (mut min, mut max) = (glam::Vec2::splat(f32::MAX), glam::Vec2::splat(f32::MIN));
+    let (mut min, mut max) = (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN));
     for i in 0..8 {
         let c = Vec3::new(
             if i & 1 == 0 { lo.x } else { hi.x },
@@ -25,10 +27,17 @@ pub fn screen_rect(view: &View, bounds: (Vec3, Vec3), area: vk::Rect2D) -> Optio
         if clip.w <= 1e-6 {
             return None;
         }
-        let ndc = glam::Vec2::new(clip.x, clip.y) / clip.w;
+        let ndc = Vec2::new(clip.x, clip.y) / clip.w;
         min = min.min(ndc);
         max = max.max(ndc);
     }
+    Some((min, max))
+}
+
+/// Pixels of `area` that `bounds` can cover in `view`, rounded outwards; None
+/// when the view is not linear or a corner lies at or behind the eye.
+pub fn screen_rect(view: &View, bounds: (Vec3, Vec3), area: vk::Rect2D) -> Option<vk::Rect2D> {
+    let (min, max) = ndc_rect(view, bounds)?;
     // NDC y = +1 is the top row (the viewport's height is negative).
     let (w, h) = (area.extent.width as f32, area.extent.height as f32);
     let to_px = |x: f32, y: f32| ((x * 0.5 + 0.5) * w, (0.5 - y * 0.5) * h);
