@@ -417,17 +417,14 @@ mod tests {
         };
         let inside = behind(1, -0.2, 0.2);
         let beside = behind(2, 3.0, 4.0);
-        assert_eq!(
-            depths(&[ahead.clone(), inside.clone(), beside.clone()]),
-            [vec![0], vec![1]]
-        );
+        assert_eq!(depths(&[ahead, inside, beside]), [vec![0], vec![1]]);
         // A texture mirror samples its image bilinearly: with 8 texels a
         // side, one texel is a quarter of the screen, and the image beside
         // it (0.3 of the screen's half-width away) is kept.
         let coarse = Portal {
             technique: Kind::Reflect(ReflectTechnique::Texture),
             resolution: Some(8),
-            ..ahead.clone()
+            ..ahead
         };
         assert_eq!(depths(&[coarse, inside, beside]), [vec![0], vec![1, 2]]);
         // Widened until its image reaches into the small mirror, it is kept.
