@@ -90,7 +90,37 @@ impl Mesh {
             }
         }
         starts.push(out.indices.len() as u32);
-        (out, starts)
+        (out.welded(), starts)
+    }
+
+    /// The same triangles with bit-identical vertices (position, normal and
+    /// uv) stored once. Subdividing makes a grid per triangle, so every
+    /// corner its neighbours share (all of a triangle left whole) would
+    /// otherwise be a vertex of its own in each: 6 per vertex of a smooth
+    /// mesh, each moved again by a vertex program that is costly per vertex
+    /// (curved reflectors). Identical inputs give identical outputs, so the
+    /// image is the same.
+    fn welded(self) -> Mesh {
+        let mut first = std::collections::HashMap::with_capacity(self.positions.len());
+        let mut out = Mesh {
+            indices: Vec::with_capacity(self.indices.len()),
+            ..Mesh::default()
+        };
+        let mut remap = Vec::with_capacity(self.positions.len());
+        for v in 0..self.positions.len() {
+            let (p, n, uv) = (self.positions[v], self.normals[v], self.uvs[v]);
+            let bits: [u32; 8] = [p.x, p.y, p.z, n.x, n.y, n.z, uv.x, uv.y].map(f32::to_bits);
+            let next = out.positions.len() as u32;
+            let j = *first.entry(bits).or_insert_with(|| {
+                out.positions.push(p);
+                out.normals.push(n);
+                out.uvs.push(uv);
+                next
+            });
+            remap.push(j);
+        }
+        out.indices = self.indices.iter().map(|&i| remap[i as usize]).collect();
+        out
     }
 
     /// Triangles `range` alone, with only the vertices they use.
@@ -249,6 +279,32 @@ mod tests {
             let own = m.triangle_range(t..t + 1).subdivided(0.75);
             assert_eq!((starts[t + 1] - starts[t]) as usize, own.indices.len());
         }
+    }
+
+    #[test]
+    fn subdivision_stores_shared_corners_once_and_keeps_every_triangle() {
+        let mut m = quad();
+        m.compute_normals();
+        // Left whole, the two triangles share the edge from 0 to 1.
+        let whole = m.subdivided(10.0);
+        assert_eq!(whole.positions.len(), 4);
+        assert_eq!(whole.triangle(0), m.triangle(0));
+        assert_eq!(whole.triangle(1), m.triangle(1));
+        // Split, each triangle is its own grid, corner for corner as before.
+        let fine = m.subdivided(0.75);
+        let mut expected = Vec::new();
+        for t in 0..m.triangle_count() {
+            let own = m.triangle_range(t..t + 1).subdivided(0.75);
+            expected.extend((0..own.triangle_count()).map(|k| own.triangle(k)));
+        }
+        let got: Vec<_> = (0..fine.triangle_count())
+            .map(|k| fine.triangle(k))
+            .collect();
+        assert_eq!(got, expected);
+        let grids: usize = (0..m.triangle_count())
+            .map(|t| m.triangle_range(t..t + 1).subdivided(0.75).positions.len())
+            .sum();
+        assert!(fine.positions.len() < grids, "the shared corners once");
     }
 
     #[test]
