@@ -95,8 +95,9 @@ struct Window {
 
 /// Slack around a portal's screen bounds before it counts as off its
 /// window, in NDC: the bounds are projected here and the portal drawn on the
-/// GPU, which may round differently. 1 % of the screen, more than a pixel
-/// at every size a frame is drawn at.
+/// GPU, which may round differently. 1 % of the screen, far more than that
+/// rounding (a pixel only covers what its centre sees, so no pixel-sized
+/// slack is needed).
 const WINDOW_MARGIN: f32 = 0.02;
 
 impl Window {
