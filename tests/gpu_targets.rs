@@ -181,7 +181,7 @@ fn cube_faces(ctx: &Arc<Context>, multiview: bool) -> Vec<Vec<u32>> {
                 device.cmd_push_constants(
                     cmd,
                     layout.handle(),
-                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                    mirage::gpu::descriptors::STAGES,
                     0,
                     &face.to_le_bytes(),
                 );

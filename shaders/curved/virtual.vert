@@ -2,6 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "scene_data.glsl"
 #include "curved.glsl"
+#include "curved_place.glsl"
 
 // The curved vertex programs: every scene vertex moves to where the eye sees
 // it in a curved reflector (view.program.x: 2 facets, 3 interpolated,
@@ -24,69 +25,6 @@ out gl_PerVertex {
     // 2 (interpolated, explosion): the vertex has a reflection point.
     float gl_ClipDistance[5];
 };
-
-// `interpolated`: every triangle tried.
-Candidate brute_force(vec3 eye, vec3 p) {
-    Candidate best = no_candidate();
-    for (uint i = 0u; i < view.curved.y; i++) {
-        best = better(best, solve_triangle(load_tri(view.curved.x + i), eye, p), eye, p);
-    }
-    return best;
-}
-
-uint map_texel(uint which, vec2 st) {
-    uint size = view.curved.w;
-    uvec2 xy = uvec2(clamp(floor(st * float(size)), vec2(0.0), vec2(float(size - 1u))));
-    return map_texels[view.curved.z + which * size * size + xy.y * size + xy.x];
-}
-
-// Looks map `m` up (lookup() in optics/explosion.rs): first in P's direction
-// from the centre, then where the ray from the reflection point found to P
-// meets the map's sphere, which is what the map is indexed by.
-Candidate map_lookup(uint m, vec3 eye, vec3 p) {
-    vec3 centre = view.params1.xyz;
-    float radius = m == 0u ? view.params0.w : view.params1.w;
-    mat3 frame = map_frame(centre, eye);
-    vec3 u = safe_normalize(p - centre);
-    Candidate c = no_candidate();
-    uint last = 0u;
-    for (uint k = 0u; k < MAP_LOOKUPS; k++) {
-        uint id = map_texel(m, map_coords(u * frame));
-        // The same triangle again gives the same candidate and the same next
-        // lookup: every lookup left would repeat this one.
-        if (id == 0u || id == last) {
-            break;
-        }
-        last = id;
-        Candidate next = solve_triangle(load_tri(view.curved.x + id - 1u), eye, p);
-        if (!next.found) {
-            break;
-        }
-        c = next;
-        vec3 hit = sphere_exit(c.point, safe_normalize(p - c.point), centre, radius);
-        u = safe_normalize(hit - centre);
-    }
-    return c;
-}
-
-// `explosion`: the triangle each of the two maps holds for P, the one that
-// reflects P where only one does, else the two blended by P's distance.
-Candidate explosion(vec3 eye, vec3 p) {
-    vec3 centre = view.params1.xyz;
-    Candidate c[2];
-    c[0] = map_lookup(0u, eye, p);
-    c[1] = map_lookup(1u, eye, p);
-    if (!c[0].found || !c[1].found || good(c[0], eye, p) != good(c[1], eye, p)) {
-        return better(c[0], c[1], eye, p);
-    }
-    float w = clamp((length(p - centre) - view.params0.w)
-                    / max(view.params1.w - view.params0.w, 1e-6), 0.0, 1.0);
-    Candidate b = c[0];
-    b.image = mix(c[0].image, c[1].image, w);
-    b.point = mix(c[0].point, c[1].point, w);
-    b.normal = safe_normalize(mix(c[0].normal, c[1].normal, w));
-    return b;
-}
 
 void main() {
     out_position = in_position;
@@ -113,17 +51,14 @@ void main() {
             edges[i] = dot(m, image - eye);
         }
     } else {
-        bool brute = view.program.x == 3u;
-        Candidate c = brute ? brute_force(eye, p) : explosion(eye, p);
-        if (c.found) {
-            image = c.image;
-            shade_from = c.point;
-            front = dot(p - c.point, c.normal);
-        }
-        // A vertex no triangle reflects is cut away (half way along its
-        // edges to vertices that are reflected). The map's triangle may be
-        // a neighbour of the right one: extrapolating into it is allowed.
-        edges.x = validity(c, eye, brute ? INSIDE_MARGIN : EXPLOSION_MARGIN);
+        // Placed by the placement pass before the main pass.
+        uint o = placed_index(uint(gl_VertexIndex));
+        vec4 a = placed[o];
+        vec4 b = placed[o + 1u];
+        image = a.xyz;
+        front = a.w;
+        shade_from = b.xyz;
+        edges.x = b.w;
     }
     gl_Position = view.clip_from_world * vec4(image, 1.0);
     out_eye = (view.pre_inverse * vec4(shade_from, 1.0)).xyz;

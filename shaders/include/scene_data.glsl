@@ -13,7 +13,7 @@ struct Light {
 
 layout(std430, set = 0, binding = 0) readonly buffer Frame {
     vec4 ambient;        // rgb
-    uvec4 counts;        // x: light count
+    uvec4 counts;        // x: light count, y: subdivided vertex count
     Light lights[];
 } frame;
 

@@ -7,6 +7,13 @@ use ash::vk;
 use super::Context;
 use crate::error::{Result, VkContext};
 
+/// The stages every binding and push range is visible to.
+pub const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
+    vk::ShaderStageFlags::VERTEX.as_raw()
+        | vk::ShaderStageFlags::FRAGMENT.as_raw()
+        | vk::ShaderStageFlags::COMPUTE.as_raw(),
+);
+
 /// A descriptor set layout.
 pub struct SetLayout {
     ctx: Arc<Context>,
@@ -16,7 +23,7 @@ pub struct SetLayout {
 
 impl SetLayout {
     /// Creates a layout with `bindings[i] = (type, count)` at binding `i`, visible
-    /// to the vertex and fragment stages. Any buffer or image type may be
+    /// to the vertex, fragment and compute stages. Any buffer or image type may be
     /// used, the `_DYNAMIC` buffer types included (their offsets are given
     /// when binding, see [`DescriptorSet::bind_graphics`]).
     pub fn new(ctx: &Arc<Context>, bindings: &[(vk::DescriptorType, u32)]) -> Result<SetLayout> {
@@ -28,7 +35,7 @@ impl SetLayout {
                     .binding(i as u32)
                     .descriptor_type(ty)
                     .descriptor_count(count)
-                    .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)
+                    .stage_flags(STAGES)
             })
             .collect();
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&raw);

@@ -46,11 +46,11 @@ pub struct PipelineLayout {
 
 impl PipelineLayout {
     /// A layout with `sets` and one push-constant range of `push_size` bytes
-    /// visible to vertex and fragment shaders.
+    /// visible to every stage a pipeline here uses (`descriptors::STAGES`).
     pub fn new(ctx: &Arc<Context>, sets: &[&SetLayout], push_size: u32) -> Result<PipelineLayout> {
         let raw: Vec<vk::DescriptorSetLayout> = sets.iter().map(|s| s.handle()).collect();
         let ranges = [vk::PushConstantRange {
-            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+            stage_flags: crate::gpu::descriptors::STAGES,
             offset: 0,
             size: push_size,
         }];
@@ -294,6 +294,36 @@ impl Pipeline {
                 .map_err(|(_, result)| result)
             })
             .ctx("creating a graphics pipeline")?[0];
+        Ok(Pipeline {
+            ctx: ctx.clone(),
+            pipeline,
+        })
+    }
+
+    /// A compute pipeline running `spirv`'s `main`.
+    pub fn compute(
+        ctx: &Arc<Context>,
+        layout: &PipelineLayout,
+        spirv: &'static [u8],
+    ) -> Result<Pipeline> {
+        let module = ShaderModule::new(ctx, spirv)?;
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module.handle())
+            .name(c"main");
+        let info = vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout.handle());
+        let pipeline = super::fault::create()
+            .and_then(|()| {
+                // SAFETY: every pointer in info lives until the call returns.
+                unsafe {
+                    ctx.device()
+                        .create_compute_pipelines(ctx.pipeline_cache(), &[info], None)
+                }
+                .map_err(|(_, result)| result)
+            })
+            .ctx("creating a compute pipeline")?[0];
         Ok(Pipeline {
             ctx: ctx.clone(),
             pipeline,

@@ -234,7 +234,7 @@ impl Recorder<'_> {
             self.device.cmd_push_constants(
                 self.cmd,
                 layout.handle(),
-                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                crate::gpu::descriptors::STAGES,
                 0,
                 &push.bytes(),
             );
@@ -324,7 +324,7 @@ impl Recorder<'_> {
             self.device.cmd_push_constants(
                 self.cmd,
                 self.pipelines.fill_layout.handle(),
-                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                crate::gpu::descriptors::STAGES,
                 0,
                 &bytes,
             );

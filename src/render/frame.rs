@@ -212,6 +212,7 @@ fn cube_key(generation: u64, faces: &[PathNode]) -> u64 {
         (n.portal, n.excluded, n.depth).hash(h);
         let mut view = n.view;
         view.curved[2] = 0;
+        view.placed = 0;
         bytes.clear();
         view.write(bytes);
         bytes.hash(h);

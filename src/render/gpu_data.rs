@@ -35,12 +35,13 @@ impl Std430 {
     }
 }
 
-/// The `Frame` buffer: ambient, light count, lights.
-pub fn frame_bytes(scene: &Scene) -> Vec<u8> {
+/// The `Frame` buffer: ambient, light count and subdivided vertex count,
+/// lights.
+pub fn frame_bytes(scene: &Scene, fine_vertices: u32) -> Vec<u8> {
     let mut w = Std430::default();
     w.vec4(scene.render.ambient.extend(0.0))
         // w: 0, the index shaders read `view` at (scene_data.glsl says why).
-        .u32s(&[scene.lights.len() as u32, 0, 0, 0]);
+        .u32s(&[scene.lights.len() as u32, fine_vertices, 0, 0]);
     for light in &scene.lights {
         let position = match light.kind {
             LightKind::Point(p) => p.extend(1.0),

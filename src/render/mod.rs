@@ -52,6 +52,11 @@ use crate::scene::{self, Camera, Scene};
 /// about 500 curved views at 256².
 pub const MAX_MAP_WORDS: u64 = 64 << 20;
 
+/// Most vec4 of placed vertices one frame may hold (512 MiB): two per
+/// subdivided vertex and `interpolated` or `explosion` view, about 680
+/// views of the showcase's 24 400 vertices.
+pub const MAX_PLACED: u64 = 32 << 20;
+
 /// How to create a [`Renderer`].
 #[derive(Debug, Clone, Default)]
 pub struct RenderOptions {
@@ -256,7 +261,8 @@ impl Renderer {
     /// views written. The slot's previous frame must have completed.
     fn prepare(&mut self, slot: usize) -> Result<(PathTree, FrameTargets)> {
         let tree = self.plan()?;
-        let mut targets = self.take_targets(slot, tree.views.len(), tree.map_words)?;
+        let placed = u64::from(tree.placed_views) * u64::from(self.resources.fine_vertices()) * 2;
+        let mut targets = self.take_targets(slot, tree.views.len(), tree.map_words, placed)?;
         let written = targets.views.write(&tree.views);
         match written {
             Ok(()) => Ok((tree, targets)),
@@ -302,7 +308,13 @@ impl Renderer {
     /// The targets of `slot` for the current size with room for `views`
     /// views, made or remade as needed. The slot's previous frame must have
     /// completed.
-    fn take_targets(&mut self, slot: usize, views: usize, map_words: u64) -> Result<FrameTargets> {
+    fn take_targets(
+        &mut self,
+        slot: usize,
+        views: usize,
+        map_words: u64,
+        placed: u64,
+    ) -> Result<FrameTargets> {
         let (width, height) = self.size;
         if map_words > MAX_MAP_WORDS {
             return Err(Error::Usage(format!(
@@ -310,6 +322,14 @@ impl Renderer {
                  lower reflect.resolution or the bounces",
                 (map_words * 4) >> 20,
                 (MAX_MAP_WORDS * 4) >> 20
+            )));
+        }
+        if placed > MAX_PLACED {
+            return Err(Error::Usage(format!(
+                "the curved reflectors in view need {} MiB of placed vertices per frame (at most {} MiB); \
+                 lower the bounces or raise render.max_edge",
+                (placed * 16) >> 20,
+                (MAX_PLACED * 16) >> 20
             )));
         }
         let slot = self
@@ -326,15 +346,20 @@ impl Renderer {
         }
         match slot.targets.take() {
             Some(mut t) => {
-                if !t.views.fits(views, map_words) {
-                    t.views =
-                        targets::ViewBuffer::new(&self.ctx, &self.pipelines, views, map_words)?;
+                if !t.views.fits(views, map_words, placed) {
+                    t.views = targets::ViewBuffer::new(
+                        &self.ctx,
+                        &self.pipelines,
+                        views,
+                        map_words,
+                        placed,
+                    )?;
                 }
                 Ok(t)
             }
             None => {
                 self.check_size(width, height)?;
-                self.new_targets((width, height), views, map_words)
+                self.new_targets((width, height), views, map_words, placed)
             }
         }
     }

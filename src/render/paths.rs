@@ -54,6 +54,9 @@ pub struct PathTree {
     /// view's maps starting at its `curved[2]` (views whose maps would be
     /// the same share them).
     pub map_words: u64,
+    /// Slots of placed vertices the views need: one per `interpolated` or
+    /// `explosion` view, at its `placed`.
+    pub placed_views: u32,
 }
 
 /// What a view leaves out of its scene.
@@ -152,6 +155,7 @@ impl PathTree {
             limit,
             map_words: 0,
             maps: Vec::new(),
+            placed_views: 0,
         };
         let children = builder.children(&camera, Excluded::Nothing, 1, bounces, Window::WHOLE)?;
         let mut faces = Vec::with_capacity(probes.len());
@@ -184,9 +188,10 @@ impl PathTree {
             }
             faces.push(six);
         }
-        let map_words = builder.map_words;
+        let (map_words, placed_views) = (builder.map_words, builder.placed_views);
         Ok(PathTree {
             map_words,
+            placed_views,
             root: PathNode {
                 portal: None,
                 excluded: Excluded::Nothing,
@@ -213,6 +218,8 @@ struct Builder<'a> {
     /// The explosion maps laid out so far: what each was made for, and its
     /// first word.
     maps: Vec<(MapKey, u32)>,
+    /// Placed-vertex slots handed out so far.
+    placed_views: u32,
 }
 
 /// Everything a view's explosion maps depend on (`shaders/curved/map.vert`):
@@ -312,6 +319,10 @@ impl Builder<'_> {
             let words = virtual_view.map_words();
             if words > 0 {
                 virtual_view.curved[2] = self.maps_of(&virtual_view, words);
+            }
+            if virtual_view.program.places_first() {
+                virtual_view.placed = self.placed_views;
+                self.placed_views += 1;
             }
             let slot = self.push(virtual_view)?;
             let left = remaining - u32::from(portal.reflects());

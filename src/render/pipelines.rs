@@ -29,6 +29,10 @@ pub struct Pipelines {
     pub refract_exact: ScenePipelines,
     /// Scene draws through curved reflectors (the three curved programs).
     pub curved: ScenePipelines,
+    /// The placement pass of `interpolated` and `explosion` views (scene
+    /// layout): each subdivided vertex moved once, on every core, before
+    /// the main pass draws it (`shaders/curved/place.comp`).
+    pub place: Pipeline,
     /// Layout of full-screen fills: push = one vec4 colour.
     pub fill_layout: PipelineLayout,
     /// A flat colour at the far plane over the whole viewport.
@@ -75,11 +79,13 @@ impl ScenePipelines {
 impl Pipelines {
     /// Builds them for the context's HDR and depth formats.
     pub fn new(ctx: &Arc<Context>, resources: &SceneResources) -> Result<Pipelines> {
-        // Binding 1: the frame's explosion maps, which curved views read.
+        // Binding 1: the frame's explosion maps, which curved views read;
+        // binding 2: their placed vertices.
         let view_set_layout = SetLayout::new(
             ctx,
             &[
                 (vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, 1),
+                (vk::DescriptorType::STORAGE_BUFFER, 1),
                 (vk::DescriptorType::STORAGE_BUFFER, 1),
             ],
         )?;
@@ -122,7 +128,9 @@ impl Pipelines {
         };
         let fill = Pipeline::graphics(ctx, &fill_layout, &fill_desc(true))?;
         let fill_depth = Pipeline::graphics(ctx, &fill_layout, &fill_desc(false))?;
+        let place = Pipeline::compute(ctx, &scene_layout, spirv::CURVED_PLACE_COMP)?;
         Ok(Pipelines {
+            place,
             view_set_layout,
             scene_layout,
             linear,

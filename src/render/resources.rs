@@ -105,6 +105,13 @@ pub struct SceneResources {
 }
 
 impl SceneResources {
+    /// How many vertices the subdivided scene has (0 without one).
+    pub fn fine_vertices(&self) -> u32 {
+        self.fine.as_ref().map_or(0, |f| {
+            (f.vertices.size() / u64::from(SCENE_VERTEX.stride)) as u32
+        })
+    }
+
     /// Uploads `scene`.
     pub fn new(ctx: &Arc<Context>, scene: &Scene) -> Result<SceneResources> {
         let bounds = scene.objects.iter().map(|o| o.mesh.bounds()).collect();
@@ -142,10 +149,13 @@ impl SceneResources {
         } else {
             None
         };
+        let fine_vertices = fine.as_ref().map_or(0, |f| {
+            (f.vertices.size() / u64::from(SCENE_VERTEX.stride)) as u32
+        });
         let frame = Buffer::with_data(
             ctx,
             "frame",
-            &frame_bytes(scene),
+            &frame_bytes(scene, fine_vertices),
             vk::BufferUsageFlags::STORAGE_BUFFER,
         )?;
         let materials = Buffer::with_data(
@@ -183,6 +193,7 @@ impl SceneResources {
                     MAX_TEXTURES as u32,
                 ),
                 (vk::DescriptorType::STORAGE_BUFFER, 1),
+                (vk::DescriptorType::STORAGE_BUFFER, 1),
             ],
         )?;
         let set = DescriptorSet::new(ctx, &set_layout)?;
@@ -194,6 +205,12 @@ impl SceneResources {
             .collect();
         set.write_textures(2, sampler.handle(), &views);
         set.write_storage_buffer(3, curved.handle());
+        // The subdivided vertices, which the placement pass reads (any
+        // buffer where there are none: a binding must be valid).
+        let fine_buffer = fine
+            .as_ref()
+            .map_or(curved.handle(), |f| f.vertices.handle());
+        set.write_storage_buffer(4, fine_buffer);
         Ok(SceneResources {
             vertices,
             indices,
@@ -294,7 +311,8 @@ fn geometry(ctx: &Arc<Context>, scene: &Scene, max_edge: Option<f32>) -> Result<
         ctx,
         "vertices",
         &vertex_bytes.0,
-        vk::BufferUsageFlags::VERTEX_BUFFER,
+        // Storage too: the curved placement pass reads the subdivided ones.
+        vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER,
     )?;
     let indices = Buffer::with_data(
         ctx,

@@ -54,6 +54,7 @@ impl Renderer {
         (width, height): (u32, u32),
         views: usize,
         map_words: u64,
+        placed: u64,
     ) -> Result<FrameTargets> {
         let ctx = &self.ctx;
         let hdr = Image::new(
@@ -99,7 +100,7 @@ impl Renderer {
             output,
             readback,
             encode_set,
-            views: ViewBuffer::new(ctx, &self.pipelines, views, map_words)?,
+            views: ViewBuffer::new(ctx, &self.pipelines, views, map_words, placed)?,
             techniques,
             timer: PassTimer::new(ctx)?,
             timed: Cell::new(false),
@@ -123,6 +124,10 @@ pub struct ViewBuffer {
     /// The explosion maps of the frame's curved views (`View::map_words`).
     pub maps: Buffer,
     map_capacity: u64,
+    /// The placed vertices of the frame's `interpolated` and `explosion`
+    /// views, two vec4 per vertex and view (`shaders/curved/place.comp`).
+    _placed: Buffer,
+    placed_capacity: u64,
     /// Set 1 of every scene pipeline.
     pub set: DescriptorSet,
     /// Bytes between two views (the block rounded up to the device's
@@ -139,6 +144,7 @@ impl ViewBuffer {
         pipelines: &Pipelines,
         views: usize,
         map_words: u64,
+        placed: u64,
     ) -> Result<ViewBuffer> {
         let block = block_size(VIEW) as u64;
         let stride = dynamic_stride(ctx, vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, block);
@@ -161,19 +167,31 @@ impl ViewBuffer {
             MemoryLocation::GpuOnly,
         )?;
         set.write_storage_buffer(1, maps.handle());
+        let placed_capacity = placed.max(2).next_power_of_two();
+        let placed = Buffer::new(
+            ctx,
+            "placed vertices",
+            placed_capacity * 16,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::GpuOnly,
+        )?;
+        set.write_storage_buffer(2, placed.handle());
         Ok(ViewBuffer {
             buffer,
             maps,
             map_capacity,
+            _placed: placed,
+            placed_capacity,
             set,
             stride: stride as u32,
             capacity,
         })
     }
 
-    /// Whether `views` views and `map_words` words of maps fit.
-    pub fn fits(&self, views: usize, map_words: u64) -> bool {
-        views <= self.capacity && map_words <= self.map_capacity
+    /// Whether `views` views, `map_words` words of maps and `placed` vec4
+    /// of placed vertices fit.
+    pub fn fits(&self, views: usize, map_words: u64, placed: u64) -> bool {
+        views <= self.capacity && map_words <= self.map_capacity && placed <= self.placed_capacity
     }
 
     /// Writes `views` in order, one per stride. The slot's previous frame

@@ -50,6 +50,15 @@ impl VertexProgram {
         }
     }
 
+    /// Whether its vertices are placed by the placement pass before they
+    /// are drawn (`shaders/curved/place.comp`): the smooth curved programs.
+    pub fn places_first(self) -> bool {
+        matches!(
+            self,
+            VertexProgram::CurvedInterpolated | VertexProgram::CurvedExplosion
+        )
+    }
+
     /// Whether it reflects in a curved reflector.
     pub fn is_curved(self) -> bool {
         matches!(
@@ -118,6 +127,10 @@ pub struct View {
     /// Curved programs: first triangle, triangle count, first word of the
     /// view's explosion maps (given by the path tree), map side.
     pub curved: [u32; 4],
+    /// `interpolated` and `explosion` views: the view's slot in the frame's
+    /// placed vertices (given by the path tree), which the placement pass
+    /// writes and the curved vertex program reads.
+    pub placed: u32,
 }
 
 impl View {
@@ -133,6 +146,7 @@ impl View {
             params: [Vec4::ZERO; 2],
             distance: false,
             curved: [0; 4],
+            placed: 0,
         }
     }
 
@@ -150,6 +164,7 @@ impl View {
             params: [Vec4::ZERO; 2],
             distance: true,
             curved: [0; 4],
+            placed: 0,
         }
     }
 
@@ -263,7 +278,12 @@ impl View {
             .vec4("eye", self.eye.extend(0.0).to_array())
             .uvec4(
                 "program",
-                [self.program.code(), u32::from(self.distance), 0, 0],
+                [
+                    self.program.code(),
+                    u32::from(self.distance),
+                    self.placed,
+                    0,
+                ],
             )
             .vec4("params0", self.params[0].to_array())
             .vec4("params1", self.params[1].to_array())

@@ -105,9 +105,6 @@ impl Technique for Curved {
     }
 
     fn frame_offscreen(&self, frame: &Frame, targets: Option<&dyn Any>) {
-        let Some(t) = targets.and_then(|t| t.downcast_ref::<Targets>()) else {
-            return;
-        };
         let mut nodes = Vec::new();
         collect(&frame.tree.root, &mut nodes);
         // Kept cube maps are not drawn again: their views need no maps.
@@ -116,19 +113,37 @@ impl Technique for Curved {
                 faces.iter().for_each(|face| collect(face, &mut nodes));
             }
         }
-        // Views with the same maps share them (`PathTree::map_words`): render each once.
-        let mut seen = std::collections::HashSet::new();
-        nodes.retain(|n| seen.insert(n.view.curved[2]));
         if nodes.is_empty() {
             return;
         }
-        for node in &nodes {
-            self.render_maps(frame, t, node);
+        // Views with the same maps share them (`PathTree::map_words`): render each once.
+        if let Some(t) = targets.and_then(|t| t.downcast_ref::<Targets>()) {
+            let mut seen = std::collections::HashSet::new();
+            for node in &nodes {
+                if node.view.program == VertexProgram::CurvedExplosion
+                    && seen.insert(node.view.curved[2])
+                {
+                    self.render_maps(frame, t, node);
+                }
+            }
         }
-        // The copies must land before any vertex shader of the main pass reads them.
+        // The maps land before the placement pass reads them.
         let barrier = [vk::MemoryBarrier2::default()
             .src_stage_mask(vk::PipelineStageFlags2::COPY)
             .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
+            .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_READ)];
+        let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
+        // SAFETY: cmd is recording outside a rendering scope.
+        unsafe { frame.rec.device.cmd_pipeline_barrier2(frame.rec.cmd, &dep) };
+        place(frame, &nodes);
+        // The maps and the placed vertices land before any vertex shader of
+        // the main pass reads them.
+        let barrier = [vk::MemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::COPY | vk::PipelineStageFlags2::COMPUTE_SHADER)
+            .src_access_mask(
+                vk::AccessFlags2::TRANSFER_WRITE | vk::AccessFlags2::SHADER_STORAGE_WRITE,
+            )
             .dst_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
             .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_READ)];
         let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
@@ -137,9 +152,50 @@ impl Technique for Curved {
     }
 }
 
-/// Every `explosion` view under `node`.
+/// Runs the placement pass for each of `nodes` (views that place their
+/// vertices first): every subdivided vertex, 64 to a workgroup, into the
+/// view's slot of the placed vertices.
+fn place(frame: &Frame, nodes: &[&PathNode]) {
+    let rec = &frame.rec;
+    let count = rec.resources.fine_vertices();
+    if count == 0 || nodes.is_empty() {
+        return;
+    }
+    let layout = rec.pipelines.scene_layout.handle();
+    // SAFETY: cmd is recording outside a rendering scope; the sets match the
+    // scene layout, each offset lies in the view buffer and each view's slot
+    // in the placed buffer (the frame's targets were sized for the tree).
+    unsafe {
+        rec.device.cmd_bind_pipeline(
+            rec.cmd,
+            vk::PipelineBindPoint::COMPUTE,
+            rec.pipelines.place.handle(),
+        );
+        rec.device.cmd_bind_descriptor_sets(
+            rec.cmd,
+            vk::PipelineBindPoint::COMPUTE,
+            layout,
+            0,
+            &[rec.resources.set.handle()],
+            &[],
+        );
+        for node in nodes.iter().filter(|n| n.view.program.places_first()) {
+            rec.device.cmd_bind_descriptor_sets(
+                rec.cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                layout,
+                1,
+                &[rec.views.handle()],
+                &[node.slot * rec.view_stride],
+            );
+            rec.device.cmd_dispatch(rec.cmd, count.div_ceil(64), 1, 1);
+        }
+    }
+}
+
+/// Every `interpolated` and `explosion` view under `node`.
 fn collect<'a>(node: &'a PathNode, out: &mut Vec<&'a PathNode>) {
-    if node.view.program == VertexProgram::CurvedExplosion {
+    if node.view.program.places_first() {
         out.push(node);
     }
     for child in &node.children {

@@ -392,7 +392,7 @@ impl Technique for Envmap {
                 rec.device.cmd_push_constants(
                     rec.cmd,
                     self.layout.handle(),
-                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                    crate::gpu::descriptors::STAGES,
                     PUSH_SIZE,
                     &bytes,
                 );

@@ -1,0 +1,30 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#define PLACEMENT_PASS
+#include "scene_data.glsl"
+#include "curved.glsl"
+#include "curved_place.glsl"
+
+// The placement pass: every subdivided vertex of the scene placed once for
+// one `interpolated` or `explosion` view (the view at set 1's offset), on
+// every core, before the main pass. llvmpipe runs vertex shaders on one
+// thread, and this placement was most of a curved view's cost there.
+
+layout(local_size_x = 64) in;
+
+// The subdivided vertices: position, normal, uv (8 floats each).
+layout(std430, set = 0, binding = 4) readonly buffer FineVertices {
+    float fine[];
+};
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= frame.counts.y) {
+        return;
+    }
+    vec3 position = vec3(fine[8u * i], fine[8u * i + 1u], fine[8u * i + 2u]);
+    Placement r = place_smooth(position, view.program.x == 3u);
+    uint o = placed_index(i);
+    placed[o] = vec4(r.image, r.front);
+    placed[o + 1u] = vec4(r.shade_from, r.validity);
+}
