@@ -47,6 +47,8 @@ pub struct Piece {
 pub struct FineGeometry {
     /// Vertices of every object, subdivided.
     pub vertices: Buffer,
+    /// How many.
+    pub vertex_count: u32,
     /// Their indices.
     pub indices: Buffer,
     /// One piece per scene object, in scene order.
@@ -107,9 +109,7 @@ pub struct SceneResources {
 impl SceneResources {
     /// How many vertices the subdivided scene has (0 without one).
     pub fn fine_vertices(&self) -> u32 {
-        self.fine.as_ref().map_or(0, |f| {
-            (f.vertices.size() / u64::from(SCENE_VERTEX.stride)) as u32
-        })
+        self.fine.as_ref().map_or(0, |f| f.vertex_count)
     }
 
     /// Uploads `scene`.
@@ -134,13 +134,14 @@ impl SceneResources {
                 .max_edge
                 .unwrap_or_else(|| default_max_edge(scene));
             let g = geometry(ctx, scene, Some(max_edge))?;
+            let vertex_count = (g.vertices.size() / u64::from(SCENE_VERTEX.stride)) as u32;
             log::info!(
-                "subdivided scene (max_edge {max_edge:.3}): {} vertices, {} triangles",
-                g.vertices.size() / u64::from(SCENE_VERTEX.stride),
+                "subdivided scene (max_edge {max_edge:.3}): {vertex_count} vertices, {} triangles",
                 g.indices.size() / 12
             );
             Some(FineGeometry {
                 vertices: g.vertices,
+                vertex_count,
                 indices: g.indices,
                 objects: g.pieces,
                 starts: g.starts,
@@ -149,9 +150,7 @@ impl SceneResources {
         } else {
             None
         };
-        let fine_vertices = fine.as_ref().map_or(0, |f| {
-            (f.vertices.size() / u64::from(SCENE_VERTEX.stride)) as u32
-        });
+        let fine_vertices = fine.as_ref().map_or(0, |f| f.vertex_count);
         let frame = Buffer::with_data(
             ctx,
             "frame",

@@ -153,12 +153,12 @@ impl Technique for Curved {
 }
 
 /// Runs the placement pass for each of `nodes` (views that place their
-/// vertices first): every subdivided vertex, 64 to a workgroup, into the
-/// view's slot of the placed vertices.
+/// vertices first, [`collect`]): every subdivided vertex, 64 to a
+/// workgroup, into the view's slot of the placed vertices.
 fn place(frame: &Frame, nodes: &[&PathNode]) {
     let rec = &frame.rec;
     let count = rec.resources.fine_vertices();
-    if count == 0 || nodes.is_empty() {
+    if count == 0 {
         return;
     }
     let layout = rec.pipelines.scene_layout.handle();
@@ -179,7 +179,7 @@ fn place(frame: &Frame, nodes: &[&PathNode]) {
             &[rec.resources.set.handle()],
             &[],
         );
-        for node in nodes.iter().filter(|n| n.view.program.places_first()) {
+        for node in nodes {
             rec.device.cmd_bind_descriptor_sets(
                 rec.cmd,
                 vk::PipelineBindPoint::COMPUTE,
