@@ -215,6 +215,49 @@ fn a_bounces_flag_over_the_stencil_limit_is_refused_naming_the_flag() {
 }
 
 #[test]
+fn more_lights_than_the_device_can_shade_are_refused_naming_the_file_and_key() {
+    // The lights live in one uniform buffer: lavapipe's largest holds 2046.
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene = String::from(
+        "[camera]\neye = [0.0, 1.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n\n\
+         [[object]]\nprimitive = \"cube\"\n",
+    );
+    for i in 0..2100 {
+        scene.push_str(&format!(
+            "\n[[light]]\ntype = \"point\"\nposition = [{}.0, 3.0, 0.0]\nintensity = 0.001\n",
+            i % 7
+        ));
+    }
+    let path = dir.path().join("many_lights.toml");
+    std::fs::write(&path, scene).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .current_dir(dir.path())
+        .args([
+            "render",
+            "many_lights.toml",
+            "--size",
+            "32x18",
+            "-o",
+            "out.png",
+        ])
+        .output()
+        .unwrap();
+    if no_vulkan_here(&out) {
+        return;
+    }
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "bad input: {stderr}");
+    assert!(
+        stderr.contains("many_lights.toml")
+            && stderr.contains("light")
+            && stderr.contains("2100 lights")
+            && stderr.contains("at most 2046"),
+        "the message names the file, the key and the limit: {stderr}"
+    );
+    assert!(!dir.path().join("out.png").exists(), "no output written");
+}
+
+#[test]
 fn render_compare_writes_the_image_reference_and_heatmap_and_prints_flip() {
     let dir = tempfile::tempdir().unwrap();
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/floor_mirror.toml");

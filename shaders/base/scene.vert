@@ -1,6 +1,8 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "scene_data.glsl"
+#define SURFACE_VERTEX
+#include "surface.glsl"
 
 layout(location = 0) in vec3 in_position;  // world space
 layout(location = 1) in vec3 in_normal;    // world space
@@ -19,6 +21,7 @@ out gl_PerVertex {
 // gives identical depths in practice.
 
 void main() {
+    pass_surface();
     out_position = in_position;
     out_normal = in_normal;
     out_uv = in_uv;

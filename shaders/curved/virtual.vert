@@ -1,6 +1,8 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "scene_data.glsl"
+#define SURFACE_VERTEX
+#include "surface.glsl"
 #include "curved.glsl"
 #include "curved_place.glsl"
 
@@ -27,6 +29,7 @@ out gl_PerVertex {
 };
 
 void main() {
+    pass_surface();
     out_position = in_position;
     out_normal = in_normal;
     out_uv = in_uv;

@@ -19,6 +19,7 @@ layout(push_constant) uniform Probe {
     uvec4 ids;
     vec4 centre; // xyz: the cube map's centre
 } pc;
+#include "surface.glsl"
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
@@ -69,11 +70,11 @@ vec3 through_solid(vec3 p, vec3 t1, float ior, out vec3 exit) {
 }
 
 void main() {
-    Material m = materials[pc.ids.x];
+    Material m = surface_material();
     uint mode = opaque(pc.ids.y);
     float ior = uintBitsToFloat(pc.ids.z);
     bool bounce_left = opaque(pc.ids.w) != 0u;
-    vec3 eye = view.eye.xyz;
+    vec3 eye = surface_eye();
     vec3 N = normalize(in_normal);
     vec3 incident = normalize(in_position - eye);
     vec3 x0 = in_position - pc.centre.xyz;

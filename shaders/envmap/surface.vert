@@ -12,6 +12,8 @@ layout(push_constant) uniform Probe {
     uvec4 ids;
     vec4 centre;
 } pc;
+#define SURFACE_VERTEX
+#include "surface.glsl"
 
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
@@ -28,6 +30,7 @@ out gl_PerVertex {
 };
 
 void main() {
+    pass_surface();
     out_position = in_position;
     out_normal = in_normal;
     out_uv = in_uv;

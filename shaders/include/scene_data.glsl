@@ -12,9 +12,8 @@ struct Light {
 };
 
 layout(std430, set = 0, binding = 0) readonly buffer Frame {
-    vec4 ambient;        // rgb
+    vec4 ambient;        // rgb (shading reads it from Lights, shading.glsl)
     uvec4 counts;        // x: light count, y: subdivided vertex count
-    Light lights[];
 } frame;
 
 layout(std430, set = 0, binding = 1) readonly buffer Materials {

@@ -18,13 +18,23 @@ vec3 diffuse_color(Material m, vec2 uv) {
 // frame on lavapipe (docs/performance.md).
 layout(constant_id = 0) const uint LIGHT_COUNT = 0u;
 
+// The lights in a uniform buffer, read at indices the unrolled loop makes
+// constant: llvmpipe then loads each word once for all pixels, where from
+// the Frame storage buffer it loaded them lane by lane (docs/performance.md).
+// Nothing here decides a branch per draw, so lavapipe's uniform inlining
+// (scene_data.glsl) compiles at most one variant, for the scene's lights.
+layout(std140, set = 0, binding = 5) uniform Lights {
+    vec4 ambient;                  // rgb
+    Light lights[LIGHT_COUNT + 1u]; // the last one unused
+} lighting;
+
 vec3 local_color(Material m, vec3 p, vec3 n, vec2 uv, vec3 eye) {
     vec3 kd = diffuse_color(m, uv);
-    vec3 c = m.emissive.rgb + frame.ambient.rgb * kd;
+    vec3 c = m.emissive.rgb + lighting.ambient.rgb * kd;
     vec3 N = normalize(n);
     vec3 V = normalize(eye - p);
     for (uint i = 0u; i < LIGHT_COUNT; ++i) {
-        Light l = frame.lights[i];
+        Light l = lighting.lights[i];
         vec3 L = l.position.w > 0.5 ? normalize(l.position.xyz - p) : normalize(-l.position.xyz);
         float ndl = dot(N, L);
         if (ndl > 0.0) {

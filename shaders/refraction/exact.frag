@@ -2,6 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "scene_data.glsl"
 #include "shading.glsl"
+#include "surface.glsl"
 
 // The scene seen through exact refraction: shaded as base/scene.frag, but
 // from each point's own crossing of the interface (interpolated from the
@@ -15,7 +16,6 @@ layout(location = 3) in vec3 in_eye;
 layout(location = 0) out vec4 out_color;
 
 void main() {
-    Material m = materials[pc.ids.x];
-    float alpha = view.program.y != 0u ? distance(in_position, view.eye.xyz) : 1.0;
-    out_color = vec4(local_color(m, in_position, in_normal, in_uv, in_eye), alpha);
+    Material m = surface_material();
+    out_color = vec4(local_color(m, in_position, in_normal, in_uv, in_eye), surface_alpha(in_position));
 }

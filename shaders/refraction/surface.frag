@@ -3,6 +3,7 @@
 #include "scene_data.glsl"
 #include "shading.glsl"
 #include "refraction.glsl"
+#include "surface.glsl"
 
 // A planar refractor's surface, where the camera sees it: local colour (from
 // its front only), plus the refracted and the reflected scene — each drawn
@@ -23,9 +24,9 @@ layout(location = 2) in vec2 in_uv;
 layout(location = 0) out vec4 out_color;
 
 void main() {
-    Material m = materials[pc.ids.x];
+    Material m = surface_material();
     float ior = uintBitsToFloat(pc.ids.z);
-    vec3 eye = view.eye.xyz;
+    vec3 eye = surface_eye();
     vec3 N = normalize(in_normal);
     bool front = dot(eye - in_position, N) > 0.0;
     vec3 n = front ? N : -N;

@@ -1,6 +1,8 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "scene_data.glsl"
+#define SURFACE_VERTEX
+#include "surface.glsl"
 
 // A texture-mapped mirror: besides the usual varyings, the projective texture
 // coordinate bias × projection × view × p of the main camera, divided per
@@ -29,6 +31,7 @@ const mat4 BIAS = mat4(
     0.5, 0.5, 0.0, 1.0);
 
 void main() {
+    pass_surface();
     out_position = in_position;
     out_normal = in_normal;
     out_uv = in_uv;

@@ -114,7 +114,7 @@ impl Renderer {
         if let Some(t) = timer {
             t.end_of(cmd, 0);
         }
-        // 2. The main pass: clear to the background, far depth, stencil 0.
+        // 2. The main pass: far depth, stencil 0, colour only where drawn.
         attachments_writable(device, cmd, [&targets.hdr, &targets.output, &targets.depth]);
         // Its depth is kept: the encode pass reads where something was drawn.
         begin_rendering(
@@ -123,7 +123,7 @@ impl Renderer {
             &targets.hdr,
             &targets.depth,
             frame.background,
-            true,
+            Scope::Main,
         );
         // 3. Portals finished before the real scene (they need the untouched
         //    image around them).
@@ -251,25 +251,44 @@ pub(super) fn attachments_writable(
     );
 }
 
-/// Begins dynamic rendering into `color` and `depth` (depth + stencil), cleared
-/// to the linear `background` (its alpha: what a cube map stores as the
-/// distance of what it does not see), far depth and stencil 0: how the main pass and
-/// every offscreen image of a virtual scene start. Depth and stencil are kept
-/// after the scope when `keep_depth`.
+/// How a rendering scope into an HDR colour target and its depth-stencil
+/// target starts and ends. Depth always starts at the far plane and the
+/// stencil at 0.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Scope {
+    /// An image read as a whole afterwards (a texture mirror's or
+    /// refractor's image, a cube face): colour cleared to the background
+    /// (its alpha: what a cube map stores as the distance of what it does
+    /// not see); depth and stencil discarded after it.
+    Image,
+    /// The main pass: colour not cleared, depth and stencil kept. The encode
+    /// pass reads only pixels whose depth is nearer than the far plane, and
+    /// every draw that writes such a depth writes its colour too (the region
+    /// fills write the background at the far plane), so no pixel it reads
+    /// is one the clear would have set: clearing 16 bytes a pixel for
+    /// nothing was about a third of an empty frame on lavapipe
+    /// (docs/performance.md).
+    Main,
+}
+
+/// Begins dynamic rendering into `color` and `depth` (depth + stencil) as
+/// `scope` says, with `background` the linear colour an image is cleared to:
+/// how the main pass and every offscreen image of a virtual scene start.
 pub fn begin_rendering(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
     color: &Image,
     depth: &Image,
     background: Vec4,
-    keep_depth: bool,
+    scope: Scope,
 ) {
-    let colors = [ColorAttachment::new(
-        color.view(),
-        ColorLoad::Clear(background.to_array()),
-    )];
+    let load = match scope {
+        Scope::Image => ColorLoad::Clear(background.to_array()),
+        Scope::Main => ColorLoad::Discard,
+    };
+    let colors = [ColorAttachment::new(color.view(), load)];
     let set = AttachmentSet::new(color.desc().extent, &colors).with_depth(DepthAttachment {
-        store: keep_depth,
+        store: scope == Scope::Main,
         ..DepthAttachment::cleared(depth.view())
     });
     rendering::begin_rendering(device, cmd, &set);

@@ -35,13 +35,24 @@ impl Std430 {
     }
 }
 
-/// The `Frame` buffer: ambient, light count and subdivided vertex count,
-/// lights.
+/// The `Frame` buffer: ambient, light count and subdivided vertex count.
 pub fn frame_bytes(scene: &Scene, fine_vertices: u32) -> Vec<u8> {
     let mut w = Std430::default();
     w.vec4(scene.render.ambient.extend(0.0))
         // w: 0, the index shaders read `view` at (scene_data.glsl says why).
         .u32s(&[scene.lights.len() as u32, fine_vertices, 0, 0]);
+    w.0
+}
+
+/// Bytes of one light in the `Lights` uniform buffer (two vec4).
+pub const LIGHT_BYTES: usize = 32;
+
+/// The `Lights` uniform buffer (`shaders/include/shading.glsl`): the ambient
+/// light, then each light, then one unused light, since the shaders declare
+/// `LIGHT_COUNT + 1` of them (an array cannot be empty).
+pub fn light_bytes(scene: &Scene) -> Vec<u8> {
+    let mut w = Std430::default();
+    w.vec4(scene.render.ambient.extend(0.0));
     for light in &scene.lights {
         let position = match light.kind {
             LightKind::Point(p) => p.extend(1.0),
@@ -50,6 +61,7 @@ pub fn frame_bytes(scene: &Scene, fine_vertices: u32) -> Vec<u8> {
         w.vec4(position)
             .vec4((light.color * light.intensity).extend(0.0));
     }
+    w.vec4(Vec4::ZERO).vec4(Vec4::ZERO);
     w.0
 }
 

@@ -30,7 +30,7 @@ use glam::Vec3;
 use image::RgbImage;
 
 use encode::Encoder;
-pub use frame::begin_rendering;
+pub use frame::{begin_rendering, Scope};
 pub use gpu_data::Push;
 use paths::{PathTree, TooManyPaths, MAX_PATHS};
 use pipelines::Pipelines;

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::curved::{curved_triangles, triangle_bytes};
-use super::gpu_data::{frame_bytes, material_bytes, Std430};
+use super::gpu_data::{frame_bytes, light_bytes, material_bytes, Std430, LIGHT_BYTES};
 use crate::error::{Error, Result};
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
 use crate::gpu::pipeline::VertexLayout;
@@ -101,6 +101,7 @@ pub struct SceneResources {
     // Kept alive for the descriptor set.
     _frame: Buffer,
     _materials: Buffer,
+    _lights: Buffer,
     _curved: Buffer,
     _textures: Vec<Image>,
     _sampler: Sampler,
@@ -157,6 +158,26 @@ impl SceneResources {
             &frame_bytes(scene, fine_vertices),
             vk::BufferUsageFlags::STORAGE_BUFFER,
         )?;
+        let light_data = light_bytes(scene);
+        let range = ctx.limits().max_uniform_buffer_range as usize;
+        if light_data.len() > range {
+            return Err(Error::input(
+                &scene.source,
+                "light",
+                format!(
+                    "the scene has {} lights; this device shades at most {} \
+                     (its largest uniform buffer)",
+                    scene.lights.len(),
+                    (range - 16) / LIGHT_BYTES - 1
+                ),
+            ));
+        }
+        let lights = Buffer::with_data(
+            ctx,
+            "lights",
+            &light_data,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+        )?;
         let materials = Buffer::with_data(
             ctx,
             "materials",
@@ -193,6 +214,7 @@ impl SceneResources {
                 ),
                 (vk::DescriptorType::STORAGE_BUFFER, 1),
                 (vk::DescriptorType::STORAGE_BUFFER, 1),
+                (vk::DescriptorType::UNIFORM_BUFFER, 1),
             ],
         )?;
         let set = DescriptorSet::new(ctx, &set_layout)?;
@@ -210,6 +232,13 @@ impl SceneResources {
             .as_ref()
             .map_or(curved.handle(), |f| f.vertices.handle());
         set.write_storage_buffer(4, fine_buffer);
+        set.write_buffer(
+            5,
+            vk::DescriptorType::UNIFORM_BUFFER,
+            lights.handle(),
+            0,
+            vk::WHOLE_SIZE,
+        );
         Ok(SceneResources {
             vertices,
             indices,
@@ -221,6 +250,7 @@ impl SceneResources {
             shading_constants: [scene.lights.len() as u32],
             _frame: frame,
             _materials: materials,
+            _lights: lights,
             _curved: curved,
             _textures: textures,
             _sampler: sampler,

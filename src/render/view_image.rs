@@ -63,7 +63,7 @@ impl ViewImage {
             &self.color,
             &self.depth,
             frame.background,
-            false,
+            crate::render::Scope::Image,
         );
         draw_region(&Frame { rec, ..*frame }, node, 0, None);
         // SAFETY: rendering began above.

@@ -42,6 +42,15 @@ impl Technique for StencilErase {
         let rec = &frame.rec;
         let p = rec.pipelines;
         let camera = frame.camera;
+        // 0. The background everywhere unfinished: the main pass does not
+        //    clear colour (frame.rs, `Scope::Main`), and where the virtual
+        //    scene leaves the mirror empty its surface blends over this.
+        rec.state(
+            camera.view.front_face,
+            Depth::OVERWRITE,
+            Stencil::UNFINISHED,
+        );
+        rec.fill(frame.background);
         // 1. Draw the virtual scene (through R, clipped, winding flipped).
         rec.state(node.view.front_face, Depth::OPAQUE, Stencil::UNFINISHED);
         rec.draw_scene(node, |piece| piece != mirror.piece);
