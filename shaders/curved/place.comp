@@ -5,7 +5,7 @@
 #include "curved.glsl"
 #include "curved_place.glsl"
 
-// The placement pass: every subdivided vertex of the scene placed once for
+// The placement pass: the subdivided vertices of the scene placed once for
 // one `interpolated` or `explosion` view (the view at set 1's offset), on
 // every core, before the main pass. llvmpipe runs vertex shaders on one
 // thread, and this placement was most of a curved view's cost there.
@@ -17,9 +17,11 @@ layout(std430, set = 0, binding = 4) readonly buffer FineVertices {
     float fine[];
 };
 
+// pc.ids: y the first vertex of the run this dispatch places, z its end
+// (through opaque(): scene_data.glsl says why).
 void main() {
-    uint i = gl_GlobalInvocationID.x;
-    if (i >= frame.counts.y) {
+    uint i = gl_GlobalInvocationID.x + opaque(pc.ids.y);
+    if (i >= opaque(pc.ids.z)) {
         return;
     }
     vec3 position = vec3(fine[8u * i], fine[8u * i + 1u], fine[8u * i + 2u]);

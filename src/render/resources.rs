@@ -61,6 +61,16 @@ pub struct FineGeometry {
 }
 
 impl FineGeometry {
+    /// The subdivided vertices of object `object`: `first..end`.
+    pub fn vertex_range(&self, object: usize) -> (u32, u32) {
+        let first = self.objects[object].vertex_offset as u32;
+        let end = self
+            .objects
+            .get(object + 1)
+            .map_or(self.vertex_count, |next| next.vertex_offset as u32);
+        (first, end)
+    }
+
     /// The subdivided copy of `piece`, a run of whole triangles of an
     /// object whose unsplit piece is `whole`.
     pub fn piece(&self, whole: &Piece, piece: &Piece) -> Piece {

@@ -19,6 +19,7 @@ use ash::vk;
 use super::{Frame, Role, Technique};
 use crate::error::Result;
 use crate::gpu::commands::{transition, Transition};
+use crate::gpu::descriptors::STAGES;
 use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline};
 use crate::gpu::rendering::{self, AttachmentSet, ColorAttachment, ColorLoad, DepthAttachment};
 use crate::gpu::shaders::spirv;
@@ -27,8 +28,9 @@ use crate::render::curved::is_virtual_object;
 use crate::render::draw::Recorder;
 use crate::render::paths::PathNode;
 use crate::render::pipelines::Pipelines;
-use crate::render::portal::{Kind, Portal, PortalTransform};
+use crate::render::portal::{corners, Kind, Portal, PortalTransform};
 use crate::render::probe::Probe;
+use crate::render::resources::FineGeometry;
 use crate::render::state::{Depth, Stencil};
 use crate::render::view::VertexProgram;
 use crate::scene::ReflectTechnique;
@@ -153,18 +155,19 @@ impl Technique for Curved {
 }
 
 /// Runs the placement pass for each of `nodes` (views that place their
-/// vertices first, [`collect`]): every subdivided vertex, 64 to a
-/// workgroup, into the view's slot of the placed vertices.
+/// vertices first, [`collect`]): the subdivided vertices its draws can read
+/// ([`placed_runs`]), 64 to a workgroup, into the view's slot of the placed
+/// vertices.
 fn place(frame: &Frame, nodes: &[&PathNode]) {
     let rec = &frame.rec;
-    let count = rec.resources.fine_vertices();
-    if count == 0 {
+    let Some(fine) = rec.resources.fine.as_ref() else {
         return;
-    }
+    };
     let layout = rec.pipelines.scene_layout.handle();
     // SAFETY: cmd is recording outside a rendering scope; the sets match the
     // scene layout, each offset lies in the view buffer and each view's slot
-    // in the placed buffer (the frame's targets were sized for the tree).
+    // in the placed buffer (the frame's targets were sized for the tree);
+    // the push block is the scene layout's.
     unsafe {
         rec.device.cmd_bind_pipeline(
             rec.cmd,
@@ -179,6 +182,7 @@ fn place(frame: &Frame, nodes: &[&PathNode]) {
             &[rec.resources.set.handle()],
             &[],
         );
+        let mut placed = 0;
         for node in nodes {
             rec.device.cmd_bind_descriptor_sets(
                 rec.cmd,
@@ -188,9 +192,53 @@ fn place(frame: &Frame, nodes: &[&PathNode]) {
                 &[rec.views.handle()],
                 &[node.slot * rec.view_stride],
             );
-            rec.device.cmd_dispatch(rec.cmd, count.div_ceil(64), 1, 1);
+            for (first, end) in placed_runs(frame, node, fine) {
+                placed += end - first;
+                // ids: y the run's first vertex, z its end (place.comp).
+                let ids: Vec<u8> = [0, first, end, 0]
+                    .iter()
+                    .flat_map(|v: &u32| v.to_le_bytes())
+                    .collect();
+                rec.device
+                    .cmd_push_constants(rec.cmd, layout, STAGES, 0, &ids);
+                rec.device
+                    .cmd_dispatch(rec.cmd, (end - first).div_ceil(64), 1, 1);
+            }
+        }
+        log::debug!(
+            "placement: {placed} vertices for {} views of {} each",
+            nodes.len(),
+            fine.vertex_count
+        );
+    }
+}
+
+/// The runs of subdivided vertices `node`'s draws can read, adjacent ones
+/// merged: every object's but those its exclusion hides whole (the
+/// reflector itself) and those wholly clipped by its clip plane. No draw of
+/// the view reaches the first; the second's triangles are clipped whatever
+/// their placed positions, since every vertex program clips the real one.
+/// A curved view through a mirror no longer places what lies behind it.
+fn placed_runs(frame: &Frame, node: &PathNode, fine: &FineGeometry) -> Vec<(u32, u32)> {
+    let rec = &frame.rec;
+    let mut runs: Vec<(u32, u32)> = Vec::new();
+    for object in 0..fine.objects.len() {
+        let hidden = rec
+            .pieces_of(object)
+            .all(|piece| node.excluded.hides(piece, object));
+        let clipped = corners(rec.resources.bounds[object])
+            .iter()
+            .all(|c| node.view.clip_plane.dot(c.extend(1.0)) < 0.0);
+        let (first, end) = fine.vertex_range(object);
+        if hidden || clipped || first == end {
+            continue;
+        }
+        match runs.last_mut() {
+            Some(run) if run.1 == first => run.1 = end,
+            _ => runs.push((first, end)),
         }
     }
+    runs
 }
 
 /// Every `interpolated` and `explosion` view under `node`.
