@@ -71,6 +71,8 @@ vec3 through_solid(vec3 p, vec3 t1, float ior, out vec3 exit) {
 
 void main() {
     Material m = surface_material();
+    // What the local shading does not read, from the buffer.
+    Material own = materials[pc.ids.x];
     uint mode = opaque(pc.ids.y);
     float ior = uintBitsToFloat(pc.ids.z);
     bool bounce_left = opaque(pc.ids.w) != 0u;
@@ -81,7 +83,7 @@ void main() {
     vec3 c = local_color(m, in_position, N, in_uv, eye);
     vec3 mirrored = bounce_left ? env_along(env, x0, reflect(incident, N)) : vec3(0.0);
     if (mode == 0u) {
-        out_color = vec4(c + m.reflectance.rgb * mirrored, 1.0);
+        out_color = vec4(c + own.reflectance.rgb * mirrored, 1.0);
         return;
     }
     vec3 refracted;
@@ -96,9 +98,9 @@ void main() {
         refracted = env_along(env, exit - pc.centre.xyz, normalize(t2));
     }
     float cos_i = clamp(-dot(incident, N), 0.0, 1.0);
-    vec3 T = m.transmittance.rgb;
-    vec3 R = m.reflectance.rgb;
-    if (m.flags.x != 0u) {
+    vec3 T = own.transmittance.rgb;
+    vec3 R = own.reflectance.rgb;
+    if (own.flags.x != 0u) {
         float F = fresnel_dielectric(cos_i, 1.0, ior);
         c += T * (1.0 - F) * refracted + R * F * mirrored;
     } else {

@@ -15,8 +15,10 @@ layout(location = 0) out vec4 out_color;
 
 void main() {
     Material m = surface_material();
+    // What the local shading does not read, from the buffer.
+    Material own = materials[pc.ids.x];
     vec3 local = local_color(m, in_position, in_normal, in_uv, surface_eye());
     // The per-fragment divide: the mirror's outline clips the reflection.
     vec3 reflected = texture(reflection, in_projective.xy / in_projective.w).rgb;
-    out_color = vec4(local + m.reflectance.rgb * reflected, 1.0);
+    out_color = vec4(local + own.reflectance.rgb * reflected, 1.0);
 }
