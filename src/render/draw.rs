@@ -11,6 +11,7 @@ use super::pipelines::Pipelines;
 use super::portal;
 use super::resources::{Piece, SceneResources};
 use super::screen::{intersect, screen_rect};
+use super::shading::Shading;
 use super::state::{self, Depth, Stencil};
 use super::view::{VertexProgram, View};
 use crate::gpu::descriptors::DescriptorSet;
@@ -140,15 +141,15 @@ impl Recorder<'_> {
         }
     }
 
-    /// Binds the scene pipeline of `pass` for `node`'s vertex program, with
-    /// the geometry that program draws (the subdivided copy for non-linear
-    /// programs).
-    pub fn bind_scene(&self, node: &PathNode, pass: Pass) {
+    /// Binds the scene pipeline of `pass` for `node`'s vertex program and
+    /// shading `variant` (which the mark pass ignores), with the geometry
+    /// that program draws (the subdivided copy for non-linear programs).
+    pub fn bind_scene(&self, node: &PathNode, pass: Pass, variant: Shading) {
         let set = self.pipelines.of(&node.view);
         let pipeline = match pass {
-            Pass::Shaded => &set.shaded,
+            Pass::Shaded => set.shaded(variant),
             Pass::Mark => &set.mark,
-            Pass::Surface => &set.surface,
+            Pass::Surface => set.surface(variant),
         };
         self.bind(pipeline, &self.pipelines.scene_layout);
         if let (true, Some(fine)) = (node.view.program.uses_fine_geometry(), &self.resources.fine) {
@@ -164,6 +165,11 @@ impl Recorder<'_> {
                 );
             }
         }
+    }
+
+    /// The shading variant of piece `piece`'s material.
+    pub fn shading(&self, piece: usize) -> Shading {
+        self.resources.material_shading[self.pieces[piece].material as usize]
     }
 
     /// The range of the index buffer bound for `node` that draws `piece`:
@@ -258,14 +264,8 @@ impl Recorder<'_> {
         self.draws.set(self.draws.get() + 1);
     }
 
-    /// Draws every piece for which `keep` is true with the bound pipeline
-    /// of `layout`, as `node`'s view sees it.
-    pub fn draw_pieces(
-        &self,
-        layout: &PipelineLayout,
-        node: &PathNode,
-        keep: impl Fn(usize) -> bool,
-    ) {
+    /// The pieces for which `keep` is true that `node`'s view draws.
+    fn drawable(&self, node: &PathNode, keep: impl Fn(usize) -> bool) -> Vec<usize> {
         // A split can leave a piece empty; it costs no draw. Neither does an
         // object behind the view's clip plane (a mirror sees only what is in
         // front of it), nor one wholly outside a linear view's volume (a
@@ -280,15 +280,33 @@ impl Recorder<'_> {
                 && (!linear || portal::in_view(view.clip_from_world, bounds))
         };
         let drawable = |p: usize| self.pieces[p].index_count > 0 && keep(p) && seen(p);
-        for piece in (0..self.pieces.len()).filter(|&p| drawable(p)) {
-            self.draw(layout, piece, node);
-        }
+        (0..self.pieces.len()).filter(|&p| drawable(p)).collect()
     }
 
-    /// Draws every piece for which `keep` is true, shaded, as `node`'s view sees it.
+    /// Draws every piece for which `keep` is true, shaded, as `node`'s view
+    /// sees it, in order, each with its material's shading variant.
     pub fn draw_scene(&self, node: &PathNode, keep: impl Fn(usize) -> bool) {
-        self.bind_scene(node, Pass::Shaded);
-        self.draw_pieces(&self.pipelines.scene_layout, node, keep);
+        let set = self.pipelines.of(&node.view);
+        let mut bound = None;
+        for piece in self.drawable(node, keep) {
+            let variant = self.shading(piece);
+            let pipeline = set.shaded(variant).handle();
+            match bound {
+                None => self.bind_scene(node, Pass::Shaded, variant),
+                // Sets, push layout and buffers stay bound: only the pipeline changes.
+                // SAFETY: cmd is recording inside the scope the scene pipelines match.
+                Some(b) if b != pipeline => unsafe {
+                    self.device.cmd_bind_pipeline(
+                        self.cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        pipeline,
+                    )
+                },
+                Some(_) => {}
+            }
+            bound = Some(pipeline);
+            self.draw(&self.pipelines.scene_layout, piece, node);
+        }
     }
 
     /// Sets the cull mode (after [`Recorder::state`], which culls back faces).

@@ -16,6 +16,7 @@ pub mod probe;
 pub mod resources;
 mod screen;
 mod settings;
+pub mod shading;
 pub mod state;
 mod targets;
 pub mod techniques;

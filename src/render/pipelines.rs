@@ -9,6 +9,7 @@ use ash::vk;
 
 use super::gpu_data::PUSH_SIZE;
 use super::resources::{SceneResources, SCENE_VERTEX};
+use super::shading::Shading;
 use super::view::{VertexProgram, View};
 use crate::error::Result;
 use crate::gpu::descriptors::SetLayout;
@@ -43,37 +44,73 @@ pub struct Pipelines {
 
 /// The three ways the scene is drawn, for one vertex program.
 pub struct ScenePipelines {
-    /// Shaded, opaque.
-    pub shaded: Pipeline,
+    /// Shaded, opaque, per shading variant ([`ScenePipelines::shaded`]).
+    shaded: [Option<Pipeline>; Shading::COUNT],
     /// No colour writes: stencil marking and depth-only draws.
     pub mark: Pipeline,
     /// Shaded, out = local + blend constant × what is there (a portal's
-    /// surface over its virtual scene).
-    pub surface: Pipeline,
+    /// surface over its virtual scene), per shading variant.
+    surface: [Option<Pipeline>; Shading::COUNT],
 }
 
 impl ScenePipelines {
+    /// With `variants`, a shaded and a surface pipeline for each shading
+    /// variant the scene's materials use; without, one of each that shades
+    /// every term ([`Shading::ALL`]).
     fn new(
         ctx: &Arc<Context>,
         resources: &SceneResources,
         layout: &PipelineLayout,
-        vertex: &'static [u8],
-        fragment: &'static [u8],
+        (vertex, fragment): (&'static [u8], &'static [u8]),
+        variants: bool,
     ) -> Result<ScenePipelines> {
         let hdr = [ctx.hdr_format()];
-        let make = |color_write, blend| {
+        let make = |color_write, blend, variant| {
             let desc = GraphicsDesc {
                 vertex,
+                constants: resources.shading_constants(variant),
                 ..scene_desc(ctx, resources, &hdr, fragment, color_write, blend)
             };
             Pipeline::graphics(ctx, layout, &desc)
         };
+        let wanted = |i: usize| {
+            if variants {
+                resources.used_shadings[i]
+            } else {
+                i == Shading::ALL.index()
+            }
+        };
+        let mut shaded: [Option<Pipeline>; Shading::COUNT] = Default::default();
+        let mut surface: [Option<Pipeline>; Shading::COUNT] = Default::default();
+        for i in (0..Shading::COUNT).filter(|&i| wanted(i)) {
+            let variant = Shading::from_index(i);
+            shaded[i] = Some(make(true, Blend::Off, variant)?);
+            surface[i] = Some(make(true, Blend::AddScaledDestination, variant)?);
+        }
         Ok(ScenePipelines {
-            shaded: make(true, Blend::Off)?,
-            mark: make(false, Blend::Off)?,
-            surface: make(true, Blend::AddScaledDestination)?,
+            shaded,
+            mark: make(false, Blend::Off, Shading::ALL)?,
+            surface,
         })
     }
+
+    /// The shaded pipeline for a material of shading `variant`: its own, or
+    /// the one that shades every term where this set has no variants.
+    pub fn shaded(&self, variant: Shading) -> &Pipeline {
+        pick(&self.shaded, variant)
+    }
+
+    /// The surface pipeline for a material of shading `variant`.
+    pub fn surface(&self, variant: Shading) -> &Pipeline {
+        pick(&self.surface, variant)
+    }
+}
+
+fn pick(pipelines: &[Option<Pipeline>; Shading::COUNT], variant: Shading) -> &Pipeline {
+    pipelines[variant.index()]
+        .as_ref()
+        .or(pipelines[Shading::ALL.index()].as_ref())
+        .expect("a scene pipeline set holds every variant its scene uses, or the one for all")
 }
 
 impl Pipelines {
@@ -92,26 +129,28 @@ impl Pipelines {
         let scene_layout =
             PipelineLayout::new(ctx, &[&resources.set_layout, &view_set_layout], PUSH_SIZE)?;
         let hdr = [ctx.hdr_format()];
+        // Variants only where fragments are most of the cost: curved views
+        // are vertex-bound, and each pipeline is time at start-up.
         let linear = ScenePipelines::new(
             ctx,
             resources,
             &scene_layout,
-            spirv::BASE_SCENE_VERT,
-            spirv::BASE_SCENE_FRAG,
+            (spirv::BASE_SCENE_VERT, spirv::BASE_SCENE_FRAG),
+            true,
         )?;
         let refract_exact = ScenePipelines::new(
             ctx,
             resources,
             &scene_layout,
-            spirv::REFRACTION_EXACT_VERT,
-            spirv::REFRACTION_EXACT_FRAG,
+            (spirv::REFRACTION_EXACT_VERT, spirv::REFRACTION_EXACT_FRAG),
+            false,
         )?;
         let curved = ScenePipelines::new(
             ctx,
             resources,
             &scene_layout,
-            spirv::CURVED_VIRTUAL_VERT,
-            spirv::REFRACTION_EXACT_FRAG,
+            (spirv::CURVED_VIRTUAL_VERT, spirv::REFRACTION_EXACT_FRAG),
+            false,
         )?;
         let fill_layout = PipelineLayout::new(ctx, &[], 16)?;
         let fill_desc = |color_write| GraphicsDesc {
@@ -159,7 +198,7 @@ impl Pipelines {
 /// A pipeline that draws scene geometry into the HDR colour and depth-stencil
 /// targets with the base vertex shader and `fragment` (a technique replaces
 /// what it needs, such as the vertex shader), specialized for the scene's
-/// lights (`SceneResources::shading_constants`).
+/// lights and every shading term (`SceneResources::shading_constants`).
 pub fn scene_desc<'a>(
     ctx: &Context,
     resources: &'a SceneResources,
@@ -178,6 +217,6 @@ pub fn scene_desc<'a>(
         blend,
         per_attachment: &[],
         view_mask: 0,
-        constants: &resources.shading_constants,
+        constants: resources.shading_constants(Shading::ALL),
     }
 }

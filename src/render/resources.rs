@@ -7,6 +7,7 @@ use ash::vk;
 
 use super::curved::{curved_triangles, triangle_bytes};
 use super::gpu_data::{frame_bytes, light_bytes, material_bytes, Std430, LIGHT_BYTES};
+use super::shading::{self, Shading};
 use crate::error::{Error, Result};
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
 use crate::gpu::pipeline::VertexLayout;
@@ -106,8 +107,13 @@ pub struct SceneResources {
     /// Its layout.
     pub set_layout: SetLayout,
     /// The specialization constants of every shader that shades the scene
-    /// (`include/shading.glsl`): the number of lights.
-    pub shading_constants: [u32; 1],
+    /// (`include/shading.glsl`), per shading variant: the number of lights,
+    /// then the variant's terms ([`Shading::constants`]).
+    shading_constants: [[u32; 3]; Shading::COUNT],
+    /// Per scene material, its shading variant.
+    pub material_shading: Vec<Shading>,
+    /// The variants the scene's materials use, by index.
+    pub used_shadings: [bool; Shading::COUNT],
     // Kept alive for the descriptor set.
     _frame: Buffer,
     _materials: Buffer,
@@ -118,6 +124,11 @@ pub struct SceneResources {
 }
 
 impl SceneResources {
+    /// The specialization constants of a pipeline that shades with `variant`.
+    pub fn shading_constants(&self, variant: Shading) -> &[u32] {
+        &self.shading_constants[variant.index()]
+    }
+
     /// How many vertices the subdivided scene has (0 without one).
     pub fn fine_vertices(&self) -> u32 {
         self.fine.as_ref().map_or(0, |f| f.vertex_count)
@@ -257,7 +268,12 @@ impl SceneResources {
             fine,
             set,
             set_layout,
-            shading_constants: [scene.lights.len() as u32],
+            shading_constants: std::array::from_fn(|i| {
+                let [textured, specular] = Shading::from_index(i).constants();
+                [scene.lights.len() as u32, textured, specular]
+            }),
+            material_shading: scene.materials.iter().map(Shading::of).collect(),
+            used_shadings: shading::used(scene),
             _frame: frame,
             _materials: materials,
             _lights: lights,

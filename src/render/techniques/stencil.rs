@@ -13,6 +13,7 @@ use crate::render::draw::Pass;
 use crate::render::paths::PathNode;
 use crate::render::portal::Kind;
 use crate::render::portal::Portal;
+use crate::render::shading::Shading;
 use crate::render::state::{Depth, Stencil};
 use crate::scene::ReflectTechnique;
 
@@ -51,7 +52,7 @@ pub fn record_child(frame: &Frame, parent: &PathNode, child: &PathNode, level: u
     if portal.two_sided {
         rec.cull(vk::CullModeFlags::NONE); // an interface is seen from either side
     }
-    rec.bind_scene(parent, Pass::Mark);
+    rec.bind_scene(parent, Pass::Mark, Shading::ALL);
     rec.draw(&p.scene_layout, portal.piece, parent);
     // 2. Its region starts as the background at the far plane.
     rec.state(front, Depth::OVERWRITE, Stencil::equal(level + 1));
@@ -77,7 +78,7 @@ pub(super) fn draw_surface(frame: &Frame, portal: &Portal, seen_from: &PathNode,
         rec.cull(vk::CullModeFlags::NONE);
     }
     rec.blend_constants(portal.weight);
-    rec.bind_scene(seen_from, Pass::Surface);
+    rec.bind_scene(seen_from, Pass::Surface, rec.shading(portal.piece));
     rec.draw(&p.scene_layout, portal.piece, seen_from);
     rec.blend_constants(Vec3::ZERO);
 }

@@ -9,6 +9,7 @@ use super::{Frame, Role, Technique};
 use crate::render::draw::Pass;
 use crate::render::paths::PathNode;
 use crate::render::portal::Kind;
+use crate::render::shading::Shading;
 use crate::render::state::{Depth, Stencil};
 use crate::scene::ReflectTechnique;
 
@@ -67,7 +68,7 @@ impl Technique for StencilErase {
             Depth::TEST_ONLY,
             Stencil::MARK_MIRROR,
         );
-        rec.bind_scene(camera, Pass::Mark);
+        rec.bind_scene(camera, Pass::Mark, Shading::ALL);
         rec.draw(&p.scene_layout, mirror.piece, camera);
         // 4. Clear colour and depth to the background wherever the stencil is
         //    not set: a full-screen pass with the stencil test.
