@@ -174,8 +174,10 @@ impl Renderer {
                 .filter(|p| curved::is_virtual_object(p.technique))
                 .copied(),
         );
+        let start = std::time::Instant::now();
         let pipelines = Pipelines::new(&ctx, &resources)?;
         let techniques = Techniques::new(&ctx, &resources, &pipelines)?;
+        log::debug!("pipelines made in {:.1?}", start.elapsed());
         let encoder = Encoder::new(
             &ctx,
             ImageDesc::output_target(1, 1).format,

@@ -131,27 +131,29 @@ impl Pipelines {
         let hdr = [ctx.hdr_format()];
         // Variants only where fragments are most of the cost: curved views
         // are vertex-bound, and each pipeline is time at start-up.
-        let linear = ScenePipelines::new(
-            ctx,
-            resources,
-            &scene_layout,
-            (spirv::BASE_SCENE_VERT, spirv::BASE_SCENE_FRAG),
-            true,
-        )?;
-        let refract_exact = ScenePipelines::new(
-            ctx,
-            resources,
-            &scene_layout,
-            (spirv::REFRACTION_EXACT_VERT, spirv::REFRACTION_EXACT_FRAG),
-            false,
-        )?;
-        let curved = ScenePipelines::new(
-            ctx,
-            resources,
-            &scene_layout,
-            (spirv::CURVED_VIRTUAL_VERT, spirv::REFRACTION_EXACT_FRAG),
-            false,
-        )?;
+        let set = |shaders, variants| {
+            ScenePipelines::new(ctx, resources, &scene_layout, shaders, variants)
+        };
+        // lavapipe compiles a pipeline on the creating thread (5-6 ms each,
+        // even from Mesa's shader cache): the linear views' variants are made
+        // on a second thread while this one makes the rest (a pipeline cache
+        // is internally synchronized).
+        let (linear, refract_exact, curved) = std::thread::scope(|s| {
+            let linear = s.spawn(|| set((spirv::BASE_SCENE_VERT, spirv::BASE_SCENE_FRAG), true));
+            let refract_exact = set(
+                (spirv::REFRACTION_EXACT_VERT, spirv::REFRACTION_EXACT_FRAG),
+                false,
+            );
+            let curved = set(
+                (spirv::CURVED_VIRTUAL_VERT, spirv::REFRACTION_EXACT_FRAG),
+                false,
+            );
+            let linear = linear
+                .join()
+                .unwrap_or_else(|p| std::panic::resume_unwind(p));
+            (linear, refract_exact, curved)
+        });
+        let (linear, refract_exact, curved) = (linear?, refract_exact?, curved?);
         let fill_layout = PipelineLayout::new(ctx, &[], 16)?;
         let fill_desc = |color_write| GraphicsDesc {
             vertex: spirv::BASE_FULLSCREEN_VERT,
