@@ -258,6 +258,38 @@ fn more_lights_than_the_device_can_shade_are_refused_naming_the_file_and_key() {
 }
 
 #[test]
+fn a_max_edge_too_small_for_memory_is_refused_before_splitting() {
+    // 0.0005 would split the showcase's knot alone into tens of millions of
+    // vertices: refused at once, naming the file and key, nothing written.
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+    let scene = std::fs::read_to_string(format!("{scenes}/showcase.toml"))
+        .unwrap()
+        .replace("bounces = 3\n", "bounces = 3\nmax_edge = 0.0005\n")
+        .replace("\"meshes/", &format!("\"{scenes}/meshes/"))
+        .replace("\"textures/", &format!("\"{scenes}/textures/"));
+    assert!(scene.contains("max_edge = 0.0005"));
+    std::fs::write(dir.path().join("fine.toml"), scene).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .current_dir(dir.path())
+        .args(["render", "fine.toml", "--size", "32x18", "-o", "out.png"])
+        .output()
+        .unwrap();
+    if no_vulkan_here(&out) {
+        return;
+    }
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "bad input: {stderr}");
+    assert!(
+        stderr.contains("fine.toml")
+            && stderr.contains("render.max_edge")
+            && stderr.contains("at most 16777216"),
+        "the message names the file, the key and the limit: {stderr}"
+    );
+    assert!(!dir.path().join("out.png").exists(), "no output written");
+}
+
+#[test]
 fn render_compare_writes_the_image_reference_and_heatmap_and_prints_flip() {
     let dir = tempfile::tempdir().unwrap();
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/floor_mirror.toml");

@@ -16,6 +16,16 @@ pub struct Mesh {
     pub indices: Vec<u32>,
 }
 
+/// The grid size n that splits a triangle with corners `p` so that its
+/// longest edge becomes at most `max_edge` (at most 256).
+fn grid_size(p: [Vec3; 3], max_edge: f32) -> usize {
+    let longest = (p[1] - p[0])
+        .length()
+        .max((p[2] - p[1]).length())
+        .max((p[0] - p[2]).length());
+    ((longest / max_edge).ceil() as usize).clamp(1, 256)
+}
+
 impl Mesh {
     /// Number of triangles.
     pub fn triangle_count(&self) -> usize {
@@ -30,6 +40,17 @@ impl Mesh {
             self.positions[i[1] as usize],
             self.positions[i[2] as usize],
         ]
+    }
+
+    /// How many vertices [`Mesh::subdivided`] makes before shared ones are
+    /// welded: an upper bound, counted without making them.
+    pub fn subdivided_vertex_bound(&self, max_edge: f32) -> u64 {
+        (0..self.triangle_count())
+            .map(|t| {
+                let n = grid_size(self.triangle(t), max_edge) as u64;
+                (n + 1) * (n + 2) / 2
+            })
+            .sum()
     }
 
     /// Every triangle split into an n × n grid of triangles, n the smallest
@@ -58,11 +79,7 @@ impl Mesh {
                 self.positions[i[1]],
                 self.positions[i[2]],
             ];
-            let longest = (p[1] - p[0])
-                .length()
-                .max((p[2] - p[1]).length())
-                .max((p[0] - p[2]).length());
-            let n = ((longest / max_edge).ceil() as usize).clamp(1, 256);
+            let n = grid_size(p, max_edge);
             let base = out.positions.len() as u32;
             // Grid vertex (a, b): weights (n - a - b, a, b) / n, stored row by
             // row (row a has n + 1 - a vertices).
@@ -305,6 +322,9 @@ mod tests {
             .map(|t| m.triangle_range(t..t + 1).subdivided(0.75).positions.len())
             .sum();
         assert!(fine.positions.len() < grids, "the shared corners once");
+        // The bound counts the grids without making them.
+        assert_eq!(m.subdivided_vertex_bound(0.75), grids as u64);
+        assert_eq!(m.subdivided_vertex_bound(10.0), 6);
     }
 
     #[test]
