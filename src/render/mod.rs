@@ -18,6 +18,7 @@ mod screen;
 mod settings;
 pub mod shading;
 pub mod state;
+mod subdivision;
 mod targets;
 pub mod techniques;
 pub mod timing;

@@ -8,6 +8,7 @@ use ash::vk;
 use super::curved::{curved_triangles, triangle_bytes};
 use super::gpu_data::{frame_bytes, light_bytes, material_bytes, Std430, LIGHT_BYTES};
 use super::shading::{self, Shading};
+use super::subdivision;
 use crate::error::{Error, Result};
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
 use crate::gpu::pipeline::VertexLayout;
@@ -151,11 +152,7 @@ impl SceneResources {
                 || o.reflect.is_some_and(|r| !r.technique.is_planar())
         });
         let fine = if bends {
-            let max_edge = scene
-                .render
-                .max_edge
-                .unwrap_or_else(|| default_max_edge(scene));
-            check_subdivision(scene, max_edge)?;
+            let max_edge = subdivision::max_edge(scene)?;
             let g = geometry(ctx, scene, Some(max_edge))?;
             let vertex_count = (g.vertices.size() / u64::from(SCENE_VERTEX.stride)) as u32;
             log::info!(
@@ -311,42 +308,6 @@ fn check_textures(ctx: &Context, scene: &Scene) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// 1/64 of the scene's bounding-box diagonal: at the showcase's size about
-/// 15 cm, and the pool's floor of 4 m becomes a 27 × 27 grid per triangle.
-/// The most vertices the subdivided scene may have before welding: one
-/// curved view of more could not be placed ([`crate::render::MAX_PLACED`],
-/// two vec4 a vertex).
-pub const MAX_SUBDIVIDED: u64 = crate::render::MAX_PLACED / 2;
-
-/// Refuses a `max_edge` that would split the scene into more than
-/// [`MAX_SUBDIVIDED`] vertices, or into more than the machine's memory can
-/// hold, before any is made (a small `render.max_edge` would otherwise take
-/// the process down allocating them).
-fn check_subdivision(scene: &Scene, max_edge: f32) -> Result<()> {
-    let bound: u64 = scene
-        .objects
-        .iter()
-        .map(|o| o.mesh.subdivided_vertex_bound(max_edge))
-        .sum();
-    let refuse = |message: String| Error::input(&scene.source, "render.max_edge", message);
-    if bound > MAX_SUBDIVIDED {
-        return Err(refuse(format!(
-            "{max_edge} splits the scene into up to {bound} vertices (at most {MAX_SUBDIVIDED}); \
-             raise it"
-        )));
-    }
-    // 32 bytes a vertex, and about as many again of indices, while made and uploaded.
-    crate::host::check_memory(bound * 128, || {
-        format!("splitting the scene to edges of {max_edge}")
-    })
-    .map_err(refuse)
-}
-
-fn default_max_edge(scene: &Scene) -> f32 {
-    let (lo, hi) = scene.bounds();
-    ((hi - lo).length() / 64.0).max(1e-3)
 }
 
 /// What [`geometry`] uploads.
