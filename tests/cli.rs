@@ -216,7 +216,7 @@ fn a_bounces_flag_over_the_stencil_limit_is_refused_naming_the_flag() {
 
 #[test]
 fn more_lights_than_the_device_can_shade_are_refused_naming_the_file_and_key() {
-    // The lights live in one uniform buffer: lavapipe's largest holds 2046.
+    // The lights live in one uniform buffer of at most 64 KiB: 2046 of them.
     let dir = tempfile::tempdir().unwrap();
     let mut scene = String::from(
         "[camera]\neye = [0.0, 1.0, 3.0]\ntarget = [0.0, 0.0, 0.0]\n\n\

@@ -1,8 +1,8 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "scene_data.glsl"
-// Unused here; declared so that every output of envmap/surface.vert, which
-// this pass shares, has its input (the validation layer warns otherwise).
+// Unused here; declared so that every output of base/scene.vert, which
+// this pass draws with, has its input (the validation layer warns otherwise).
 #include "surface.glsl"
 
 // envmap-pixel's first pass: the refractor's back faces (front faces culled),

@@ -178,14 +178,16 @@ impl SceneResources {
             vk::BufferUsageFlags::STORAGE_BUFFER,
         )?;
         let light_data = light_bytes(scene);
-        let range = ctx.limits().max_uniform_buffer_range as usize;
+        // 64 KiB at most, whatever the device allows: the light loop is
+        // unrolled into every shading pipeline, and the limit is the same
+        // on every device (the smallest range lavapipe and NVIDIA offer).
+        let range = (ctx.limits().max_uniform_buffer_range as usize).min(64 << 10);
         if light_data.len() > range {
             return Err(Error::input(
                 &scene.source,
                 "light",
                 format!(
-                    "the scene has {} lights; this device shades at most {} \
-                     (its largest uniform buffer)",
+                    "the scene has {} lights; the rasterizer shades at most {}",
                     scene.lights.len(),
                     (range - 16) / LIGHT_BYTES - 1
                 ),

@@ -18,9 +18,10 @@ pub fn max_edge(scene: &Scene) -> Result<f32> {
     Ok(max_edge)
 }
 
-/// The most vertices the subdivided scene may have before welding: one
-/// curved view of more could not be placed ([`crate::render::MAX_PLACED`],
-/// two vec4 a vertex).
+/// The most vertices the subdivided scene may have before welding (512 MiB
+/// of them): one curved view of more could not be placed
+/// ([`crate::render::MAX_PLACED`], two vec4 a vertex), and exact refraction
+/// would draw that many per view on one thread.
 pub const MAX_SUBDIVIDED: u64 = crate::render::MAX_PLACED / 2;
 
 /// Refuses a `max_edge` that would split the scene into more than

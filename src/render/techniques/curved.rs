@@ -192,7 +192,7 @@ fn place(frame: &Frame, nodes: &[&PathNode]) {
                 &[rec.views.handle()],
                 &[node.slot * rec.view_stride],
             );
-            for (first, end) in placed_runs(frame, node, fine) {
+            for (first, end) in placed_runs(frame, node, fine).into_iter().flat_map(chunks) {
                 placed += end - first;
                 // ids: y the run's first vertex, z its end (place.comp).
                 let ids: Vec<u8> = [0, first, end, 0]
@@ -211,6 +211,17 @@ fn place(frame: &Frame, nodes: &[&PathNode]) {
             fine.vertex_count
         );
     }
+}
+
+/// The most vertices one dispatch places: 65 535 workgroups of 64, the
+/// smallest `maxComputeWorkGroupCount` Vulkan allows (lavapipe's).
+const MAX_DISPATCH: u32 = 65_535 * 64;
+
+/// `run` in dispatches of at most [`MAX_DISPATCH`] vertices.
+fn chunks((first, end): (u32, u32)) -> impl Iterator<Item = (u32, u32)> {
+    (first..end)
+        .step_by(MAX_DISPATCH as usize)
+        .map(move |start| (start, end.min(start + MAX_DISPATCH)))
 }
 
 /// The runs of subdivided vertices `node`'s draws can read, adjacent ones
@@ -349,5 +360,22 @@ impl Curved {
                 &regions,
             )
         };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_run_is_split_into_dispatches_the_device_allows() {
+        assert_eq!(chunks((5, 9)).collect::<Vec<_>>(), vec![(5, 9)]);
+        let run = (10, 10 + 2 * MAX_DISPATCH + 3);
+        let parts: Vec<_> = chunks(run).collect();
+        assert_eq!(parts.len(), 3);
+        assert_eq!(parts[0], (10, 10 + MAX_DISPATCH));
+        assert_eq!(parts[2], (10 + 2 * MAX_DISPATCH, run.1));
+        assert!(parts.windows(2).all(|w| w[0].1 == w[1].0));
+        assert_eq!(chunks((7, 7)).count(), 0);
     }
 }
