@@ -228,18 +228,22 @@ fn more_lights_than_the_device_can_shade_are_refused_naming_the_file_and_key() {
             i % 7
         ));
     }
-    let path = dir.path().join("many_lights.toml");
-    std::fs::write(&path, scene).unwrap();
+    render_is_refused(
+        &dir,
+        "many_lights.toml",
+        &scene,
+        &["many_lights.toml: light:", "2100 lights", "at most 2046"],
+    );
+}
+
+/// Renders `scene`, written to `file` in `dir`, and checks that it is
+/// refused as bad input (exit 2), with a message holding each of `says`
+/// and no output written.
+fn render_is_refused(dir: &tempfile::TempDir, file: &str, scene: &str, says: &[&str]) {
+    std::fs::write(dir.path().join(file), scene).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
         .current_dir(dir.path())
-        .args([
-            "render",
-            "many_lights.toml",
-            "--size",
-            "32x18",
-            "-o",
-            "out.png",
-        ])
+        .args(["render", file, "--size", "32x18", "-o", "out.png"])
         .output()
         .unwrap();
     if no_vulkan_here(&out) {
@@ -247,13 +251,12 @@ fn more_lights_than_the_device_can_shade_are_refused_naming_the_file_and_key() {
     }
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "bad input: {stderr}");
-    assert!(
-        stderr.contains("many_lights.toml")
-            && stderr.contains("light")
-            && stderr.contains("2100 lights")
-            && stderr.contains("at most 2046"),
-        "the message names the file, the key and the limit: {stderr}"
-    );
+    for needle in says {
+        assert!(
+            stderr.contains(needle),
+            "the message says {needle:?}: {stderr}"
+        );
+    }
     assert!(!dir.path().join("out.png").exists(), "no output written");
 }
 
@@ -269,24 +272,12 @@ fn a_max_edge_too_small_for_memory_is_refused_before_splitting() {
         .replace("\"meshes/", &format!("\"{scenes}/meshes/"))
         .replace("\"textures/", &format!("\"{scenes}/textures/"));
     assert!(scene.contains("max_edge = 0.0005"));
-    std::fs::write(dir.path().join("fine.toml"), scene).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
-        .current_dir(dir.path())
-        .args(["render", "fine.toml", "--size", "32x18", "-o", "out.png"])
-        .output()
-        .unwrap();
-    if no_vulkan_here(&out) {
-        return;
-    }
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "bad input: {stderr}");
-    assert!(
-        stderr.contains("fine.toml")
-            && stderr.contains("render.max_edge")
-            && stderr.contains("at most 16777216"),
-        "the message names the file, the key and the limit: {stderr}"
+    render_is_refused(
+        &dir,
+        "fine.toml",
+        &scene,
+        &["fine.toml: render.max_edge:", "at most 16777216"],
     );
-    assert!(!dir.path().join("out.png").exists(), "no output written");
 }
 
 #[test]

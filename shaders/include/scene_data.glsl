@@ -12,8 +12,7 @@ struct Light {
 };
 
 layout(std430, set = 0, binding = 0) readonly buffer Frame {
-    vec4 ambient;        // rgb (shading reads it from Lights, shading.glsl)
-    uvec4 counts;        // x: light count, y: subdivided vertex count
+    uvec4 counts;        // y: subdivided vertex count; w: 0 (view_index)
 } frame;
 
 layout(std430, set = 0, binding = 1) readonly buffer Materials {

@@ -283,17 +283,25 @@ impl Pipeline {
             .dynamic_state(&dynamic)
             .layout(layout.handle())
             .push_next(&mut rendering);
-        // SAFETY: every pointer in info lives until the call returns.
+        Pipeline::created(ctx, "creating a graphics pipeline", || {
+            // SAFETY: every pointer in info lives until the call returns.
+            unsafe {
+                ctx.device()
+                    .create_graphics_pipelines(ctx.pipeline_cache(), &[info], None)
+            }
+        })
+    }
+
+    /// The one pipeline `create` makes, after the fault-injection point
+    /// every Vulkan object creation passes.
+    fn created(
+        ctx: &Arc<Context>,
+        what: &'static str,
+        create: impl FnOnce() -> std::result::Result<Vec<vk::Pipeline>, (Vec<vk::Pipeline>, vk::Result)>,
+    ) -> Result<Pipeline> {
         let pipeline = super::fault::create()
-            .and_then(|()| {
-                // SAFETY: as above.
-                unsafe {
-                    ctx.device()
-                        .create_graphics_pipelines(ctx.pipeline_cache(), &[info], None)
-                }
-                .map_err(|(_, result)| result)
-            })
-            .ctx("creating a graphics pipeline")?[0];
+            .and_then(|()| create().map_err(|(_, result)| result))
+            .ctx(what)?[0];
         Ok(Pipeline {
             ctx: ctx.clone(),
             pipeline,
@@ -314,19 +322,12 @@ impl Pipeline {
         let info = vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(layout.handle());
-        let pipeline = super::fault::create()
-            .and_then(|()| {
-                // SAFETY: every pointer in info lives until the call returns.
-                unsafe {
-                    ctx.device()
-                        .create_compute_pipelines(ctx.pipeline_cache(), &[info], None)
-                }
-                .map_err(|(_, result)| result)
-            })
-            .ctx("creating a compute pipeline")?[0];
-        Ok(Pipeline {
-            ctx: ctx.clone(),
-            pipeline,
+        Pipeline::created(ctx, "creating a compute pipeline", || {
+            // SAFETY: every pointer in info lives until the call returns.
+            unsafe {
+                ctx.device()
+                    .create_compute_pipelines(ctx.pipeline_cache(), &[info], None)
+            }
         })
     }
 

@@ -265,7 +265,11 @@ impl Recorder<'_> {
     }
 
     /// The pieces for which `keep` is true that `node`'s view draws.
-    fn drawable(&self, node: &PathNode, keep: impl Fn(usize) -> bool) -> Vec<usize> {
+    fn drawable<'s>(
+        &'s self,
+        node: &'s PathNode,
+        keep: impl Fn(usize) -> bool + 's,
+    ) -> impl Iterator<Item = usize> + 's {
         // A split can leave a piece empty; it costs no draw. Neither does an
         // object behind the view's clip plane (a mirror sees only what is in
         // front of it), nor one wholly outside a linear view's volume (a
@@ -274,13 +278,13 @@ impl Recorder<'_> {
         // non-linear programs move vertices, so their volume culls nothing.
         let view = &node.view;
         let linear = view.program == VertexProgram::Linear;
-        let seen = |p: usize| {
+        let seen = move |p: usize| {
             let bounds = self.resources.bounds[self.pieces[p].object];
             !behind(view.clip_plane, bounds)
                 && (!linear || portal::in_view(view.clip_from_world, bounds))
         };
-        let drawable = |p: usize| self.pieces[p].index_count > 0 && keep(p) && seen(p);
-        (0..self.pieces.len()).filter(|&p| drawable(p)).collect()
+        let drawable = move |p: usize| self.pieces[p].index_count > 0 && keep(p) && seen(p);
+        (0..self.pieces.len()).filter(move |&p| drawable(p))
     }
 
     /// Draws every piece for which `keep` is true, shaded, as `node`'s view
@@ -366,7 +370,18 @@ const IN_PLANE: f32 = 1e-4;
 /// its plane, such as the other face of a double-sided mirror, cannot be seen
 /// in it, yet would pass the clip test and cover the whole reflection.
 fn behind(plane: Vec4, bounds: (Vec3, Vec3)) -> bool {
+    all_below(plane, bounds, IN_PLANE)
+}
+
+/// Whether all of `bounds` lies strictly where `plane` · (p, 1) < 0, so that
+/// the clip distance every vertex program computes from the real position
+/// discards it whatever the program does with it.
+pub fn wholly_clipped(plane: Vec4, bounds: (Vec3, Vec3)) -> bool {
+    all_below(plane, bounds, 0.0)
+}
+
+fn all_below(plane: Vec4, bounds: (Vec3, Vec3), level: f32) -> bool {
     portal::corners(bounds)
         .iter()
-        .all(|c| plane.dot(c.extend(1.0)) < IN_PLANE)
+        .all(|c| plane.dot(c.extend(1.0)) < level)
 }

@@ -35,12 +35,11 @@ impl Std430 {
     }
 }
 
-/// The `Frame` buffer: ambient, light count and subdivided vertex count.
-pub fn frame_bytes(scene: &Scene, fine_vertices: u32) -> Vec<u8> {
+/// The `Frame` buffer: the subdivided vertex count, and 0 where shaders
+/// read `view` (scene_data.glsl says why).
+pub fn frame_bytes(fine_vertices: u32) -> Vec<u8> {
     let mut w = Std430::default();
-    w.vec4(scene.render.ambient.extend(0.0))
-        // w: 0, the index shaders read `view` at (scene_data.glsl says why).
-        .u32s(&[scene.lights.len() as u32, fine_vertices, 0, 0]);
+    w.u32s(&[0, fine_vertices, 0, 0]);
     w.0
 }
 

@@ -138,6 +138,7 @@ impl SceneResources {
     /// Uploads `scene`.
     pub fn new(ctx: &Arc<Context>, scene: &Scene) -> Result<SceneResources> {
         let bounds = scene.objects.iter().map(|o| o.mesh.bounds()).collect();
+        check_lights(ctx, scene)?;
         check_textures(ctx, scene)?;
         let Geometry {
             vertices,
@@ -174,29 +175,13 @@ impl SceneResources {
         let frame = Buffer::with_data(
             ctx,
             "frame",
-            &frame_bytes(scene, fine_vertices),
+            &frame_bytes(fine_vertices),
             vk::BufferUsageFlags::STORAGE_BUFFER,
         )?;
-        let light_data = light_bytes(scene);
-        // 64 KiB at most, whatever the device allows: the light loop is
-        // unrolled into every shading pipeline, and the limit is the same
-        // on every device (the smallest range lavapipe and NVIDIA offer).
-        let range = (ctx.limits().max_uniform_buffer_range as usize).min(64 << 10);
-        if light_data.len() > range {
-            return Err(Error::input(
-                &scene.source,
-                "light",
-                format!(
-                    "the scene has {} lights; the rasterizer shades at most {}",
-                    scene.lights.len(),
-                    (range - 16) / LIGHT_BYTES - 1
-                ),
-            ));
-        }
         let lights = Buffer::with_data(
             ctx,
             "lights",
-            &light_data,
+            &light_bytes(scene),
             vk::BufferUsageFlags::UNIFORM_BUFFER,
         )?;
         let materials = Buffer::with_data(
@@ -308,6 +293,26 @@ fn check_textures(ctx: &Context, scene: &Scene) -> Result<()> {
                 ),
             ));
         }
+    }
+    Ok(())
+}
+
+/// Refuses more lights than one uniform buffer of at most 64 KiB holds
+/// (16 bytes of ambient, then [`LIGHT_BYTES`] a light and one unused):
+/// 2046, whatever the device allows beyond, since the light loop is
+/// unrolled into every shading pipeline.
+fn check_lights(ctx: &Context, scene: &Scene) -> Result<()> {
+    let range = (ctx.limits().max_uniform_buffer_range as usize).min(64 << 10);
+    let most = (range - 16) / LIGHT_BYTES - 1;
+    if scene.lights.len() > most {
+        return Err(Error::input(
+            &scene.source,
+            "light",
+            format!(
+                "the scene has {} lights; the rasterizer shades at most {most}",
+                scene.lights.len()
+            ),
+        ));
     }
     Ok(())
 }

@@ -25,10 +25,12 @@ use crate::gpu::rendering::{self, AttachmentSet, ColorAttachment, ColorLoad, Dep
 use crate::gpu::shaders::spirv;
 use crate::gpu::{Context, Image, ImageDesc};
 use crate::render::curved::is_virtual_object;
+use crate::render::draw::wholly_clipped;
 use crate::render::draw::Recorder;
+use crate::render::gpu_data::Push;
 use crate::render::paths::PathNode;
 use crate::render::pipelines::Pipelines;
-use crate::render::portal::{corners, Kind, Portal, PortalTransform};
+use crate::render::portal::{Kind, Portal, PortalTransform};
 use crate::render::probe::Probe;
 use crate::render::resources::FineGeometry;
 use crate::render::state::{Depth, Stencil};
@@ -195,12 +197,12 @@ fn place(frame: &Frame, nodes: &[&PathNode]) {
             for (first, end) in placed_runs(frame, node, fine).into_iter().flat_map(chunks) {
                 placed += end - first;
                 // ids: y the run's first vertex, z its end (place.comp).
-                let ids: Vec<u8> = [0, first, end, 0]
-                    .iter()
-                    .flat_map(|v: &u32| v.to_le_bytes())
-                    .collect();
+                let push = Push {
+                    material: 0,
+                    extra: [first, end, 0],
+                };
                 rec.device
-                    .cmd_push_constants(rec.cmd, layout, STAGES, 0, &ids);
+                    .cmd_push_constants(rec.cmd, layout, STAGES, 0, &push.bytes());
                 rec.device
                     .cmd_dispatch(rec.cmd, (end - first).div_ceil(64), 1, 1);
             }
@@ -237,9 +239,7 @@ fn placed_runs(frame: &Frame, node: &PathNode, fine: &FineGeometry) -> Vec<(u32,
         let hidden = rec
             .pieces_of(object)
             .all(|piece| node.excluded.hides(piece, object));
-        let clipped = corners(rec.resources.bounds[object])
-            .iter()
-            .all(|c| node.view.clip_plane.dot(c.extend(1.0)) < 0.0);
+        let clipped = wholly_clipped(node.view.clip_plane, rec.resources.bounds[object]);
         let (first, end) = fine.vertex_range(object);
         if hidden || clipped || first == end {
             continue;
