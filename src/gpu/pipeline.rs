@@ -299,9 +299,11 @@ impl Pipeline {
         what: &'static str,
         create: impl FnOnce() -> std::result::Result<Vec<vk::Pipeline>, (Vec<vk::Pipeline>, vk::Result)>,
     ) -> Result<Pipeline> {
+        let start = std::time::Instant::now();
         let pipeline = super::fault::create()
             .and_then(|()| create().map_err(|(_, result)| result))
             .ctx(what)?[0];
+        log::trace!("{what}: {:.1?}", start.elapsed());
         Ok(Pipeline {
             ctx: ctx.clone(),
             pipeline,

@@ -35,8 +35,8 @@ use encode::Encoder;
 pub use frame::{begin_rendering, Scope};
 pub use gpu_data::Push;
 use paths::{PathTree, TooManyPaths, MAX_PATHS};
-use pipelines::Pipelines;
-use portal::Portal;
+use pipelines::{Needs, Pipelines};
+use portal::{Kind, Portal};
 use probe::Probe;
 use resources::{Piece, SceneResources};
 use targets::FrameTargets;
@@ -176,7 +176,15 @@ impl Renderer {
                 .copied(),
         );
         let start = std::time::Instant::now();
-        let pipelines = Pipelines::new(&ctx, &resources)?;
+        let probes = probe::probes(scene);
+        let needs = Needs {
+            refraction: portals
+                .iter()
+                .any(|p| matches!(p.technique, Kind::Refract(_))),
+            curved: !curved.is_empty(),
+            cube_maps: !probes.is_empty() || !curved.is_empty(),
+        };
+        let pipelines = Pipelines::new(&ctx, &resources, needs)?;
         let techniques = Techniques::new(&ctx, &resources, &pipelines)?;
         log::debug!("pipelines made in {:.1?}", start.elapsed());
         let encoder = Encoder::new(
@@ -199,7 +207,7 @@ impl Renderer {
             background: scene.render.background,
             bounces: scene.render.bounces,
             portals,
-            probes: probe::probes(scene),
+            probes,
             curved,
             corrections: MirrorCorrections::default(),
             portals_on: true,

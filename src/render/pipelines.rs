@@ -17,6 +17,22 @@ use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
 use crate::gpu::shaders::spirv;
 use crate::gpu::Context;
 
+/// What a renderer's scene can draw, whatever technique the viewer later
+/// switches its objects to: which pipelines it needs made. Only a planar
+/// refractor makes exact-refraction views, only a curved reflector curved
+/// views and explosion maps, only a cube-map object or a curved reflector
+/// (which can be switched to `envmap`) cube maps; planar mirrors, which the
+/// viewer can add to any scene, are always drawable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Needs {
+    /// Planar refractors.
+    pub refraction: bool,
+    /// Curved reflectors.
+    pub curved: bool,
+    /// Cube maps.
+    pub cube_maps: bool,
+}
+
 /// The pipelines and layouts of one renderer.
 pub struct Pipelines {
     /// Set 1 of every scene draw: the frame's views, at a dynamic offset.
@@ -26,14 +42,19 @@ pub struct Pipelines {
     pub scene_layout: PipelineLayout,
     /// Scene draws through linear views.
     pub linear: ScenePipelines,
-    /// Scene draws through exact-refraction views (`VertexProgram::RefractExact`).
-    pub refract_exact: ScenePipelines,
-    /// Scene draws through curved reflectors (the three curved programs).
-    pub curved: ScenePipelines,
+    /// Scene draws through exact-refraction views (`VertexProgram::RefractExact`),
+    /// where the scene has planar refractors.
+    pub refract_exact: Option<ScenePipelines>,
+    /// Scene draws through curved reflectors (the three curved programs),
+    /// where the scene has curved reflectors.
+    pub curved: Option<ScenePipelines>,
     /// The placement pass of `interpolated` and `explosion` views (scene
     /// layout): each subdivided vertex moved once, on every core, before
-    /// the main pass draws it (`shaders/curved/place.comp`).
-    pub place: Pipeline,
+    /// the main pass draws it (`shaders/curved/place.comp`); where the
+    /// scene has curved reflectors.
+    pub place: Option<Pipeline>,
+    /// What the scene can draw: the pipelines made.
+    pub needs: Needs,
     /// Layout of full-screen fills: push = one vec4 colour.
     pub fill_layout: PipelineLayout,
     /// A flat colour at the far plane over the whole viewport.
@@ -114,8 +135,8 @@ fn pick(pipelines: &[Option<Pipeline>; Shading::COUNT], variant: Shading) -> &Pi
 }
 
 impl Pipelines {
-    /// Builds them for the context's HDR and depth formats.
-    pub fn new(ctx: &Arc<Context>, resources: &SceneResources) -> Result<Pipelines> {
+    /// Builds those `needs` asks for, for the context's HDR and depth formats.
+    pub fn new(ctx: &Arc<Context>, resources: &SceneResources, needs: Needs) -> Result<Pipelines> {
         // Binding 1: the frame's explosion maps, which curved views read;
         // binding 2: their placed vertices.
         let view_set_layout = SetLayout::new(
@@ -134,26 +155,40 @@ impl Pipelines {
         let set = |shaders, variants| {
             ScenePipelines::new(ctx, resources, &scene_layout, shaders, variants)
         };
-        // lavapipe compiles a pipeline on the creating thread (5-6 ms each,
-        // even from Mesa's shader cache): the linear views' variants are made
-        // on a second thread while this one makes the rest (a pipeline cache
-        // is internally synchronized).
-        let (linear, refract_exact, curved) = std::thread::scope(|s| {
+        // lavapipe compiles a pipeline on the thread that creates it (a
+        // graphics one 2-7 ms, the placement pass about 35 ms, even from
+        // Mesa's shader cache): the linear views' variants and the
+        // placement pass are made on threads of their own while this one
+        // makes the rest (a pipeline cache is internally synchronized).
+        let (linear, place, refract_exact, curved) = std::thread::scope(|s| {
             let linear = s.spawn(|| set((spirv::BASE_SCENE_VERT, spirv::BASE_SCENE_FRAG), true));
-            let refract_exact = set(
-                (spirv::REFRACTION_EXACT_VERT, spirv::REFRACTION_EXACT_FRAG),
-                false,
-            );
-            let curved = set(
-                (spirv::CURVED_VIRTUAL_VERT, spirv::REFRACTION_EXACT_FRAG),
-                false,
-            );
-            let linear = linear
-                .join()
-                .unwrap_or_else(|p| std::panic::resume_unwind(p));
-            (linear, refract_exact, curved)
+            let place = s.spawn(|| {
+                needs
+                    .curved
+                    .then(|| Pipeline::compute(ctx, &scene_layout, spirv::CURVED_PLACE_COMP))
+                    .transpose()
+            });
+            let refract_exact = needs
+                .refraction
+                .then(|| {
+                    set(
+                        (spirv::REFRACTION_EXACT_VERT, spirv::REFRACTION_EXACT_FRAG),
+                        false,
+                    )
+                })
+                .transpose();
+            let curved = needs
+                .curved
+                .then(|| {
+                    set(
+                        (spirv::CURVED_VIRTUAL_VERT, spirv::REFRACTION_EXACT_FRAG),
+                        false,
+                    )
+                })
+                .transpose();
+            (join(linear), join(place), refract_exact, curved)
         });
-        let (linear, refract_exact, curved) = (linear?, refract_exact?, curved?);
+        let (linear, place, refract_exact, curved) = (linear?, place?, refract_exact?, curved?);
         let fill_layout = PipelineLayout::new(ctx, &[], 16)?;
         let fill_desc = |color_write| GraphicsDesc {
             vertex: spirv::BASE_FULLSCREEN_VERT,
@@ -169,9 +204,9 @@ impl Pipelines {
         };
         let fill = Pipeline::graphics(ctx, &fill_layout, &fill_desc(true))?;
         let fill_depth = Pipeline::graphics(ctx, &fill_layout, &fill_desc(false))?;
-        let place = Pipeline::compute(ctx, &scene_layout, spirv::CURVED_PLACE_COMP)?;
         Ok(Pipelines {
             place,
+            needs,
             view_set_layout,
             scene_layout,
             linear,
@@ -184,16 +219,27 @@ impl Pipelines {
     }
 }
 
+/// What `handle`'s thread returned (its panic goes on here).
+fn join<T>(handle: std::thread::ScopedJoinHandle<'_, T>) -> T {
+    handle
+        .join()
+        .unwrap_or_else(|p| std::panic::resume_unwind(p))
+}
+
 impl Pipelines {
-    /// The scene pipelines for `view`'s vertex program.
+    /// The scene pipelines for `view`'s vertex program. Only a planar
+    /// refractor makes an exact-refraction view and only a curved
+    /// reflector a curved one, and their pipelines are made where the
+    /// scene has them ([`Needs`]).
     pub fn of(&self, view: &View) -> &ScenePipelines {
-        match view.program {
-            VertexProgram::Linear => &self.linear,
-            VertexProgram::RefractExact => &self.refract_exact,
+        let set = match view.program {
+            VertexProgram::Linear => return &self.linear,
+            VertexProgram::RefractExact => self.refract_exact.as_ref(),
             VertexProgram::CurvedFacets
             | VertexProgram::CurvedInterpolated
-            | VertexProgram::CurvedExplosion => &self.curved,
-        }
+            | VertexProgram::CurvedExplosion => self.curved.as_ref(),
+        };
+        set.expect("a non-linear view's pipelines are made for every scene that can have one")
     }
 }
 

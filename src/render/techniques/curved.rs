@@ -162,7 +162,7 @@ impl Technique for Curved {
 /// vertices.
 fn place(frame: &Frame, nodes: &[&PathNode]) {
     let rec = &frame.rec;
-    let Some(fine) = rec.resources.fine.as_ref() else {
+    let (Some(fine), Some(pipeline)) = (rec.resources.fine.as_ref(), &rec.pipelines.place) else {
         return;
     };
     let layout = rec.pipelines.scene_layout.handle();
@@ -171,11 +171,8 @@ fn place(frame: &Frame, nodes: &[&PathNode]) {
     // in the placed buffer (the frame's targets were sized for the tree);
     // the push block is the scene layout's.
     unsafe {
-        rec.device.cmd_bind_pipeline(
-            rec.cmd,
-            vk::PipelineBindPoint::COMPUTE,
-            rec.pipelines.place.handle(),
-        );
+        rec.device
+            .cmd_bind_pipeline(rec.cmd, vk::PipelineBindPoint::COMPUTE, pipeline.handle());
         rec.device.cmd_bind_descriptor_sets(
             rec.cmd,
             vk::PipelineBindPoint::COMPUTE,

@@ -160,25 +160,34 @@ pub struct Techniques {
 }
 
 impl Techniques {
-    /// Builds every technique's pipelines.
+    /// Builds the pipelines of every technique the scene can use
+    /// (`pipelines.needs`); the others are not registered, as nothing of
+    /// theirs can be drawn.
     pub fn new(
         ctx: &Arc<Context>,
         resources: &SceneResources,
         pipelines: &Pipelines,
     ) -> Result<Techniques> {
+        let needs = pipelines.needs;
         // The registration lines: one per technique.
-        let list: Vec<Box<dyn Technique>> = vec![
+        let mut list: Vec<Box<dyn Technique>> = vec![
             Box::new(stencil::StencilMirror),
             Box::new(stencil_erase::StencilErase),
             Box::new(texture::Texture::new(ctx, resources, pipelines)?),
-            Box::new(planar_refraction::PlanarRefraction::new(
-                ctx, resources, pipelines,
-            )?),
-            // Before envmap: a cube map can see a curved reflector, whose
-            // explosion maps must be written before any view reads them.
-            Box::new(curved::Curved::new(ctx, pipelines)?),
-            Box::new(envmap::Envmap::new(ctx, resources, pipelines)?),
         ];
+        if needs.refraction {
+            list.push(Box::new(planar_refraction::PlanarRefraction::new(
+                ctx, resources, pipelines,
+            )?));
+        }
+        // Before envmap: a cube map can see a curved reflector, whose
+        // explosion maps must be written before any view reads them.
+        if needs.curved {
+            list.push(Box::new(curved::Curved::new(ctx, pipelines)?));
+        }
+        if needs.cube_maps {
+            list.push(Box::new(envmap::Envmap::new(ctx, resources, pipelines)?));
+        }
         Ok(Techniques { list })
     }
 
