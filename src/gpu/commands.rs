@@ -187,6 +187,17 @@ impl Transition {
         dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
     };
 
+    /// The frame's HDR target, rendered, is read by the encode pass as a
+    /// storage image.
+    pub const COLOR_ATTACHMENT_TO_STORAGE_READ: Transition = Transition {
+        old: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        new: vk::ImageLayout::GENERAL,
+        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+        dst_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
+        dst_access: vk::AccessFlags2::SHADER_STORAGE_READ,
+    };
+
     /// The frame's output, rendered, becomes the source of a copy back to
     /// the host or of the viewer's blit to the swapchain.
     pub const OUTPUT_TO_TRANSFER: Transition = Transition {

@@ -221,6 +221,22 @@ impl DescriptorSet {
         unsafe { self.ctx.device().update_descriptor_sets(&[write], &[]) };
     }
 
+    /// Points the storage image at `binding` at `view` (in the GENERAL layout).
+    pub fn write_storage_image(&self, binding: u32, view: vk::ImageView) {
+        let info = [vk::DescriptorImageInfo {
+            sampler: vk::Sampler::null(),
+            image_view: view,
+            image_layout: vk::ImageLayout::GENERAL,
+        }];
+        let write = vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(binding)
+            .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
+            .image_info(&info);
+        // SAFETY: as above.
+        unsafe { self.ctx.device().update_descriptor_sets(&[write], &[]) };
+    }
+
     /// The raw set.
     pub fn handle(&self) -> vk::DescriptorSet {
         self.set

@@ -68,6 +68,16 @@ impl ImageDesc {
         }
     }
 
+    /// The frame's own HDR target: an [`ImageDesc::hdr_target`] that the
+    /// encode pass reads as a storage image too.
+    pub fn frame_hdr_target(width: u32, height: u32, format: vk::Format) -> ImageDesc {
+        let desc = ImageDesc::hdr_target(width, height, format);
+        ImageDesc {
+            usage: desc.usage | vk::ImageUsageFlags::STORAGE,
+            ..desc
+        }
+    }
+
     /// The 8-bit output image (sRGB-encoded by the encode pass) that is read back.
     pub fn output_target(width: u32, height: u32) -> ImageDesc {
         ImageDesc {

@@ -27,7 +27,7 @@ use crate::gpu::rendering::{
     self, AttachmentSet, ColorAttachment, ColorLoad, DepthAttachment, DepthLoad,
 };
 use crate::gpu::shaders::spirv;
-use crate::gpu::{readback, Context, Image, ImageDesc, Sampler};
+use crate::gpu::{readback, Context, Image, ImageDesc};
 
 /// Where the encode pass runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,7 +59,6 @@ pub struct Encoder {
     set_layout: SetLayout,
     layout: PipelineLayout,
     pipeline: Pipeline,
-    sampler: Sampler,
 }
 
 impl Encoder {
@@ -70,14 +69,21 @@ impl Encoder {
         output_format: vk::Format,
         depth_format: vk::Format,
     ) -> Result<Encoder> {
-        let set_layout = SetLayout::new(ctx, &[(vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1)])?;
+        let set_layout = SetLayout::new(ctx, &[(vk::DescriptorType::STORAGE_IMAGE, 1)])?;
+        // The shader names the HDR target's format (a storage image's
+        // format qualifier): RGBA32F, or RGBA16F where measured.
+        let fragment = if ctx.hdr_format() == vk::Format::R16G16B16A16_SFLOAT {
+            spirv::BASE_ENCODE_RGBA16F_FRAG
+        } else {
+            spirv::BASE_ENCODE_FRAG
+        };
         let layout = PipelineLayout::new(ctx, &[&set_layout], 4)?;
         let pipeline = Pipeline::graphics(
             ctx,
             &layout,
             &GraphicsDesc {
                 vertex: spirv::BASE_FULLSCREEN_VERT,
-                fragment: spirv::BASE_ENCODE_FRAG,
+                fragment,
                 vertices: None,
                 color_formats: &[output_format],
                 depth_format: Some(depth_format),
@@ -93,14 +99,14 @@ impl Encoder {
             set_layout,
             layout,
             pipeline,
-            sampler: Sampler::nearest_clamp(ctx)?,
         })
     }
 
-    /// A descriptor set that reads `hdr` (in SHADER_READ_ONLY_OPTIMAL).
+    /// A descriptor set that reads `hdr` (made with
+    /// [`ImageDesc::frame_hdr_target`], read in the GENERAL layout).
     pub fn bind(&self, hdr: &Image) -> Result<DescriptorSet> {
         let set = DescriptorSet::new(&self.ctx, &self.set_layout)?;
-        set.write_textures(0, self.sampler.handle(), &[hdr.view()]);
+        set.write_storage_image(0, hdr.view());
         Ok(set)
     }
 
@@ -174,7 +180,7 @@ impl Encoder {
         let hdr = Image::new(
             ctx,
             "encode probe hdr",
-            ImageDesc::hdr_target(1, 1, ctx.hdr_format()),
+            ImageDesc::frame_hdr_target(1, 1, ctx.hdr_format()),
         )?;
         let depth = Image::new(
             ctx,
@@ -195,7 +201,7 @@ impl Encoder {
                 cmd,
                 hdr.handle(),
                 range,
-                Transition::COLOR_ATTACHMENT_TO_SAMPLED,
+                Transition::COLOR_ATTACHMENT_TO_STORAGE_READ,
             );
             self.record(cmd, &set, &output, &depth, Coverage::All);
             let range = output.desc().full_range();

@@ -147,7 +147,7 @@ impl Renderer {
             cmd,
             hdr.0,
             hdr.1,
-            Transition::COLOR_ATTACHMENT_TO_SAMPLED,
+            Transition::COLOR_ATTACHMENT_TO_STORAGE_READ,
         );
         let depth = (targets.depth.handle(), targets.depth.desc().full_range());
         let area = frame.rec.area();

@@ -60,7 +60,7 @@ impl Renderer {
         let hdr = Image::new(
             ctx,
             "frame hdr",
-            ImageDesc::hdr_target(width, height, ctx.hdr_format()),
+            ImageDesc::frame_hdr_target(width, height, ctx.hdr_format()),
         )?;
         let depth = Image::new(
             ctx,
