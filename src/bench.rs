@@ -37,6 +37,8 @@ pub struct Row {
     pub bounces: u32,
     /// The reference tracer's time for the same image (`--vs-reference`).
     pub reference: Option<Duration>,
+    /// Frames read back, one at a time and two in flight (`--in-flight`).
+    pub read_back: Option<ReadBack>,
 }
 
 /// What `mirage bench` measures besides frame times.
@@ -48,6 +50,21 @@ pub struct Options {
     pub passes: bool,
     /// Also time the reference tracer on each row's image.
     pub vs_reference: bool,
+    /// Also time frames read back to the host, one at a time and two in
+    /// flight ([`ReadBack`]).
+    pub in_flight: bool,
+}
+
+/// Mean time per frame of frames read back to the host as `mirage capture`
+/// reads them (the copy back waited for, then converted to an RGB image),
+/// one at a time and with two in flight: each frame planned, recorded and
+/// submitted while the one before it is still on the GPU, then read.
+#[derive(Debug, Clone, Copy)]
+pub struct ReadBack {
+    /// One frame at a time.
+    pub serial: Duration,
+    /// Two frames in flight.
+    pub overlapped: Duration,
 }
 
 /// The result of a benchmark run.
@@ -65,16 +82,43 @@ pub struct Report {
     pub show_passes: bool,
 }
 
+/// [`ReadBack`] over `frames` frames each way.
+fn read_back(renderer: &mut Renderer, frames: usize) -> Result<ReadBack> {
+    let frames = frames.max(1);
+    renderer.set_frames_in_flight(2);
+    // The second slot's first frame makes its targets and its cube maps.
+    renderer.submit_frame(1)?;
+    renderer.finish_frame(1)?;
+    let start = Instant::now();
+    for _ in 0..frames {
+        renderer.submit_frame(0)?;
+        renderer.finish_frame(0)?;
+        renderer.read_frame(0)?;
+    }
+    let serial = start.elapsed() / frames as u32;
+    let start = Instant::now();
+    renderer.submit_frame(0)?;
+    for k in 1..=frames {
+        if k < frames {
+            renderer.submit_frame(k % 2)?;
+        }
+        renderer.finish_frame((k - 1) % 2)?;
+        renderer.read_frame((k - 1) % 2)?;
+    }
+    let overlapped = start.elapsed() / frames as u32;
+    renderer.set_frames_in_flight(1);
+    Ok(ReadBack { serial, overlapped })
+}
+
 /// Times `frames` frames (after [`WARM_UP`]) with every virtual scene off and
 /// with each planar refraction, cube-map, curved-reflector and planar mirror
 /// technique the scene can use.
 pub fn run(scene: &Scene, options: &RenderOptions, bench: Options) -> Result<Report> {
-    let frames = bench.frames;
     let mut renderer = Renderer::new(scene, options)?;
     let device = renderer.context().device_name().to_string();
     let mut rows = Vec::new();
     renderer.set_virtual_scenes(false);
-    let mut off = time(&mut renderer, "off", frames)?;
+    let mut off = time(&mut renderer, "off", &bench)?;
     off.bounces = 0; // with virtual scenes off, the image of bounces 0
     rows.push(off);
     renderer.set_virtual_scenes(true);
@@ -82,7 +126,7 @@ pub fn run(scene: &Scene, options: &RenderOptions, bench: Options) -> Result<Rep
     if renderer.has_planar_refractors() {
         for technique in [RefractTechnique::VirtualEye, RefractTechnique::Exact] {
             renderer.set_planar_refraction(technique);
-            rows.push(time(&mut renderer, &technique.to_string(), frames)?);
+            rows.push(time(&mut renderer, &technique.to_string(), &bench)?);
         }
     }
     let probes = renderer.probes();
@@ -97,10 +141,10 @@ pub fn run(scene: &Scene, options: &RenderOptions, bench: Options) -> Result<Rep
                     renderer.set_probe(object, Kind::Refract(technique), resolution, ior);
                 }
             }
-            rows.push(time(&mut renderer, &technique.to_string(), frames)?);
+            rows.push(time(&mut renderer, &technique.to_string(), &bench)?);
         }
     } else if !probes.is_empty() && curved.is_empty() {
-        rows.push(time(&mut renderer, "envmap", frames)?);
+        rows.push(time(&mut renderer, "envmap", &bench)?);
     }
     if !curved.is_empty() {
         for technique in [
@@ -112,7 +156,7 @@ pub fn run(scene: &Scene, options: &RenderOptions, bench: Options) -> Result<Rep
             for &(object, _, size) in &curved {
                 renderer.set_curved(object, technique, size);
             }
-            rows.push(time(&mut renderer, &technique.to_string(), frames)?);
+            rows.push(time(&mut renderer, &technique.to_string(), &bench)?);
         }
     }
     if renderer.has_planar_mirrors() {
@@ -122,7 +166,7 @@ pub fn run(scene: &Scene, options: &RenderOptions, bench: Options) -> Result<Rep
             ReflectTechnique::Texture,
         ] {
             renderer.set_planar_technique(technique);
-            rows.push(time(&mut renderer, &technique.to_string(), frames)?);
+            rows.push(time(&mut renderer, &technique.to_string(), &bench)?);
         }
     }
     finish(scene, device, rows, bench)
@@ -135,13 +179,12 @@ pub fn sweep_bounces(
     bounces: &[u32],
     bench: Options,
 ) -> Result<Report> {
-    let frames = bench.frames;
     let mut renderer = Renderer::new(scene, options)?;
     let device = renderer.context().device_name().to_string();
     let mut rows = Vec::new();
     for &b in bounces {
         renderer.set_bounces(b)?;
-        rows.push(time(&mut renderer, &format!("bounces {b}"), frames)?);
+        rows.push(time(&mut renderer, &format!("bounces {b}"), &bench)?);
     }
     finish(scene, device, rows, bench)
 }
@@ -199,7 +242,8 @@ fn median<T: Copy + Default + PartialOrd>(mut values: Vec<T>) -> T {
     values.get(values.len() / 2).copied().unwrap_or_default()
 }
 
-fn time(renderer: &mut Renderer, name: &str, frames: usize) -> Result<Row> {
+fn time(renderer: &mut Renderer, name: &str, bench: &Options) -> Result<Row> {
+    let frames = bench.frames;
     let first = renderer.time_frame()?.wall;
     for _ in 1..WARM_UP {
         renderer.time_frame()?;
@@ -229,6 +273,10 @@ fn time(renderer: &mut Renderer, name: &str, frames: usize) -> Result<Row> {
         passes,
         bounces: renderer.bounces(),
         reference: None,
+        read_back: bench
+            .in_flight
+            .then(|| read_back(renderer, frames))
+            .transpose()?,
     })
 }
 
@@ -277,11 +325,37 @@ impl fmt::Display for Report {
         if self.show_passes {
             self.fmt_passes(f)?;
         }
-        Ok(())
+        self.fmt_read_back(f)
     }
 }
 
 impl Report {
+    /// The table of `--in-flight`, where the rows have it.
+    fn fmt_read_back(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.rows.iter().all(|r| r.read_back.is_none()) {
+            return Ok(());
+        }
+        writeln!(
+            f,
+            "\nread back as capture does, mean ms per frame (one at a time; two in flight)"
+        )?;
+        writeln!(f, "{:<16}{:>12}{:>14}{:>12}", "", "one", "two", "ratio")?;
+        for r in &self.rows {
+            if let Some(b) = r.read_back {
+                let (one, two) = (b.serial.as_secs_f64(), b.overlapped.as_secs_f64());
+                writeln!(
+                    f,
+                    "{:<16}{:>12.3}{:>14.3}{:>11.2}x",
+                    r.name,
+                    one * 1e3,
+                    two * 1e3,
+                    one / two.max(1e-12)
+                )?;
+            }
+        }
+        Ok(())
+    }
+
     /// The table of `--passes`: CPU recording time and each pass's GPU time.
     fn fmt_passes(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "\nmedian per pass, ms (CPU recording; GPU timestamps)")?;

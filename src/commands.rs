@@ -16,7 +16,7 @@ use mirage::Error;
 pub fn capture(
     set: &Path,
     output: &Path,
-    jobs: usize,
+    (jobs, frames_in_flight): (usize, Option<usize>),
     shard: Option<(u32, u32)>,
     validate: bool,
     sheet: Option<&Path>,
@@ -30,6 +30,7 @@ pub fn capture(
         jobs,
         shard: shard.unwrap_or((1, 1)),
         progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        frames_in_flight,
     };
     capture::check(&options)?;
     let ctx = Context::new(&ContextOptions {

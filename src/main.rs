@@ -115,6 +115,11 @@ enum Command {
         /// many times faster each frame is.
         #[arg(long)]
         vs_reference: bool,
+        /// Also time frames read back to the host as `capture` reads them, one
+        /// at a time and with two in flight (each frame recorded while the one
+        /// before it is still on the GPU), and print both.
+        #[arg(long)]
+        in_flight: bool,
     },
     /// Ray trace the physical ground truth of a scene to a PNG.
     Reference {
@@ -152,6 +157,12 @@ enum Command {
         /// Also write a contact sheet of the run's images (a labelled grid) here.
         #[arg(long, value_name = "SHEET.png")]
         sheet: Option<PathBuf>,
+        /// Frames each renderer keeps in flight: the next capture is recorded
+        /// while the one before is on the GPU [default: 2 on a GPU, 1 on a CPU
+        /// device such as lavapipe, whose frames run on the cores the read
+        /// back needs].
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=8))]
+        frames_in_flight: Option<u32>,
     },
     /// Compare two capture runs image by image (paired by name): FLIP mean and
     /// percentiles, largest channel difference, share over 2, 8 and 32 steps.
@@ -328,6 +339,7 @@ fn main() -> ExitCode {
             frames,
             passes,
             vs_reference,
+            in_flight,
         }) => bench(
             &scene,
             size,
@@ -336,6 +348,7 @@ fn main() -> ExitCode {
                 frames: frames as usize,
                 passes,
                 vs_reference,
+                in_flight,
             },
         ),
         Some(Command::Reference {
@@ -384,12 +397,21 @@ fn main() -> ExitCode {
             shard,
             validate,
             sheet,
+            frames_in_flight,
         }) => {
             let jobs = jobs.map_or_else(
                 || std::thread::available_parallelism().map_or(1, |n| n.get()),
                 |j| j as usize,
             );
-            commands::capture(&set, &output, jobs, shard, validate, sheet.as_deref())
+            let frames = frames_in_flight.map(|n| n as usize);
+            commands::capture(
+                &set,
+                &output,
+                (jobs, frames),
+                shard,
+                validate,
+                sheet.as_deref(),
+            )
         }
         Some(Command::Accuracy {
             scenes,

@@ -110,14 +110,16 @@ fn captures_are_reproducible_and_reruns_render_only_what_changed() {
         return;
     }
     let ws = workspace();
-    let first = capture(ws.path(), "a", &["--jobs", "2"]);
+    // One frame at a time, then two in flight (each capture recorded while
+    // the one before is on the GPU): the same bytes.
+    let first = capture(ws.path(), "a", &["--jobs", "2", "--frames-in-flight", "1"]);
     assert!(first.status.success(), "{}", text(&first));
     assert!(
         text(&first).contains("7 rendered, 0 up to date"),
         "{}",
         text(&first)
     );
-    let second = capture(ws.path(), "b", &["--jobs", "1"]);
+    let second = capture(ws.path(), "b", &["--jobs", "1", "--frames-in-flight", "2"]);
     assert!(second.status.success(), "{}", text(&second));
     let (a, b) = (pngs(&ws.path().join("a")), pngs(&ws.path().join("b")));
     let names: Vec<&str> = a.iter().map(|(n, _)| n.as_str()).collect();

@@ -153,6 +153,7 @@ fn bench_prints_a_table_with_ratios_to_off() {
             "64x36",
             "--bounces",
             "0-2",
+            "--in-flight",
         ])
         .output()
         .unwrap();
@@ -165,6 +166,16 @@ fn bench_prints_a_table_with_ratios_to_off() {
     );
     assert!(
         stdout.contains("bounces 2") && stdout.contains("[1, 1]"),
+        "{stdout}"
+    );
+    // --in-flight: a row per bounce count, one at a time and two in flight.
+    let table = stdout
+        .split("two in flight)")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no read-back table in:\n{stdout}"));
+    assert_eq!(
+        table.lines().filter(|l| l.starts_with("bounces ")).count(),
+        3,
         "{stdout}"
     );
     let few = Command::new(env!("CARGO_BIN_EXE_mirage"))

@@ -2,6 +2,8 @@
 //! with an `index.json` and metadata in each PNG; a rerun renders only what
 //! changed (docs/capture.md).
 
+mod encoders;
+mod frames;
 pub mod index;
 pub mod keyframes;
 pub mod png_text;
@@ -9,15 +11,15 @@ pub mod set;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::{mpsc, Arc, Mutex};
-use std::time::Instant;
+use std::sync::Arc;
 
-use image::RgbImage;
 use sha2::{Digest, Sha256};
 
 use crate::error::{Error, Result};
 use crate::gpu::Context;
-use crate::{Renderer, Scene};
+use crate::Scene;
+use encoders::{deliver, encoders};
+use frames::{Frames, Started};
 use index::{Entry, Failure, Index};
 use set::{in_shard, Capture, CaptureSet, SceneSpec};
 
@@ -34,6 +36,9 @@ pub struct CaptureOptions {
     pub shard: (u32, u32),
     /// Show a progress bar.
     pub progress: bool,
+    /// Frames each renderer keeps in flight (`--frames-in-flight`); None:
+    /// two on a GPU, one on a CPU device (`frames.rs` says why).
+    pub frames_in_flight: Option<usize>,
 }
 
 /// What a run did.
@@ -133,7 +138,9 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
     let mut sent = Vec::new();
     for (i, scene, captures) in plan {
         let spec = &set.scenes[i];
-        let mut renderers: HashMap<String, Renderer> = HashMap::new();
+        // One capture in flight while the next is recorded (`frames.rs`).
+        let mut frames = Frames::new(ctx, &scene, options.frames_in_flight);
+        let mut in_flight: Option<(Started, Entry)> = None;
         for c in captures {
             let mut entry = describe(spec, &set, &scene, &c, &driver);
             let done = previous.get(&c.name).filter(|p| {
@@ -151,6 +158,10 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
                 continue;
             }
             if ctx.is_stuck() {
+                if let Some((started, entry)) = in_flight.take() {
+                    let done = frames.finish(started);
+                    deliver(done, entry, &work, &mut sent, &mut failures);
+                }
                 failures.push(Failure {
                     name: c.name.clone(),
                     error: "not rendered: the GPU is stuck on an earlier capture".into(),
@@ -159,25 +170,33 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
                 continue;
             }
             bar.set_message(c.name.clone());
-            match render_one(ctx, &mut renderers, &scene, &c) {
-                Ok((image, ms)) => {
-                    entry.render_ms = ms;
-                    let text = metadata(&entry);
-                    let name = entry.name.clone();
-                    match work.send((entry, image, text)) {
-                        Ok(()) => sent.push(name),
-                        Err(_) => failures.push(Failure {
-                            name,
-                            error: "the PNG encoders stopped".into(),
-                        }),
-                    }
+            // Where frames overlap, this capture is recorded and submitted,
+            // then the one before it (on the GPU meanwhile) is read back and
+            // sent to encoding; else the one before is finished first.
+            if !frames.overlaps() {
+                if let Some((previous, entry)) = in_flight.take() {
+                    let done = frames.finish(previous);
+                    deliver(done, entry, &work, &mut sent, &mut failures);
                 }
+            }
+            let started = frames.start(&c);
+            if let Some((previous, entry)) = in_flight.take() {
+                let done = frames.finish(previous);
+                deliver(done, entry, &work, &mut sent, &mut failures);
+            }
+            match started {
+                Ok(started) => in_flight = Some((started, entry)),
                 Err(e) => failures.push(Failure {
                     name: c.name.clone(),
                     error: e.to_string(),
                 }),
             }
             bar.inc(1);
+        }
+        // The scene's renderers go with `frames`: its last capture first.
+        if let Some((last, entry)) = in_flight.take() {
+            let done = frames.finish(last);
+            deliver(done, entry, &work, &mut sent, &mut failures);
         }
     }
     drop(work);
@@ -214,44 +233,6 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
     report.failures = failures;
     report.index = index_file;
     Ok(report)
-}
-
-/// Renders capture `c`, with one renderer per (reflect, refract) choice of
-/// the scene kept for its other captures (bounces, size and camera are
-/// set on it).
-fn render_one(
-    ctx: &Arc<Context>,
-    renderers: &mut HashMap<String, Renderer>,
-    scene: &Scene,
-    c: &Capture,
-) -> Result<(RgbImage, f64)> {
-    let key = format!("{:?}/{:?}", c.reflect, c.refract);
-    if !renderers.contains_key(&key) {
-        let mut base = scene.clone();
-        if let Some(t) = c.reflect {
-            base.set_reflect_technique(t);
-        }
-        if let Some(t) = c.refract {
-            base.set_planar_refraction(t);
-        }
-        renderers.insert(key.clone(), Renderer::with_context(ctx.clone(), &base)?);
-    }
-    let renderer = renderers.get_mut(&key).expect("inserted above");
-    let (width, height) = c.size.unwrap_or((scene.render.width, scene.render.height));
-    renderer.set_size(width, height);
-    renderer.set_bounces(c.bounces.unwrap_or(scene.render.bounces))?;
-    renderer.set_camera(c.camera);
-    let counts = ctx.validation();
-    let before = counts.total();
-    let start = Instant::now();
-    let image = renderer.render()?;
-    let ms = start.elapsed().as_secs_f64() * 1e3;
-    if counts.total() > before {
-        return Err(Error::NoVulkan(
-            "the Vulkan validation layer reported problems (see above)".into(),
-        ));
-    }
-    Ok((image, ms))
 }
 
 /// The index entry of capture `c`, less its render time and file hash.
@@ -316,51 +297,6 @@ fn metadata(e: &Entry) -> Vec<(&'static str, String)> {
     ]
 }
 
-type Job = (Entry, RgbImage, Vec<(&'static str, String)>);
-
-/// `jobs` threads that encode and write what is sent to them, each result
-/// (the finished entry, or why it failed) coming back on the receiver once
-/// the sender is dropped and the work is done.
-fn encoders(
-    jobs: usize,
-    dir: PathBuf,
-) -> (
-    mpsc::SyncSender<Job>,
-    mpsc::Receiver<std::result::Result<Entry, Failure>>,
-) {
-    let (send, receive) = mpsc::sync_channel::<Job>(jobs * 2);
-    let (done, results) = mpsc::channel();
-    let receive = Arc::new(Mutex::new(receive));
-    for _ in 0..jobs {
-        let (receive, done, dir) = (receive.clone(), done.clone(), dir.clone());
-        std::thread::spawn(move || loop {
-            let job = match receive.lock() {
-                Ok(r) => r.recv(),
-                Err(_) => return,
-            };
-            let Ok((mut entry, image, text)) = job else {
-                return;
-            };
-            let path = dir.join(&entry.name);
-            let written = png_text::encode(&image, &text).and_then(|bytes| {
-                crate::output::write_atomically(&path, &bytes)?;
-                Ok(hex(&Sha256::digest(&bytes)))
-            });
-            let _ = done.send(match written {
-                Ok(hash) => {
-                    entry.hash = hash;
-                    Ok(entry)
-                }
-                Err(e) => Err(Failure {
-                    name: entry.name.clone(),
-                    error: e.to_string(),
-                }),
-            });
-        });
-    }
-    (send, results)
-}
-
 /// SHA-256 (first 16 hex digits) of the running executable: a rebuilt
 /// mirage may draw differently under the same version number.
 fn build_id() -> String {
@@ -380,7 +316,7 @@ fn file_hash(path: &Path) -> Option<String> {
     Some(hex(&Sha256::digest(&bytes)))
 }
 
-fn hex(bytes: &[u8]) -> String {
+pub(crate) fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 

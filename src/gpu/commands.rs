@@ -46,6 +46,18 @@ pub fn submit_once<T>(
     what: &'static str,
     record: impl FnOnce(vk::CommandBuffer) -> Result<T>,
 ) -> Result<T> {
+    let (value, pending) = submit(ctx, what, record)?;
+    pending.wait()?;
+    Ok(value)
+}
+
+/// Records commands with `record` and submits them, without waiting: the
+/// returned [`Pending`] waits for them (and frees their command pool).
+pub fn submit<T>(
+    ctx: &Arc<Context>,
+    what: &'static str,
+    record: impl FnOnce(vk::CommandBuffer) -> Result<T>,
+) -> Result<(T, Pending)> {
     if ctx.is_stuck() {
         return Err(Error::Timeout {
             what,
@@ -60,8 +72,9 @@ pub fn submit_once<T>(
     let pool = super::fault::create()
         .and_then(|()| unsafe { device.create_command_pool(&pool_info, None) })
         .ctx("creating a command pool")?;
-    let mut guard = Submission {
-        ctx,
+    let mut guard = Pending {
+        ctx: ctx.clone(),
+        what,
         pool,
         fence: vk::Fence::null(),
         in_flight: false,
@@ -93,39 +106,62 @@ pub fn submit_once<T>(
         unsafe { device.queue_submit2(*queue, &submit, guard.fence) }.ctx("submitting commands")?;
     }
     guard.in_flight = true;
-    let timeout = submit_timeout();
-    let nanos = timeout.as_nanos() as u64;
-    // SAFETY: the fence was submitted above.
-    match unsafe { device.wait_for_fences(&[guard.fence], true, nanos) } {
-        Ok(()) => {
-            guard.in_flight = false;
-            super::fault::completed().ctx("waiting for the GPU")?;
-            Ok(value)
-        }
-        Err(vk::Result::TIMEOUT) => {
-            ctx.mark_stuck();
-            Err(Error::Timeout {
-                what,
-                seconds: timeout.as_secs_f64(),
-            })
-        }
-        Err(result) => Err(Error::Vulkan {
-            context: "waiting for the GPU",
-            result,
-        }),
-    }
+    Ok((value, guard))
 }
 
-/// Owns the pool and fence of one submission.
-struct Submission<'a> {
-    ctx: &'a Arc<Context>,
+/// Submitted work, with its command pool and fence. [`Pending::wait`] waits
+/// for it; dropped unwaited, it is waited for then (bounded by
+/// [`submit_timeout`]), since freeing the pool earlier would be a use after
+/// free on the device.
+pub struct Pending {
+    ctx: Arc<Context>,
+    what: &'static str,
     pool: vk::CommandPool,
     fence: vk::Fence,
     in_flight: bool,
 }
 
-impl Drop for Submission<'_> {
+impl Pending {
+    /// Waits for the work to complete, at most [`submit_timeout`].
+    pub fn wait(mut self) -> Result<()> {
+        self.wait_here()
+    }
+
+    fn wait_here(&mut self) -> Result<()> {
+        if !self.in_flight {
+            return Ok(());
+        }
+        let timeout = submit_timeout();
+        let nanos = timeout.as_nanos() as u64;
+        let device = self.ctx.device();
+        // SAFETY: the fence was submitted with the work.
+        match unsafe { device.wait_for_fences(&[self.fence], true, nanos) } {
+            Ok(()) => {
+                self.in_flight = false;
+                super::fault::completed().ctx("waiting for the GPU")
+            }
+            Err(vk::Result::TIMEOUT) => {
+                self.ctx.mark_stuck();
+                Err(Error::Timeout {
+                    what: self.what,
+                    seconds: timeout.as_secs_f64(),
+                })
+            }
+            Err(result) => Err(Error::Vulkan {
+                context: "waiting for the GPU",
+                result,
+            }),
+        }
+    }
+}
+
+impl Drop for Pending {
     fn drop(&mut self) {
+        if self.in_flight && !self.ctx.is_stuck() {
+            if let Err(e) = self.wait_here() {
+                log::error!("{}: {e}", self.what);
+            }
+        }
         if self.in_flight {
             // The GPU may still be executing: freeing now would be a use after
             // free on the device, so leak them and let the error reach the user.

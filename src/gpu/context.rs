@@ -324,6 +324,12 @@ impl Context {
             .unwrap_or(u64::MAX)
     }
 
+    /// Whether the device is the CPU (lavapipe): its "GPU" work runs on the
+    /// cores the host's work needs too.
+    pub fn is_cpu(&self) -> bool {
+        self.properties.device_type == vk::PhysicalDeviceType::CPU
+    }
+
     /// Human-readable device name.
     pub fn device_name(&self) -> &str {
         &self.device_name

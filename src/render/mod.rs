@@ -19,6 +19,7 @@ mod settings;
 pub mod shading;
 pub mod state;
 mod subdivision;
+mod submit;
 mod targets;
 pub mod techniques;
 pub mod timing;
@@ -45,7 +46,6 @@ use techniques::Techniques;
 pub use view::{View, NO_CLIP};
 
 use crate::error::{Error, Result};
-use crate::gpu::commands::submit_once;
 use crate::gpu::validation::validation_requested_by_env;
 use crate::gpu::{Context, ContextOptions, ImageDesc, ValidationCounts};
 use crate::scene::{self, Camera, Scene};
@@ -144,6 +144,10 @@ pub struct Renderer {
 
 #[derive(Default)]
 struct Slot {
+    /// The frame submitted into it and not yet finished
+    /// ([`Renderer::submit_frame`]); dropped before the targets it uses,
+    /// which waits for it.
+    pending: Option<submit::InFlight>,
     targets: Option<FrameTargets>,
     stale: bool,
 }
@@ -225,32 +229,6 @@ impl Renderer {
     /// Validation message counts of this renderer's context.
     pub fn validation(&self) -> Arc<ValidationCounts> {
         self.ctx.validation()
-    }
-
-    /// Renders one frame, with the copy back to the host buffer but without
-    /// reading it, and returns how long it took (for `mirage bench`).
-    pub fn time_frame(&mut self) -> Result<FrameTime> {
-        let start = std::time::Instant::now();
-        let (tree, targets) = self.prepare(0)?;
-        let mut record = std::time::Duration::ZERO;
-        let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
-            let recording = std::time::Instant::now();
-            let stats = self.record_frame(cmd, &targets, &tree, true);
-            record = recording.elapsed();
-            Ok(stats)
-        });
-        let wall = start.elapsed();
-        self.slots[0].targets = Some(targets);
-        if result.is_err() {
-            self.remake_targets(); // what it kept (cube maps) may be half drawn
-        }
-        let stats = result?;
-        self.stats = stats;
-        Ok(FrameTime {
-            wall,
-            record,
-            passes: self.pass_times(0),
-        })
     }
 
     /// Records one frame into `cmd` for presentation and returns the 8-bit
@@ -400,42 +378,6 @@ impl Renderer {
         }
         Ok(())
     }
-
-    /// Renders one frame and reads it back as 8-bit sRGB.
-    pub fn render(&mut self) -> Result<RgbImage> {
-        let (width, height) = self.size;
-        let (tree, targets) = self.prepare(0)?;
-        let result = submit_once(&self.ctx, "rendering a frame", |cmd| {
-            Ok(self.record_frame(cmd, &targets, &tree, true))
-        })
-        .and_then(|stats| {
-            log::info!(
-                "frame: mirror paths per depth {:?}, {} draw calls",
-                stats.paths,
-                stats.draws
-            );
-            self.stats = stats;
-            read_rgb(&targets, width, height)
-        });
-        self.slots[0].targets = Some(targets);
-        if result.is_err() {
-            self.remake_targets(); // what it kept (cube maps) may be half drawn
-        }
-        result
-    }
-}
-
-/// The frame just rendered into `targets`, without its alpha channel.
-fn read_rgb(targets: &FrameTargets, width: u32, height: u32) -> Result<RgbImage> {
-    let rgba = targets.readback.read()?;
-    let rgb: Vec<u8> = rgba
-        .chunks_exact(4)
-        .flat_map(|p| [p[0], p[1], p[2]])
-        .collect();
-    RgbImage::from_raw(width, height, rgb).ok_or(Error::Vulkan {
-        context: "reading back a frame of the wrong size",
-        result: vk::Result::ERROR_UNKNOWN,
-    })
 }
 
 /// Renders `scene` once with a fresh renderer.
