@@ -9,19 +9,8 @@
 
 mod common;
 
-use std::path::Path;
-
 use mirage::scene::Camera;
 use mirage::{Renderer, Scene};
-
-fn showcase() -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/showcase.toml");
-    let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-    scene.render.width = 160;
-    scene.render.height = 90;
-    scene.render.bounces = 2;
-    scene
-}
 
 /// The camera orbited `k` tenths of a turn about the scene's target.
 fn orbit(scene: &Scene, k: u32) -> Camera {
@@ -37,7 +26,7 @@ fn orbit(scene: &Scene, k: u32) -> Camera {
 fn frames_in_flight_give_the_images_of_frames_one_at_a_time() {
     let Some(ctx) = common::gpu() else { return };
     let counts = ctx.validation();
-    let scene = showcase();
+    let scene = common::small_showcase();
     let mut serial = Renderer::with_context(ctx.clone(), &scene).unwrap();
     let expected: Vec<_> = (0..4)
         .map(|k| {

@@ -9,7 +9,6 @@
 
 mod common;
 
-use std::path::Path;
 use std::sync::Arc;
 
 use glam::Vec3;
@@ -17,15 +16,6 @@ use image::RgbImage;
 use mirage::gpu::Context;
 use mirage::render::FrameStats;
 use mirage::{Renderer, Scene};
-
-fn showcase() -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/showcase.toml");
-    let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-    scene.render.width = 160;
-    scene.render.height = 90;
-    scene.render.bounces = 2;
-    scene
-}
 
 /// One frame of a fresh renderer of `scene`: the image and what it drew.
 fn fresh(ctx: &Arc<Context>, scene: &Scene) -> (RgbImage, FrameStats) {
@@ -38,7 +28,7 @@ fn fresh(ctx: &Arc<Context>, scene: &Scene) -> (RgbImage, FrameStats) {
 fn a_cube_map_is_kept_while_its_faces_see_the_same() {
     let Some(ctx) = common::gpu() else { return };
     let counts = ctx.validation();
-    let mut scene = showcase();
+    let mut scene = common::small_showcase();
     let mut kept = Renderer::with_context(ctx.clone(), &scene).unwrap_or_else(|e| panic!("{e}"));
     kept.render().unwrap_or_else(|e| panic!("{e}"));
     let first = kept.last_frame_stats().clone();

@@ -23,6 +23,17 @@ pub fn test_scene(name: &str) -> Scene {
     Scene::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The showcase at 160×90 and bounces 2: a cube map, explosion maps and
+/// placed vertices, and mirror paths, in a small frame.
+pub fn small_showcase() -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/showcase.toml");
+    let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    scene.render.width = 160;
+    scene.render.height = 90;
+    scene.render.bounces = 2;
+    scene
+}
+
 fn init_logging() {
     let _ = env_logger::builder()
         .is_test(true)
