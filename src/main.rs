@@ -157,11 +157,11 @@ enum Command {
         /// Also write a contact sheet of the run's images (a labelled grid) here.
         #[arg(long, value_name = "SHEET.png")]
         sheet: Option<PathBuf>,
-        /// Frames each renderer keeps in flight: the next capture is recorded
-        /// while the one before is on the GPU [default: 2 on a GPU, 1 on a CPU
+        /// Frames in flight, 1 or 2: with 2 the next capture is recorded while
+        /// the one before is on the GPU [default: 2 on a GPU, 1 on a CPU
         /// device such as lavapipe, whose frames run on the cores the read
         /// back needs].
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=8))]
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=2))]
         frames_in_flight: Option<u32>,
     },
     /// Compare two capture runs image by image (paired by name): FLIP mean and

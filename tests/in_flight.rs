@@ -64,3 +64,18 @@ fn frames_in_flight_give_the_images_of_frames_one_at_a_time() {
     // The cameras differ: the frames are not all one image.
     assert!(expected[0] != expected[1]);
 }
+
+/// A renderer dropped with a frame still on the GPU waits for it before it
+/// frees what the frame uses (the validation layer reports destroying a
+/// pipeline or buffer that a submitted command buffer still uses).
+#[test]
+fn a_renderer_dropped_with_a_frame_in_flight_waits_for_it() {
+    let Some(ctx) = common::gpu() else { return };
+    let counts = ctx.validation();
+    let mut r = Renderer::with_context(ctx.clone(), &common::small_showcase()).unwrap();
+    r.set_frames_in_flight(2);
+    r.submit_frame(0).unwrap();
+    r.submit_frame(1).unwrap();
+    drop(r);
+    assert_eq!(counts.total(), 0, "validation messages");
+}

@@ -19,7 +19,8 @@ use crate::error::{Error, Result};
 use crate::gpu::Context;
 use crate::{Renderer, Scene};
 
-/// Frames in flight per renderer, on a GPU.
+/// Frames in flight per renderer, on a GPU: the capture being finished and
+/// the one being recorded.
 const SLOTS: usize = 2;
 
 /// A capture submitted and not yet finished.
@@ -41,28 +42,31 @@ pub struct Frames<'a> {
 
 impl<'a> Frames<'a> {
     /// No renderer yet for `scene`; each will keep `in_flight` frames in
-    /// flight (None: [`SLOTS`], or 1 on a CPU device).
+    /// flight (None: [`SLOTS`], or 1 on a CPU device; at most [`SLOTS`]
+    /// are used).
     pub fn new(ctx: &'a Arc<Context>, scene: &'a Scene, in_flight: Option<usize>) -> Frames<'a> {
         let default = if ctx.is_cpu() { 1 } else { SLOTS };
         Frames {
             ctx,
             scene,
             renderers: HashMap::new(),
-            slots: in_flight.unwrap_or(default).max(1),
+            slots: in_flight.unwrap_or(default).clamp(1, SLOTS),
         }
     }
 
-    /// Whether a capture can start before the one before it is finished
-    /// (then it does: [`Frames::start`], then [`Frames::finish`] of the one
-    /// before; else the other way round).
-    pub fn overlaps(&self) -> bool {
-        self.slots > 1
+    /// Whether capture `c` starts before the one before it is finished
+    /// (then [`Frames::start`], then [`Frames::finish`] of the one before;
+    /// else the other way round): where frames may overlap and its renderer
+    /// is made (making one takes longer than a frame, and would count in
+    /// the time of the frame in flight).
+    pub fn overlaps(&self, c: &Capture) -> bool {
+        self.slots > 1 && self.renderers.contains_key(&key(c))
     }
 
     /// Submits capture `c` on its renderer (made at its first capture),
     /// in the slot after the one its last capture took.
     pub fn start(&mut self, c: &Capture) -> Result<Started> {
-        let key = format!("{:?}/{:?}", c.reflect, c.refract);
+        let key = key(c);
         if !self.renderers.contains_key(&key) {
             let mut base = self.scene.clone();
             if let Some(t) = c.reflect {
@@ -94,7 +98,9 @@ impl<'a> Frames<'a> {
     }
 
     /// Waits for `started` and reads its image back, with its frame time in
-    /// ms (planning to the GPU's fence); an error where the validation
+    /// ms (planning to the GPU's fence, or to this call where the next
+    /// capture was started first: then it includes that capture's planning
+    /// and recording); an error where the validation
     /// layer reported anything while it was recorded, submitted or waited for.
     pub fn finish(&mut self, started: Started) -> Result<(RgbImage, f64)> {
         let Started {
@@ -118,4 +124,9 @@ impl<'a> Frames<'a> {
         }
         Ok((image, time.wall.as_secs_f64() * 1e3))
     }
+}
+
+/// The renderer a capture is drawn by: its reflect and refract choice.
+fn key(c: &Capture) -> String {
+    format!("{:?}/{:?}", c.reflect, c.refract)
 }

@@ -36,8 +36,8 @@ pub struct CaptureOptions {
     pub shard: (u32, u32),
     /// Show a progress bar.
     pub progress: bool,
-    /// Frames each renderer keeps in flight (`--frames-in-flight`); None:
-    /// two on a GPU, one on a CPU device (`frames.rs` says why).
+    /// Frames each renderer keeps in flight, 1 or 2 (`--frames-in-flight`);
+    /// None: two on a GPU, one on a CPU device (`frames.rs` says why).
     pub frames_in_flight: Option<usize>,
 }
 
@@ -173,7 +173,7 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
             // Where frames overlap, this capture is recorded and submitted,
             // then the one before it (on the GPU meanwhile) is read back and
             // sent to encoding; else the one before is finished first.
-            if !frames.overlaps() {
+            if !frames.overlaps(&c) {
                 if let Some((previous, entry)) = in_flight.take() {
                     let done = frames.finish(previous);
                     deliver(done, entry, &work, &mut sent, &mut failures);

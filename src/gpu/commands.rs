@@ -132,6 +132,13 @@ impl Pending {
             return Ok(());
         }
         let timeout = submit_timeout();
+        if self.ctx.is_stuck() {
+            // Earlier work never finished: this cannot either.
+            return Err(Error::Timeout {
+                what: self.what,
+                seconds: timeout.as_secs_f64(),
+            });
+        }
         let nanos = timeout.as_nanos() as u64;
         let device = self.ctx.device();
         // SAFETY: the fence was submitted with the work.

@@ -15,6 +15,17 @@ use super::{FrameStats, FrameTime, Renderer};
 use crate::error::{Error, Result};
 use crate::gpu::commands::{submit, Pending};
 
+impl Drop for Renderer {
+    /// Waits for every frame still in flight before anything it uses (the
+    /// scene's buffers, the pipelines, the targets) is freed: fields drop
+    /// in declaration order, and the slots come after the resources.
+    fn drop(&mut self) {
+        for slot in &mut self.slots {
+            drop(slot.pending.take());
+        }
+    }
+}
+
 /// A frame on the GPU: its submission, and what finishing it reports.
 pub(super) struct InFlight {
     submission: Pending,
@@ -63,7 +74,9 @@ impl Renderer {
     }
 
     /// Waits for the frame submitted into `slot` and returns how long it
-    /// took, from planning to the GPU's fence; its statistics become
+    /// took, from its planning to the GPU's fence (or to this call, where
+    /// it comes after the fence: with frames in flight, it includes what
+    /// the host did meanwhile); its statistics become
     /// [`Renderer::last_frame_stats`].
     pub fn finish_frame(&mut self, slot: usize) -> Result<FrameTime> {
         let Some(f) = self.slots.get_mut(slot).and_then(|s| s.pending.take()) else {
