@@ -271,17 +271,51 @@ fn render_is_refused(dir: &tempfile::TempDir, file: &str, scene: &str, says: &[&
     assert!(!dir.path().join("out.png").exists(), "no output written");
 }
 
+/// The showcase, its meshes and textures found from anywhere, edited by `edit`.
+fn showcase_with(edit: impl Fn(String) -> String) -> String {
+    let scenes = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+    let scene = std::fs::read_to_string(format!("{scenes}/showcase.toml"))
+        .unwrap()
+        .replace("\"meshes/", &format!("\"{scenes}/meshes/"))
+        .replace("\"textures/", &format!("\"{scenes}/textures/"));
+    edit(scene)
+}
+
+#[test]
+fn a_frame_that_needs_too_many_maps_or_placed_vertices_is_refused() {
+    // Explosion maps of 4096² for each of the knot's curved views: 1.8 GiB
+    // a frame, over the 256 MiB a frame may hold.
+    let dir = tempfile::tempdir().unwrap();
+    let maps = showcase_with(|s| {
+        s.replace(
+            "technique = \"explosion\"",
+            "technique = \"explosion\"\nresolution = 4096",
+        )
+    });
+    assert!(maps.contains("resolution = 4096"));
+    render_is_refused(
+        &dir,
+        "maps.toml",
+        &maps,
+        &["maps.toml", "reflect.resolution", "at most 256 MiB"],
+    );
+    // Edges of 1 cm: 2.5 GiB of placed vertices a frame, over 512 MiB.
+    let placed = showcase_with(|s| s.replace("bounces = 3\n", "bounces = 3\nmax_edge = 0.01\n"));
+    assert!(placed.contains("max_edge = 0.01"));
+    render_is_refused(
+        &dir,
+        "placed.toml",
+        &placed,
+        &["placed.toml", "render.max_edge", "at most 512 MiB"],
+    );
+}
+
 #[test]
 fn a_max_edge_too_small_for_memory_is_refused_before_splitting() {
     // 0.0005 would split the showcase's knot alone into tens of millions of
     // vertices: refused at once, naming the file and key, nothing written.
     let dir = tempfile::tempdir().unwrap();
-    let scenes = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
-    let scene = std::fs::read_to_string(format!("{scenes}/showcase.toml"))
-        .unwrap()
-        .replace("bounces = 3\n", "bounces = 3\nmax_edge = 0.0005\n")
-        .replace("\"meshes/", &format!("\"{scenes}/meshes/"))
-        .replace("\"textures/", &format!("\"{scenes}/textures/"));
+    let scene = showcase_with(|s| s.replace("bounces = 3\n", "bounces = 3\nmax_edge = 0.0005\n"));
     assert!(scene.contains("max_edge = 0.0005"));
     render_is_refused(
         &dir,

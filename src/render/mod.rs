@@ -307,20 +307,28 @@ impl Renderer {
     ) -> Result<FrameTargets> {
         let (width, height) = self.size;
         if map_words > MAX_MAP_WORDS {
-            return Err(Error::Usage(format!(
-                "the curved reflectors in view need {} MiB of explosion maps per frame (at most {} MiB); \
-                 lower reflect.resolution or the bounces",
-                (map_words * 4) >> 20,
-                (MAX_MAP_WORDS * 4) >> 20
-            )));
+            return Err(Error::input(
+                &self.source,
+                "reflect.resolution",
+                format!(
+                    "the curved reflectors in view need {} MiB of explosion maps per frame (at most {} MiB); \
+                     lower reflect.resolution or the bounces",
+                    (map_words * 4) >> 20,
+                    (MAX_MAP_WORDS * 4) >> 20
+                ),
+            ));
         }
         if placed > MAX_PLACED {
-            return Err(Error::Usage(format!(
-                "the curved reflectors in view need {} MiB of placed vertices per frame (at most {} MiB); \
-                 lower the bounces or raise render.max_edge",
-                (placed * 16) >> 20,
-                (MAX_PLACED * 16) >> 20
-            )));
+            return Err(Error::input(
+                &self.source,
+                "render.max_edge",
+                format!(
+                    "the curved reflectors in view need {} MiB of placed vertices per frame (at most {} MiB); \
+                     raise render.max_edge or lower the bounces",
+                    (placed * 16) >> 20,
+                    (MAX_PLACED * 16) >> 20
+                ),
+            ));
         }
         let slot = self
             .slots
