@@ -318,7 +318,8 @@ fn an_oversized_scene_file_is_refused() {
 fn bad_flags_are_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/facing_mirrors.toml");
-    let cases: [(&[&str], &str); 8] = [
+    let set = concat!(env!("CARGO_MANIFEST_DIR"), "/captures/smoke.toml");
+    let cases: [(&[&str], &str); 10] = [
         (&["view", "--seconds", "NaN"], "--seconds"),
         (&["view", "--seconds=-1"], "--seconds"),
         (&["view", "--seconds", "0"], "--seconds"),
@@ -327,6 +328,14 @@ fn bad_flags_are_refused_before_any_work() {
         (&["render", scene, "--size", "0x10"], "--size"),
         (&["bench", scene, "--bounces", "0-4294967295"], "--bounces"),
         (&["bench", scene, "--bounces", "0-200"], "bounces"),
+        (
+            &["capture", set, "-o", "out", "--frames-in-flight", "3"],
+            "--frames-in-flight",
+        ),
+        (
+            &["capture", set, "-o", "out", "--frames-in-flight", "0"],
+            "--frames-in-flight",
+        ),
     ];
     for (args, flag) in cases {
         let (code, stderr) = run_bounded(dir.path(), args);
