@@ -1,0 +1,247 @@
+//! What `mirage render`, `reference`, `compare`, `bench` and `view` do
+//! (`commands.rs` holds `capture`, `diff` and `accuracy`).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use mirage::gpu::validation::validation_requested_by_env;
+use mirage::gpu::{Context, ContextOptions};
+use mirage::output::{check_png_path, write_png};
+use mirage::render_compare::{render_and_compare, ComparisonPaths};
+use mirage::{Error, RenderOptions, Renderer, Scene};
+
+use crate::cli::{BounceList, RenderJob};
+
+/// Loads the scene (or the showcase) and applies --size and --bounces.
+pub fn load_scene(
+    path: Option<&Path>,
+    size: Option<(u32, u32)>,
+    bounces: Option<u32>,
+) -> Result<Scene, Error> {
+    let mut scene = match path {
+        Some(path) => Scene::load(path)?,
+        None => Scene::showcase()?,
+    };
+    if let Some((w, h)) = size {
+        scene.set_size(w, h)?;
+    }
+    if let Some(b) = bounces {
+        scene.set_bounces(b)?;
+    }
+    Ok(scene)
+}
+
+pub fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
+    let start = Instant::now();
+    let mut scene = load_scene(scene_path, job.size, job.bounces)?;
+    if let Some(technique) = job.reflect {
+        scene.set_reflect_technique(technique);
+    }
+    if let Some(technique) = job.refract {
+        scene.set_planar_refraction(technique);
+    }
+    let output = job.output.unwrap_or_else(|| {
+        let stem = scene_path
+            .and_then(Path::file_stem)
+            .map(|s| s.to_os_string())
+            .unwrap_or_else(|| "showcase".into());
+        PathBuf::from(stem).with_extension("png")
+    });
+    let paths = ComparisonPaths::for_output(&output);
+    if job.compare {
+        paths.check()?;
+    } else {
+        check_png_path(&output)?;
+    }
+    let ctx = Context::new(&ContextOptions {
+        validation: job.validate || validation_requested_by_env(),
+        device: None,
+        window: None,
+    })?;
+    let counts = ctx.validation();
+    // Both branches drop the renderer and the context before they return, so
+    // `counts` then includes the leak reports made when the device is destroyed.
+    let metrics = if job.compare {
+        let comparison = render_and_compare(ctx, &scene, progress_bar())?;
+        comparison.write(&paths)?;
+        Some(comparison.metrics)
+    } else {
+        let image = Renderer::with_context(ctx, &scene)?.render()?;
+        write_png(&image, &output)?;
+        None
+    };
+    print_wrote(&output, &scene, start);
+    if let Some(metrics) = metrics {
+        println!(
+            "reference: {}, FLIP heatmap: {}",
+            paths.reference.display(),
+            paths.heatmap.display()
+        );
+        println!("{metrics}");
+    }
+    if counts.total() > 0 {
+        eprintln!(
+            "validation: {} error(s), {} warning(s)",
+            counts.errors(),
+            counts.warnings()
+        );
+        return Err(Error::NoVulkan(
+            "the Vulkan validation layer reported problems (see above)".into(),
+        ));
+    }
+    Ok(())
+}
+
+pub fn reference(
+    scene_path: &Path,
+    output: Option<PathBuf>,
+    size: Option<(u32, u32)>,
+    bounces: Option<u32>,
+) -> Result<(), Error> {
+    let start = Instant::now();
+    let scene = load_scene(Some(scene_path), size, bounces)?;
+    let output = output.unwrap_or_else(|| {
+        let stem = scene_path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        PathBuf::from(format!("{stem}-reference.png"))
+    });
+    check_png_path(&output)?;
+    // The image (3 bytes a pixel) and its PNG encoding's buffers: refused
+    // before tracing when the machine cannot hold them.
+    let (w, h) = (scene.render.width, scene.render.height);
+    mirage::host::check_memory(u64::from(w) * u64::from(h) * 4, || {
+        format!("tracing a {w}x{h} image")
+    })
+    .map_err(Error::Usage)?;
+    let image = mirage::reference::render(&scene, progress_bar());
+    write_png(&image, &output)?;
+    print_wrote(&output, &scene, start);
+    Ok(())
+}
+
+/// Says where the image went (absolute, so it can be found from anywhere),
+/// its size and how long the command took.
+pub fn print_wrote(output: &Path, scene: &Scene, start: Instant) {
+    let shown = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
+    println!(
+        "wrote {} ({}x{}) in {:.2} s",
+        shown.display(),
+        scene.render.width,
+        scene.render.height,
+        start.elapsed().as_secs_f64()
+    );
+}
+
+/// Ray tracing shows a progress bar only where someone can watch it.
+pub fn progress_bar() -> bool {
+    std::io::IsTerminal::is_terminal(&std::io::stderr())
+}
+
+pub fn compare(
+    reference: &Path,
+    test: &Path,
+    heatmap: Option<&Path>,
+    max_flip: Option<f32>,
+) -> Result<(), Error> {
+    if let Some(path) = heatmap {
+        check_png_path(path)?;
+    }
+    if let Some(max) = max_flip.filter(|m| !(0.0..=1.0).contains(m)) {
+        return Err(Error::Usage(format!(
+            "--max-flip {max}: FLIP lies between 0 and 1"
+        )));
+    }
+    let (a, b) = (
+        mirage::compare::load(reference)?,
+        mirage::compare::load(test)?,
+    );
+    if a.dimensions() != b.dimensions() {
+        return Err(Error::input(
+            test,
+            "image",
+            format!(
+                "it is {}x{} but {} is {}x{}; compare needs two images of one size",
+                b.width(),
+                b.height(),
+                reference.display(),
+                a.width(),
+                a.height()
+            ),
+        ));
+    }
+    mirage::host::check_memory(
+        mirage::compare::working_memory(a.width(), a.height(), heatmap.is_some()),
+        || format!("comparing two {}x{} images", a.width(), a.height()),
+    )
+    .map_err(|m| {
+        Error::Usage(format!(
+            "{} and {}: {m}",
+            reference.display(),
+            test.display()
+        ))
+    })?;
+    let metrics = match heatmap {
+        Some(path) => {
+            let (metrics, map) = mirage::compare::compare_with_heatmap(&a, &b)?;
+            drop((a, b));
+            println!("{metrics}");
+            write_png(&map, path)?;
+            println!("heatmap: {}", path.display());
+            metrics
+        }
+        None => {
+            let metrics = mirage::compare::compare(&a, &b)?;
+            println!("{metrics}");
+            metrics
+        }
+    };
+    match max_flip {
+        Some(max) if metrics.flip_mean > max => Err(Error::Threshold(format!(
+            "FLIP mean {:.5} is above --max-flip {max}",
+            metrics.flip_mean
+        ))),
+        _ => Ok(()),
+    }
+}
+
+pub fn bench(
+    scene_path: &Path,
+    size: Option<(u32, u32)>,
+    bounces: Option<BounceList>,
+    options: mirage::bench::Options,
+) -> Result<(), Error> {
+    let mut scene = load_scene(Some(scene_path), size, None)?;
+    match bounces {
+        Some(BounceList(list)) => {
+            // Refuse a count the renderer would refuse before any GPU work, with
+            // the flag's name. The sweep sets each count itself, so the one left
+            // on the scene does not matter.
+            for &b in &list {
+                scene.set_bounces(b)?;
+            }
+            print!(
+                "{}",
+                mirage::bench::sweep_bounces(&scene, &RenderOptions::default(), &list, options)?
+            )
+        }
+        None => print!(
+            "{}",
+            mirage::bench::run(&scene, &RenderOptions::default(), options)?
+        ),
+    }
+    Ok(())
+}
+
+pub fn view(options: mirage::viewer::ViewerOptions) -> Result<(), Error> {
+    if let Some(path) = &options.screenshot {
+        check_png_path(path)?;
+        if options.frames.is_none() && options.seconds.is_none() {
+            return Err(Error::Usage(
+                "--screenshot needs --frames N or --seconds S (a scripted run)".into(),
+            ));
+        }
+    }
+    mirage::viewer::run(options)
+}
