@@ -24,7 +24,6 @@ vec3 diffuse_color(Material m, vec2 uv) {
 // frame on lavapipe (docs/performance.md).
 layout(constant_id = 0) const uint LIGHT_COUNT = 0u;
 
-
 // The lights in a uniform buffer, read at indices the unrolled loop makes
 // constant: llvmpipe then loads each word once for all pixels, where from
 // the Frame storage buffer it loaded them lane by lane (docs/performance.md).

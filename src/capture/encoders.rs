@@ -57,31 +57,53 @@ pub fn encoders(
     (send, results)
 }
 
-/// Sends a finished capture's image to the encoders, or records why there
-/// is none.
-pub fn deliver(
-    done: Result<(RgbImage, f64)>,
-    mut entry: Entry,
-    work: &mpsc::SyncSender<Job>,
-    sent: &mut Vec<String>,
-    failures: &mut Vec<Failure>,
-) {
-    match done {
-        Ok((image, ms)) => {
-            entry.render_ms = ms;
-            let text = metadata(&entry);
-            let name = entry.name.clone();
-            match work.send((entry, image, text)) {
-                Ok(()) => sent.push(name),
-                Err(_) => failures.push(Failure {
-                    name,
-                    error: "the PNG encoders stopped".into(),
-                }),
-            }
+/// Where the render loop's results go: each finished image to the
+/// encoders (its name kept, to notice one an encoder lost), each failure to
+/// the list the index reports.
+pub struct Sink {
+    work: mpsc::SyncSender<Job>,
+    /// Names of the images handed to the encoders.
+    pub sent: Vec<String>,
+    /// Captures that failed, and why.
+    pub failures: Vec<Failure>,
+}
+
+impl Sink {
+    /// Hands images to `work`, adding failures to `failures`.
+    pub fn new(work: mpsc::SyncSender<Job>, failures: Vec<Failure>) -> Sink {
+        Sink {
+            work,
+            sent: Vec::new(),
+            failures,
         }
-        Err(e) => failures.push(Failure {
-            name: entry.name,
-            error: e.to_string(),
-        }),
+    }
+
+    /// Sends a finished capture's image to the encoders, or records why
+    /// there is none.
+    pub fn deliver(&mut self, done: Result<(RgbImage, f64)>, mut entry: Entry) {
+        match done {
+            Ok((image, ms)) => {
+                entry.render_ms = ms;
+                let text = metadata(&entry);
+                let name = entry.name.clone();
+                match self.work.send((entry, image, text)) {
+                    Ok(()) => self.sent.push(name),
+                    Err(_) => self.failures.push(Failure {
+                        name,
+                        error: "the PNG encoders stopped".into(),
+                    }),
+                }
+            }
+            Err(e) => self.failures.push(Failure {
+                name: entry.name,
+                error: e.to_string(),
+            }),
+        }
+    }
+
+    /// Closes the encoders' queue (they finish what is in it): the names
+    /// sent and the failures.
+    pub fn close(self) -> (Vec<String>, Vec<Failure>) {
+        (self.sent, self.failures)
     }
 }

@@ -18,7 +18,7 @@ use sha2::{Digest, Sha256};
 use crate::error::{Error, Result};
 use crate::gpu::Context;
 use crate::Scene;
-use encoders::{deliver, encoders};
+use encoders::{encoders, Sink};
 use frames::{Frames, Started};
 use index::{Entry, Failure, Index};
 use set::{in_shard, Capture, CaptureSet, SceneSpec};
@@ -135,7 +135,7 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
     let mut entries = Vec::new();
     let mut report = CaptureReport::default();
     let (work, results) = encoders(options.jobs.max(1), out.clone());
-    let mut sent = Vec::new();
+    let mut sink = Sink::new(work, failures);
     for (i, scene, captures) in plan {
         let spec = &set.scenes[i];
         // One capture in flight while the next is recorded (`frames.rs`).
@@ -158,11 +158,8 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
                 continue;
             }
             if ctx.is_stuck() {
-                if let Some((started, entry)) = in_flight.take() {
-                    let done = frames.finish(started);
-                    deliver(done, entry, &work, &mut sent, &mut failures);
-                }
-                failures.push(Failure {
+                finish(&mut frames, &mut in_flight, &mut sink);
+                sink.failures.push(Failure {
                     name: c.name.clone(),
                     error: "not rendered: the GPU is stuck on an earlier capture".into(),
                 });
@@ -174,19 +171,13 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
             // then the one before it (on the GPU meanwhile) is read back and
             // sent to encoding; else the one before is finished first.
             if !frames.overlaps(&c) {
-                if let Some((previous, entry)) = in_flight.take() {
-                    let done = frames.finish(previous);
-                    deliver(done, entry, &work, &mut sent, &mut failures);
-                }
+                finish(&mut frames, &mut in_flight, &mut sink);
             }
             let started = frames.start(&c);
-            if let Some((previous, entry)) = in_flight.take() {
-                let done = frames.finish(previous);
-                deliver(done, entry, &work, &mut sent, &mut failures);
-            }
+            finish(&mut frames, &mut in_flight, &mut sink);
             match started {
                 Ok(started) => in_flight = Some((started, entry)),
-                Err(e) => failures.push(Failure {
+                Err(e) => sink.failures.push(Failure {
                     name: c.name.clone(),
                     error: e.to_string(),
                 }),
@@ -194,12 +185,9 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
             bar.inc(1);
         }
         // The scene's renderers go with `frames`: its last capture first.
-        if let Some((last, entry)) = in_flight.take() {
-            let done = frames.finish(last);
-            deliver(done, entry, &work, &mut sent, &mut failures);
-        }
+        finish(&mut frames, &mut in_flight, &mut sink);
     }
-    drop(work);
+    let (sent, mut failures) = sink.close();
     let mut done = std::collections::HashSet::new();
     for result in results {
         match result {
@@ -233,6 +221,13 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
     report.failures = failures;
     report.index = index_file;
     Ok(report)
+}
+
+/// Finishes the capture in flight, if there is one, and hands it to `sink`.
+fn finish(frames: &mut Frames, in_flight: &mut Option<(Started, Entry)>, sink: &mut Sink) {
+    if let Some((started, entry)) = in_flight.take() {
+        sink.deliver(frames.finish(started), entry);
+    }
 }
 
 /// The index entry of capture `c`, less its render time and file hash.

@@ -164,6 +164,8 @@ impl Pending {
 
 impl Drop for Pending {
     fn drop(&mut self) {
+        // Stuck, the wait would only fail at once: the error that made it
+        // stuck has reached the user already.
         if self.in_flight && !self.ctx.is_stuck() {
             if let Err(e) = self.wait_here() {
                 log::error!("{}: {e}", self.what);

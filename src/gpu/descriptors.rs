@@ -212,13 +212,7 @@ impl DescriptorSet {
                 image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
             })
             .collect();
-        let write = vk::WriteDescriptorSet::default()
-            .dst_set(self.set)
-            .dst_binding(binding)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .image_info(&infos);
-        // SAFETY: as above.
-        unsafe { self.ctx.device().update_descriptor_sets(&[write], &[]) };
+        self.write_images(binding, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, &infos);
     }
 
     /// Points the storage image at `binding` at `view` (in the GENERAL layout).
@@ -228,12 +222,23 @@ impl DescriptorSet {
             image_view: view,
             image_layout: vk::ImageLayout::GENERAL,
         }];
+        self.write_images(binding, vk::DescriptorType::STORAGE_IMAGE, &info);
+    }
+
+    /// Writes the image descriptors `infos` of type `ty` at `binding`.
+    fn write_images(
+        &self,
+        binding: u32,
+        ty: vk::DescriptorType,
+        infos: &[vk::DescriptorImageInfo],
+    ) {
         let write = vk::WriteDescriptorSet::default()
             .dst_set(self.set)
             .dst_binding(binding)
-            .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
-            .image_info(&info);
-        // SAFETY: as above.
+            .descriptor_type(ty)
+            .image_info(infos);
+        // SAFETY: the set is live and not in use by pending GPU work; the
+        // binding's type and count match its layout (the caller's duty).
         unsafe { self.ctx.device().update_descriptor_sets(&[write], &[]) };
     }
 

@@ -168,24 +168,16 @@ impl Pipelines {
                     .then(|| Pipeline::compute(ctx, &scene_layout, spirv::CURVED_PLACE_COMP))
                     .transpose()
             });
-            let refract_exact = needs
-                .refraction
-                .then(|| {
-                    set(
-                        (spirv::REFRACTION_EXACT_VERT, spirv::REFRACTION_EXACT_FRAG),
-                        false,
-                    )
-                })
-                .transpose();
-            let curved = needs
-                .curved
-                .then(|| {
-                    set(
-                        (spirv::CURVED_VIRTUAL_VERT, spirv::REFRACTION_EXACT_FRAG),
-                        false,
-                    )
-                })
-                .transpose();
+            // One set shading every term, where the scene has such views.
+            let one = |wanted: bool, shaders| wanted.then(|| set(shaders, false)).transpose();
+            let refract_exact = one(
+                needs.refraction,
+                (spirv::REFRACTION_EXACT_VERT, spirv::REFRACTION_EXACT_FRAG),
+            );
+            let curved = one(
+                needs.curved,
+                (spirv::CURVED_VIRTUAL_VERT, spirv::REFRACTION_EXACT_FRAG),
+            );
             (join(linear), join(place), refract_exact, curved)
         });
         let (linear, place, refract_exact, curved) = (linear?, place?, refract_exact?, curved?);

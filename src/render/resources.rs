@@ -245,6 +245,7 @@ impl SceneResources {
             0,
             vk::WHOLE_SIZE,
         );
+        let material_shading: Vec<Shading> = scene.materials.iter().map(Shading::of).collect();
         Ok(SceneResources {
             vertices,
             indices,
@@ -257,8 +258,8 @@ impl SceneResources {
                 let [textured, specular] = Shading::from_index(i).constants();
                 [scene.lights.len() as u32, textured, specular]
             }),
-            material_shading: scene.materials.iter().map(Shading::of).collect(),
-            used_shadings: shading::used(scene),
+            used_shadings: shading::used(&material_shading),
+            material_shading,
             _frame: frame,
             _materials: materials,
             _lights: lights,

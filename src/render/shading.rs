@@ -10,7 +10,7 @@
 //! (no texture: a factor of one; `specular` black: a term of zero) gives the
 //! same bits (docs/performance.md, 18).
 
-use crate::scene::{Material, Scene};
+use crate::scene::Material;
 
 /// The terms a material's local shading has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -58,11 +58,11 @@ impl Shading {
     }
 }
 
-/// The variants `scene`'s materials use, by index (true where used).
-pub fn used(scene: &Scene) -> [bool; Shading::COUNT] {
+/// The variants among `shadings` (each material's), by index (true where used).
+pub fn used(shadings: &[Shading]) -> [bool; Shading::COUNT] {
     let mut used = [false; Shading::COUNT];
-    for m in &scene.materials {
-        used[Shading::of(m).index()] = true;
+    for s in shadings {
+        used[s.index()] = true;
     }
     used
 }

@@ -3,7 +3,7 @@
 //! ([`Renderer::submit_frame`], [`Renderer::finish_frame`],
 //! [`Renderer::read_frame`]), so that one frame's recording runs while the
 //! one before it is still on the GPU and its image is read and encoded
-//! (`mirage capture` and `mirage bench` keep two in flight).
+//! (`mirage capture` on a GPU, and `mirage bench --in-flight`).
 
 use std::time::{Duration, Instant};
 
