@@ -72,9 +72,33 @@ fn unvalidated_gpu() -> Option<std::sync::Arc<mirage::gpu::Context>> {
 /// pipeline, buffer and image) rebuilt from the scene every 100 frames, as a
 /// viewer reloading its scene does. Resident memory must not grow by 2 MiB
 /// after warm-up; the renderer must drop cleanly each time.
+///
+/// It runs in a process of its own, started with two of glibc's adaptive
+/// choices pinned, which moved resident memory by megabytes with nothing
+/// leaked (measured on an AMD EPYC machine): the mmap threshold, which
+/// glibc raises to the size of each mapped block freed and from then on
+/// serves such blocks from the heap, whose pages it keeps or trims as
+/// fragmentation allows (swings of up to 8 MiB between rebuilds), and the
+/// arena count, which grows when the threads a rebuild starts to make
+/// pipelines find every arena busy (a lasting step of about 6 MiB at a
+/// random rebuild). Run beside the other test of this file, what that one
+/// left in the allocator moved it as much. Alone, with the threshold at its
+/// default (128 KiB) and one arena, it grew by 0.1 to 0.25 MiB.
 #[test]
 fn a_soak_of_frames_and_reloads_keeps_memory_flat() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    const CHILD: &str = "MIRAGE_SOAK_PROCESS";
+    if std::env::var_os(CHILD).is_none() {
+        let status = std::process::Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "a_soak_of_frames_and_reloads_keeps_memory_flat"])
+            .args(["--nocapture", "--test-threads=1"])
+            .env(CHILD, "1")
+            .env("MALLOC_MMAP_THRESHOLD_", "131072")
+            .env("MALLOC_ARENA_MAX", "1")
+            .status()
+            .unwrap();
+        assert!(status.success(), "the soak's own process failed: {status}");
+        return;
+    }
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/two_mirrors.toml");
     let Some(ctx) = unvalidated_gpu() else { return };
     let load = || {
@@ -94,7 +118,7 @@ fn a_soak_of_frames_and_reloads_keeps_memory_flat() {
         let Some(now) = resident_bytes() else { return };
         samples.push(now);
     }
-    // Resident memory swings by up to 3 MiB from one rebuild to the next as
+    // Resident memory swings by up to 2.5 MiB from one rebuild to the next as
     // the allocator returns and takes pages, so single samples cannot be
     // compared: growth is the highest level of the last quarter over the
     // highest of the first quarter after warm-up (the first five rebuilds
