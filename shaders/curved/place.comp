@@ -12,10 +12,8 @@
 
 layout(local_size_x = 64) in;
 
-// The subdivided vertices: position, normal, uv (8 floats each).
-layout(std430, set = 0, binding = 4) readonly buffer FineVertices {
-    float fine[];
-};
+// The subdivided vertices: position, normal, uv (two RGBA32F texels each).
+layout(set = 0, binding = 4) uniform samplerBuffer fine;
 
 // pc.ids: y the first vertex of the run this dispatch places, z its end
 // (through opaque(): scene_data.glsl says why).
@@ -24,7 +22,7 @@ void main() {
     if (i >= opaque(pc.ids.z)) {
         return;
     }
-    vec3 position = vec3(fine[8u * i], fine[8u * i + 1u], fine[8u * i + 2u]);
+    vec3 position = texelFetch(fine, int(2u * i)).xyz;
     Placement r = place_smooth(position, view.program.x == 3u);
     uint o = placed_index(i);
     placed[o] = vec4(r.image, r.front);

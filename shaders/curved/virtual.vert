@@ -56,8 +56,8 @@ void main() {
     } else {
         // Placed by the placement pass before the main pass.
         uint o = placed_index(uint(gl_VertexIndex));
-        vec4 a = placed[o];
-        vec4 b = placed[o + 1u];
+        vec4 a = texelFetch(placed, int(o));
+        vec4 b = texelFetch(placed, int(o + 1u));
         image = a.xyz;
         front = a.w;
         shade_from = b.xyz;

@@ -6,16 +6,17 @@
 //   curved:  x first triangle, y triangle count, z first word of this view's
 //            two explosion maps, w their side in texels
 
-// Every curved reflector's triangles, world space: 6 vec4 each (3 corners, 3 unit normals).
-layout(std430, set = 0, binding = 3) readonly buffer CurvedTriangles {
-    vec4 tri_data[];
-};
+// Texel buffers, not storage buffers: llvmpipe (Mesa 22) loads a storage
+// buffer at a per-lane index one lane and one component at a time, each
+// behind a branch; a texel fetch gathers every lane's texel at once
+// (docs/performance.md, change 23).
+
+// Every curved reflector's triangles, world space: 6 texels each (3 corners, 3 unit normals).
+layout(set = 0, binding = 3) uniform samplerBuffer tri_data;
 
 // The frame's explosion maps: per curved view, near then far, row-major,
 // triangle index + 1 (0: none).
-layout(std430, set = 1, binding = 1) readonly buffer ExplosionMaps {
-    uint map_texels[];
-};
+layout(set = 1, binding = 1) uniform usamplerBuffer map_texels;
 
 const float INSIDE_MARGIN = 1e-3;
 const float EXPLOSION_MARGIN = 0.25;
@@ -29,11 +30,11 @@ struct Tri {
 };
 
 Tri load_tri(uint t) {
-    uint b = t * 6u;
+    int b = int(t * 6u);
     Tri tri;
-    for (uint i = 0u; i < 3u; i++) {
-        tri.p[i] = tri_data[b + i].xyz;
-        tri.n[i] = tri_data[b + 3u + i].xyz;
+    for (int i = 0; i < 3; i++) {
+        tri.p[i] = texelFetch(tri_data, b + i).xyz;
+        tri.n[i] = texelFetch(tri_data, b + 3 + i).xyz;
     }
     return tri;
 }

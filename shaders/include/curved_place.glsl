@@ -9,13 +9,14 @@
 // from, w its validity clip distance. A view's first is view.program.z times
 // the subdivided vertex count (frame.counts.y).
 // Written only by the placement pass (vertex stages may not write storage).
+// The vertex program reads them as texels (curved.glsl says why).
 #ifdef PLACEMENT_PASS
 layout(std430, set = 1, binding = 2) writeonly buffer PlacedVertices {
-#else
-layout(std430, set = 1, binding = 2) readonly buffer PlacedVertices {
-#endif
     vec4 placed[];
 };
+#else
+layout(set = 1, binding = 3) uniform samplerBuffer placed;
+#endif
 
 uint placed_index(uint vertex) {
     return 2u * (view.program.z * frame.counts.y + vertex);
@@ -33,7 +34,7 @@ Candidate brute_force(vec3 eye, vec3 p) {
 uint map_texel(uint which, vec2 st) {
     uint size = view.curved.w;
     uvec2 xy = uvec2(clamp(floor(st * float(size)), vec2(0.0), vec2(float(size - 1u))));
-    return map_texels[view.curved.z + which * size * size + xy.y * size + xy.x];
+    return texelFetch(map_texels, int(view.curved.z + which * size * size + xy.y * size + xy.x)).x;
 }
 
 // Looks map `m` up (lookup() in optics/explosion.rs): first in P's direction

@@ -133,3 +133,51 @@ impl Drop for Buffer {
         }
     }
 }
+
+/// A buffer seen as an array of texels of one format: a uniform texel
+/// buffer, which shaders read with `texelFetch`.
+///
+/// Why not a storage buffer: llvmpipe (Mesa 22) loads a storage buffer at
+/// an index that differs between lanes one lane and one component at a
+/// time, each behind a branch, where a texel fetch gathers the whole texel
+/// of every lane without branching (docs/performance.md, change 23).
+pub struct TexelView {
+    ctx: Arc<Context>,
+    view: vk::BufferView,
+}
+
+impl TexelView {
+    /// A view of all of `buffer` (made with UNIFORM_TEXEL_BUFFER usage) as
+    /// `format`, one texel per `format`'s size in bytes.
+    pub fn new(ctx: &Arc<Context>, buffer: &Buffer, format: vk::Format) -> Result<TexelView> {
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(buffer.handle())
+            .format(format)
+            .offset(0)
+            .range(vk::WHOLE_SIZE);
+        // SAFETY: valid create info; the view is owned by the returned value,
+        // whose owner keeps `buffer` alive at least as long.
+        let view = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_buffer_view(&info, None) })
+            .ctx("creating a buffer view")?;
+        Ok(TexelView {
+            ctx: ctx.clone(),
+            view,
+        })
+    }
+
+    /// The raw handle.
+    pub fn handle(&self) -> vk::BufferView {
+        self.view
+    }
+}
+
+impl Drop for TexelView {
+    fn drop(&mut self) {
+        if self.ctx.is_stuck() {
+            return; // the GPU may still use it: leak it (Context::is_stuck)
+        }
+        // SAFETY: dropped only after the GPU work reading it has completed.
+        unsafe { self.ctx.device().destroy_buffer_view(self.view, None) };
+    }
+}

@@ -164,6 +164,19 @@ impl DescriptorSet {
         unsafe { self.ctx.device().update_descriptor_sets(&[write], &[]) };
     }
 
+    /// Points the UNIFORM_TEXEL_BUFFER at `binding` at `view`.
+    pub fn write_texel_buffer(&self, binding: u32, view: vk::BufferView) {
+        let views = [view];
+        let write = vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(binding)
+            .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
+            .texel_buffer_view(&views);
+        // SAFETY: the set is not in use by pending GPU work (written before
+        // recording); the binding is a texel buffer in its layout.
+        unsafe { self.ctx.device().update_descriptor_sets(&[write], &[]) };
+    }
+
     /// Points UNIFORM_BUFFER_DYNAMIC `binding` at elements of `range` bytes of
     /// `buffer`; which element is read is the dynamic offset given at bind time.
     pub fn write_uniform_dynamic(&self, binding: u32, buffer: vk::Buffer, range: u64) {

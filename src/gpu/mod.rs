@@ -20,7 +20,7 @@ pub mod sync;
 pub mod upload;
 pub mod validation;
 
-pub use buffer::Buffer;
+pub use buffer::{Buffer, TexelView};
 pub use context::{Context, ContextOptions};
 pub use image::{Image, ImageDesc};
 pub use sampler::Sampler;

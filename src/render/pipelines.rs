@@ -138,13 +138,15 @@ impl Pipelines {
     /// Builds those `needs` asks for, for the context's HDR and depth formats.
     pub fn new(ctx: &Arc<Context>, resources: &SceneResources, needs: Needs) -> Result<Pipelines> {
         // Binding 1: the frame's explosion maps, which curved views read;
-        // binding 2: their placed vertices.
+        // binding 2: their placed vertices, as the placement pass writes
+        // them, and binding 3 as the curved vertex program reads them.
         let view_set_layout = SetLayout::new(
             ctx,
             &[
                 (vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC, 1),
+                (vk::DescriptorType::UNIFORM_TEXEL_BUFFER, 1),
                 (vk::DescriptorType::STORAGE_BUFFER, 1),
-                (vk::DescriptorType::STORAGE_BUFFER, 1),
+                (vk::DescriptorType::UNIFORM_TEXEL_BUFFER, 1),
             ],
         )?;
         let scene_layout =

@@ -12,7 +12,7 @@ use super::subdivision;
 use crate::error::{Error, Result};
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
 use crate::gpu::pipeline::VertexLayout;
-use crate::gpu::{upload, Buffer, Context, Image, Sampler};
+use crate::gpu::{upload, Buffer, Context, Image, Sampler, TexelView};
 use crate::scene::Scene;
 
 /// Textures one scene may use (`MAX_TEXTURES` in scene_data.glsl): 16 is the
@@ -47,6 +47,9 @@ pub struct Piece {
 
 /// Geometry split finer, for passes that move vertices non-linearly.
 pub struct FineGeometry {
+    /// `vertices` as RGBA32F texels, two a vertex, which the placement
+    /// pass reads (dropped before them).
+    texels: TexelView,
     /// Vertices of every object, subdivided.
     pub vertices: Buffer,
     /// How many.
@@ -119,6 +122,7 @@ pub struct SceneResources {
     _frame: Buffer,
     _materials: Buffer,
     _lights: Buffer,
+    _curved_texels: TexelView,
     _curved: Buffer,
     _textures: Vec<Image>,
     _sampler: Sampler,
@@ -161,6 +165,7 @@ impl SceneResources {
                 g.indices.size() / 12
             );
             Some(FineGeometry {
+                texels: TexelView::new(ctx, &g.vertices, vk::Format::R32G32B32A32_SFLOAT)?,
                 vertices: g.vertices,
                 vertex_count,
                 indices: g.indices,
@@ -202,12 +207,16 @@ impl SceneResources {
                 &t.rgba,
             )?);
         }
+        // At least one texel, so that the view is never empty.
+        let mut curved_bytes = triangle_bytes(&curved_triangles(scene));
+        curved_bytes.resize(curved_bytes.len().max(16), 0);
         let curved = Buffer::with_data(
             ctx,
             "curved reflector triangles",
-            &triangle_bytes(&curved_triangles(scene)),
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            &curved_bytes,
+            vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
         )?;
+        let curved_texels = TexelView::new(ctx, &curved, vk::Format::R32G32B32A32_SFLOAT)?;
         let sampler = Sampler::bilinear_repeat(ctx)?;
         let set_layout = SetLayout::new(
             ctx,
@@ -218,8 +227,8 @@ impl SceneResources {
                     vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                     MAX_TEXTURES as u32,
                 ),
-                (vk::DescriptorType::STORAGE_BUFFER, 1),
-                (vk::DescriptorType::STORAGE_BUFFER, 1),
+                (vk::DescriptorType::UNIFORM_TEXEL_BUFFER, 1),
+                (vk::DescriptorType::UNIFORM_TEXEL_BUFFER, 1),
                 (vk::DescriptorType::UNIFORM_BUFFER, 1),
             ],
         )?;
@@ -231,13 +240,13 @@ impl SceneResources {
             .map(|i| textures.get(i + 1).unwrap_or(&textures[0]).view())
             .collect();
         set.write_textures(2, sampler.handle(), &views);
-        set.write_storage_buffer(3, curved.handle());
+        set.write_texel_buffer(3, curved_texels.handle());
         // The subdivided vertices, which the placement pass reads (any
-        // buffer where there are none: a binding must be valid).
-        let fine_buffer = fine
+        // texel buffer where there are none: a binding must be valid).
+        let fine_texels = fine
             .as_ref()
-            .map_or(curved.handle(), |f| f.vertices.handle());
-        set.write_storage_buffer(4, fine_buffer);
+            .map_or(curved_texels.handle(), |f| f.texels.handle());
+        set.write_texel_buffer(4, fine_texels);
         set.write_buffer(
             5,
             vk::DescriptorType::UNIFORM_BUFFER,
@@ -263,6 +272,7 @@ impl SceneResources {
             _frame: frame,
             _materials: materials,
             _lights: lights,
+            _curved_texels: curved_texels,
             _curved: curved,
             _textures: textures,
             _sampler: sampler,
@@ -365,8 +375,8 @@ fn geometry(ctx: &Arc<Context>, scene: &Scene, max_edge: Option<f32>) -> Result<
         ctx,
         "vertices",
         &vertex_bytes.0,
-        // Storage too: the curved placement pass reads the subdivided ones.
-        vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::STORAGE_BUFFER,
+        // Texels too: the curved placement pass reads the subdivided ones.
+        vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
     )?;
     let indices = Buffer::with_data(
         ctx,

@@ -17,7 +17,7 @@ use super::view::View;
 use super::Renderer;
 use crate::error::Result;
 use crate::gpu::descriptors::{dynamic_stride, DescriptorSet};
-use crate::gpu::{readback, Buffer, Context, Image, ImageDesc};
+use crate::gpu::{readback, Buffer, Context, Image, ImageDesc, TexelView};
 
 /// Attachments of one size: linear HDR colour and depth-stencil for the passes,
 /// the 8-bit output the encode pass writes, a readback buffer, the views of
@@ -121,6 +121,10 @@ impl FrameTargets {
 /// the set that reads one view at a dynamic offset, with the maps.
 pub struct ViewBuffer {
     buffer: Buffer,
+    // The texel views the set reads `maps` and `placed` through (dropped
+    // before them).
+    _map_texels: TexelView,
+    _placed_texels: TexelView,
     /// The explosion maps of the frame's curved views (`View::map_words`).
     pub maps: Buffer,
     map_capacity: u64,
@@ -163,21 +167,27 @@ impl ViewBuffer {
             ctx,
             "explosion maps",
             map_capacity * 4,
-            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+            vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuOnly,
         )?;
-        set.write_storage_buffer(1, maps.handle());
+        let map_texels = TexelView::new(ctx, &maps, vk::Format::R32_UINT)?;
+        set.write_texel_buffer(1, map_texels.handle());
         let placed_capacity = placed.max(2).next_power_of_two();
         let placed = Buffer::new(
             ctx,
             "placed vertices",
             placed_capacity * 16,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            // Written by the placement pass, read by the curved vertex program.
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
             MemoryLocation::GpuOnly,
         )?;
         set.write_storage_buffer(2, placed.handle());
+        let placed_texels = TexelView::new(ctx, &placed, vk::Format::R32G32B32A32_SFLOAT)?;
+        set.write_texel_buffer(3, placed_texels.handle());
         Ok(ViewBuffer {
             buffer,
+            _map_texels: map_texels,
+            _placed_texels: placed_texels,
             maps,
             map_capacity,
             _placed: placed,

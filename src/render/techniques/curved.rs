@@ -131,25 +131,25 @@ impl Technique for Curved {
                 }
             }
         }
-        // The maps land before the placement pass reads them.
+        // The maps land before the placement pass reads them (as texels).
         let barrier = [vk::MemoryBarrier2::default()
             .src_stage_mask(vk::PipelineStageFlags2::COPY)
             .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
             .dst_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
-            .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_READ)];
+            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)];
         let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
         // SAFETY: cmd is recording outside a rendering scope.
         unsafe { frame.rec.device.cmd_pipeline_barrier2(frame.rec.cmd, &dep) };
         place(frame, &nodes);
         // The maps and the placed vertices land before any vertex shader of
-        // the main pass reads them.
+        // the main pass reads them (as texels).
         let barrier = [vk::MemoryBarrier2::default()
             .src_stage_mask(vk::PipelineStageFlags2::COPY | vk::PipelineStageFlags2::COMPUTE_SHADER)
             .src_access_mask(
                 vk::AccessFlags2::TRANSFER_WRITE | vk::AccessFlags2::SHADER_STORAGE_WRITE,
             )
             .dst_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
-            .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_READ)];
+            .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)];
         let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
         // SAFETY: cmd is recording outside a rendering scope.
         unsafe { frame.rec.device.cmd_pipeline_barrier2(frame.rec.cmd, &dep) };
