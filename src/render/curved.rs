@@ -48,7 +48,7 @@ pub fn curved_triangles(scene: &Scene) -> Vec<(usize, Vec<Triangle>)> {
 
 /// The curved-triangle buffer's bytes: six vec4 per triangle (corners,
 /// then normals), as `include/curved.glsl` reads them; one zero triangle
-/// when there are none (a storage buffer cannot be empty).
+/// when there are none (a texel buffer's view cannot be empty).
 pub fn triangle_bytes(reflectors: &[(usize, Vec<Triangle>)]) -> Vec<u8> {
     let mut out = Vec::new();
     for t in reflectors.iter().flat_map(|(_, t)| t) {

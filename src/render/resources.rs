@@ -207,13 +207,10 @@ impl SceneResources {
                 &t.rgba,
             )?);
         }
-        // At least one texel, so that the view is never empty.
-        let mut curved_bytes = triangle_bytes(&curved_triangles(scene));
-        curved_bytes.resize(curved_bytes.len().max(16), 0);
         let curved = Buffer::with_data(
             ctx,
             "curved reflector triangles",
-            &curved_bytes,
+            &triangle_bytes(&curved_triangles(scene)),
             vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
         )?;
         let curved_texels = TexelView::new(ctx, &curved, vk::Format::R32G32B32A32_SFLOAT)?;
