@@ -27,12 +27,30 @@ layout(location = 9) SURFACE_IO vec4 surface_specular;
 // rgb: emissive; w: 1 when alpha stores the distance from the eye.
 layout(location = 10) SURFACE_IO vec4 surface_emissive;
 
+// SURFACE_OWN: the rest of the material too, for the surfaces that reflect
+// or transmit (texture/mirror, refraction/surface). llvmpipe
+// has no scalar load of a storage buffer in a fragment shader, even at an
+// index every lane shares: `materials[pc.ids.x]` there was a quarter to a
+// third of the texture technique's and the refractors' main pass
+// (docs/performance.md, change 24). Only the vertex programs of those
+// surfaces define it: the validation layer warns about unread outputs.
+#ifdef SURFACE_OWN
+layout(location = 11) SURFACE_IO vec4 surface_reflectance;
+layout(location = 12) SURFACE_IO vec4 surface_transmittance;
+layout(location = 13) SURFACE_IO uvec4 surface_flags;
+#endif
+
 #ifdef SURFACE_VERTEX
 void pass_surface() {
     Material m = materials[pc.ids.x];
     surface_diffuse = m.diffuse;
     surface_specular = m.specular;
     surface_emissive = vec4(m.emissive.rgb, view.program.y != 0u ? 1.0 : 0.0);
+#ifdef SURFACE_OWN
+    surface_reflectance = m.reflectance;
+    surface_transmittance = m.transmittance;
+    surface_flags = m.flags;
+#endif
 }
 #else
 // The draw's material as local_color reads it: diffuse, specular and

@@ -3,6 +3,7 @@
 #include "scene_data.glsl"
 #include "shading.glsl"
 #include "refraction.glsl"
+#define SURFACE_OWN
 #include "surface.glsl"
 
 // A planar refractor's surface, where the camera sees it: local colour (from
@@ -25,8 +26,6 @@ layout(location = 0) out vec4 out_color;
 
 void main() {
     Material m = surface_material();
-    // What the local shading does not read, from the buffer.
-    Material own = materials[pc.ids.x];
     float ior = uintBitsToFloat(pc.ids.z);
     vec3 eye = surface_eye();
     vec3 N = normalize(in_normal);
@@ -37,11 +36,11 @@ void main() {
     vec3 incident = normalize(in_position - eye);
     float cos_i = clamp(-dot(incident, n), 0.0, 1.0);
     bool tir = (n1 / n2) * (n1 / n2) * (1.0 - cos_i * cos_i) > 1.0;
-    vec3 T = own.transmittance.rgb;
-    vec3 R = own.reflectance.rgb;
+    vec3 T = surface_transmittance.rgb;
+    vec3 R = surface_reflectance.rgb;
     vec3 through;  // weight of the refracted image
     vec3 mirrored; // weight of the reflected image
-    if (own.flags.x != 0u) {
+    if (surface_flags.x != 0u) {
         float F = fresnel_dielectric(cos_i, n1, n2);
         through = T * (1.0 - F);
         mirrored = R * F;

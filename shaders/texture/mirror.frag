@@ -2,6 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "scene_data.glsl"
 #include "shading.glsl"
+#define SURFACE_OWN
 #include "surface.glsl"
 
 layout(set = 2, binding = 0) uniform sampler2D reflection;
@@ -15,10 +16,8 @@ layout(location = 0) out vec4 out_color;
 
 void main() {
     Material m = surface_material();
-    // What the local shading does not read, from the buffer.
-    Material own = materials[pc.ids.x];
     vec3 local = local_color(m, in_position, in_normal, in_uv, surface_eye());
     // The per-fragment divide: the mirror's outline clips the reflection.
     vec3 reflected = texture(reflection, in_projective.xy / in_projective.w).rgb;
-    out_color = vec4(local + own.reflectance.rgb * reflected, 1.0);
+    out_color = vec4(local + surface_reflectance.rgb * reflected, 1.0);
 }

@@ -2,6 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "scene_data.glsl"
 #define SURFACE_VERTEX
+#define SURFACE_OWN
 #include "surface.glsl"
 
 // A texture-mapped mirror: besides the usual varyings, the projective texture

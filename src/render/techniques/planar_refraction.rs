@@ -32,7 +32,7 @@ use ash::vk;
 use super::{Frame, Role, Technique};
 use crate::error::Result;
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
-use crate::gpu::pipeline::{Blend, Pipeline, PipelineLayout};
+use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
 use crate::gpu::shaders::spirv;
 use crate::gpu::{Context, Sampler};
 use crate::render::gpu_data::PUSH_SIZE;
@@ -106,14 +106,17 @@ impl PlanarRefraction {
         let surface = Pipeline::graphics(
             ctx,
             &layout,
-            &scene_desc(
-                ctx,
-                resources,
-                &hdr,
-                spirv::REFRACTION_SURFACE_FRAG,
-                true,
-                Blend::Off,
-            ),
+            &GraphicsDesc {
+                vertex: spirv::REFRACTION_SURFACE_VERT,
+                ..scene_desc(
+                    ctx,
+                    resources,
+                    &hdr,
+                    spirv::REFRACTION_SURFACE_FRAG,
+                    true,
+                    Blend::Off,
+                )
+            },
         )?;
         Ok(PlanarRefraction {
             images_layout,
