@@ -1,16 +1,12 @@
 //! Resident memory over many frames. These tests measure the whole
-//! process, so they live in a test binary of their own and take turns
-//! (`ONE_AT_A_TIME`): another test allocating beside them would be counted
-//! as their growth.
+//! process, so they live in a test binary of their own, beside nothing that
+//! allocates: the curved-frames test in this process, the soak in a process
+//! of its own (it says why).
 
 mod common;
 
-use std::sync::Mutex;
-
 use common::gpu;
 use mirage::Renderer;
-
-static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// Resident memory of this process in bytes (Linux; `None` elsewhere).
 fn resident_bytes() -> Option<u64> {
@@ -25,7 +21,6 @@ fn resident_bytes() -> Option<u64> {
 /// process was killed (scene_data.glsl says how the shaders avoid it).
 #[test]
 fn curved_frames_do_not_grow_memory() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/chrome_sphere.toml");
     let mut scene = mirage::Scene::load(&path).unwrap();
     scene.set_size(64, 36).unwrap();
@@ -83,20 +78,31 @@ fn unvalidated_gpu() -> Option<std::sync::Arc<mirage::gpu::Context>> {
 /// pipelines find every arena busy (a lasting step of about 6 MiB at a
 /// random rebuild). Run beside the other test of this file, what that one
 /// left in the allocator moved it as much. Alone, with the threshold at its
-/// default (128 KiB) and one arena, it grew by 0.1 to 0.25 MiB.
+/// default (128 KiB) and one arena, it grew by 0 to 0.84 MiB in seven runs.
 #[test]
 fn a_soak_of_frames_and_reloads_keeps_memory_flat() {
     const CHILD: &str = "MIRAGE_SOAK_PROCESS";
     if std::env::var_os(CHILD).is_none() {
-        let status = std::process::Command::new(std::env::current_exe().unwrap())
+        let out = std::process::Command::new(std::env::current_exe().unwrap())
             .args(["--exact", "a_soak_of_frames_and_reloads_keeps_memory_flat"])
             .args(["--nocapture", "--test-threads=1"])
             .env(CHILD, "1")
             .env("MALLOC_MMAP_THRESHOLD_", "131072")
             .env("MALLOC_ARENA_MAX", "1")
-            .status()
+            .output()
             .unwrap();
-        assert!(status.success(), "the soak's own process failed: {status}");
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        eprint!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "the soak's own process failed: {}",
+            out.status
+        );
+        // A filter that matches nothing also exits 0.
+        assert!(
+            stdout.contains("1 passed"),
+            "the soak's own process did not run the soak"
+        );
         return;
     }
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/two_mirrors.toml");

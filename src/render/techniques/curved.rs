@@ -141,13 +141,11 @@ impl Technique for Curved {
         // SAFETY: cmd is recording outside a rendering scope.
         unsafe { frame.rec.device.cmd_pipeline_barrier2(frame.rec.cmd, &dep) };
         place(frame, &nodes);
-        // The maps and the placed vertices land before any vertex shader of
-        // the main pass reads them (as texels).
+        // The placed vertices land before any vertex shader of the main pass
+        // reads them (as texels; only the placement pass reads the maps).
         let barrier = [vk::MemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY | vk::PipelineStageFlags2::COMPUTE_SHADER)
-            .src_access_mask(
-                vk::AccessFlags2::TRANSFER_WRITE | vk::AccessFlags2::SHADER_STORAGE_WRITE,
-            )
+            .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
+            .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
             .dst_stage_mask(vk::PipelineStageFlags2::VERTEX_SHADER)
             .dst_access_mask(vk::AccessFlags2::SHADER_SAMPLED_READ)];
         let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
