@@ -108,7 +108,9 @@ impl DepthAttachment {
 /// Everything a dynamic-rendering scope draws into.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AttachmentSet<'a> {
-    /// The render area, from the origin.
+    /// Where the render area starts (the origin but for [`Self::with_area`]).
+    pub offset: vk::Offset2D,
+    /// The render area's size.
     pub extent: vk::Extent2D,
     /// Colour attachments, attachment `i` being fragment output location `i`.
     pub colors: &'a [ColorAttachment],
@@ -128,6 +130,7 @@ impl<'a> AttachmentSet<'a> {
     /// One layer of `colors`, no depth, no multiview.
     pub fn new(extent: vk::Extent2D, colors: &'a [ColorAttachment]) -> AttachmentSet<'a> {
         AttachmentSet {
+            offset: vk::Offset2D::default(),
             extent,
             colors,
             depth: None,
@@ -140,6 +143,17 @@ impl<'a> AttachmentSet<'a> {
     pub fn with_depth(self, depth: DepthAttachment) -> AttachmentSet<'a> {
         AttachmentSet {
             depth: Some(depth),
+            ..self
+        }
+    }
+
+    /// The same set with its render area (and so its clears) cut to `area`,
+    /// which must lie inside the attachments: what lies outside is neither
+    /// cleared nor drawn, and keeps whatever it held.
+    pub fn with_area(self, area: vk::Rect2D) -> AttachmentSet<'a> {
+        AttachmentSet {
+            offset: area.offset,
+            extent: area.extent,
             ..self
         }
     }
@@ -194,7 +208,7 @@ pub fn begin_rendering(device: &ash::Device, cmd: vk::CommandBuffer, set: &Attac
     });
     let mut info = vk::RenderingInfo::default()
         .render_area(vk::Rect2D {
-            offset: vk::Offset2D::default(),
+            offset: set.offset,
             extent: set.extent,
         })
         .layer_count(set.layers)

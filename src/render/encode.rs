@@ -193,7 +193,7 @@ impl Encoder {
         submit_once(ctx, "encoding the background", |cmd| {
             let device = ctx.device();
             super::frame::attachments_writable(device, cmd, [&hdr, &output, &depth]);
-            super::begin_rendering(device, cmd, &hdr, &depth, color, super::Scope::Image);
+            super::begin_rendering(device, cmd, &hdr, &depth, color, super::Scope::Image, None);
             rendering::end_rendering(device, cmd);
             let range = hdr.desc().full_range();
             transition(

@@ -110,9 +110,12 @@ impl Renderer {
         //    which any view may read, then cube maps), then each portal's
         //    (texture mirrors' and refractors' images).
         self.each_technique(targets, |t, own| t.frame_offscreen(&frame, own));
-        each(&|t, node, own| t.offscreen(&frame, node, own));
         if let Some(t) = timer {
             t.end_of(cmd, 0);
+        }
+        each(&|t, node, own| t.offscreen(&frame, node, own));
+        if let Some(t) = timer {
+            t.end_of(cmd, 1);
         }
         // 2. The main pass: far depth, stencil 0, colour only where drawn.
         attachments_writable(device, cmd, [&targets.hdr, &targets.output, &targets.depth]);
@@ -124,6 +127,7 @@ impl Renderer {
             &targets.depth,
             frame.background,
             Scope::Main,
+            None,
         );
         // 3. Portals finished before the real scene (they need the untouched
         //    image around them).
@@ -137,7 +141,7 @@ impl Renderer {
         // SAFETY: rendering began in begin_rendering.
         unsafe { device.cmd_end_rendering(cmd) };
         if let Some(t) = timer {
-            t.end_of(cmd, 1);
+            t.end_of(cmd, 2);
         }
         // 6. Linear HDR to exact 8-bit sRGB where something was drawn (the
         //    background elsewhere), then back to the host.
@@ -169,7 +173,7 @@ impl Renderer {
             },
         );
         if let Some(t) = timer {
-            t.end_of(cmd, 2);
+            t.end_of(cmd, 3);
         }
         transition(
             device,
@@ -182,7 +186,7 @@ impl Renderer {
             readback::record_copy(device, cmd, &targets.output, &targets.readback);
         }
         if let Some(t) = timer {
-            t.end_of(cmd, 3);
+            t.end_of(cmd, 4);
         }
         let mut stats = stats.into_inner();
         stats.draws = draws.get();
@@ -274,6 +278,7 @@ pub enum Scope {
 /// Begins dynamic rendering into `color` and `depth` (depth + stencil) as
 /// `scope` says, with `background` the linear colour an image is cleared to:
 /// how the main pass and every offscreen image of a virtual scene start.
+/// With an `area`, only that part of the images is cleared and drawn.
 pub fn begin_rendering(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
@@ -281,15 +286,19 @@ pub fn begin_rendering(
     depth: &Image,
     background: Vec4,
     scope: Scope,
+    area: Option<vk::Rect2D>,
 ) {
     let load = match scope {
         Scope::Image => ColorLoad::Clear(background.to_array()),
         Scope::Main => ColorLoad::Discard,
     };
     let colors = [ColorAttachment::new(color.view(), load)];
-    let set = AttachmentSet::new(color.desc().extent, &colors).with_depth(DepthAttachment {
+    let mut set = AttachmentSet::new(color.desc().extent, &colors).with_depth(DepthAttachment {
         store: scope == Scope::Main,
         ..DepthAttachment::cleared(depth.view())
     });
+    if let Some(area) = area {
+        set = set.with_area(area);
+    }
     rendering::begin_rendering(device, cmd, &set);
 }

@@ -9,9 +9,12 @@ use crate::error::Result;
 use crate::gpu::query::QueryPool;
 use crate::gpu::Context;
 
-/// The passes of a frame, in the order they run.
-pub const PASSES: [&str; 4] = [
-    "offscreen images",
+/// The passes of a frame, in the order they run: the offscreen work done
+/// once per frame (explosion maps, curved placement, cube maps), each
+/// portal's offscreen images, the main pass, the encode, the copy back.
+pub const PASSES: [&str; 5] = [
+    "frame offscreen",
+    "portal images",
     "scene and mirrors",
     "sRGB encode",
     "copy back",

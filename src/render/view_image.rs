@@ -3,6 +3,8 @@
 
 use std::sync::Arc;
 
+use ash::vk;
+
 use super::techniques::interreflection::draw_region;
 use super::techniques::Frame;
 use crate::error::Result;
@@ -39,11 +41,13 @@ impl ViewImage {
     /// Renders what `node`'s view sees (with the portals of its subtree, by
     /// the stencil recursion) into the image, cleared to the background
     /// first, and leaves the colour ready for sampling. Outside a rendering
-    /// scope.
-    pub fn record(&self, frame: &Frame, node: &PathNode) {
+    /// scope. With a `scissor`, only that part of the image is cleared and
+    /// drawn (the rest keeps what it held): for a reader that reads nothing
+    /// else.
+    pub fn record(&self, frame: &Frame, node: &PathNode, scissor: Option<vk::Rect2D>) {
         let rec = Recorder {
             extent: self.color.desc().extent,
-            scissor: None,
+            scissor,
             ..frame.rec
         };
         let (device, cmd) = (rec.device, rec.cmd);
@@ -64,6 +68,7 @@ impl ViewImage {
             &self.depth,
             frame.background,
             crate::render::Scope::Image,
+            scissor,
         );
         draw_region(&Frame { rec, ..*frame }, node, 0, None);
         // SAFETY: rendering began above.

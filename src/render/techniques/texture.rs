@@ -151,7 +151,7 @@ impl Technique for Texture {
         let Some(target) = MirrorTargets::of(targets, node.portal) else {
             return;
         };
-        target.image.record(frame, node);
+        target.image.record(frame, node, None);
     }
 
     /// Step 2, in the main pass after the real scene's depth: draw the
