@@ -38,13 +38,30 @@ impl ViewImage {
         })
     }
 
+    /// The image's size.
+    pub fn extent(&self) -> vk::Extent2D {
+        self.color.desc().extent
+    }
+
     /// Renders what `node`'s view sees (with the portals of its subtree, by
     /// the stencil recursion) into the image, cleared to the background
     /// first, and leaves the colour ready for sampling. Outside a rendering
-    /// scope. With a `scissor`, only that part of the image is cleared and
-    /// drawn (the rest keeps what it held): for a reader that reads nothing
-    /// else.
+    /// scope. With a `scissor`, only that part of the image is drawn, and
+    /// where it is small only that part cleared (the rest keeps what it
+    /// held): for a reader that reads nothing else.
     pub fn record(&self, frame: &Frame, node: &PathNode, scissor: Option<vk::Rect2D>) {
+        // A render area may not be empty: an empty one draws the whole image.
+        let scissor = scissor.filter(|r| r.extent.width > 0 && r.extent.height > 0);
+        // The clears are cut to the scissor only where it is small: lavapipe
+        // clears a whole image fast, in its rasterizer threads, and a part of
+        // one much more slowly per pixel. Measured at 1280×720 (texture
+        // mirrors' images): a third of the image cleared alone, 11.7–12.5 ms
+        // against 9.4–9.7 for the whole; a fifth, 1.9–2.5 against 3.9.
+        let area = scissor.filter(|r| {
+            let e = self.color.desc().extent;
+            4 * u64::from(r.extent.width) * u64::from(r.extent.height)
+                <= u64::from(e.width) * u64::from(e.height)
+        });
         let rec = Recorder {
             extent: self.color.desc().extent,
             scissor,
@@ -68,7 +85,7 @@ impl ViewImage {
             &self.depth,
             frame.background,
             crate::render::Scope::Image,
-            scissor,
+            area,
         );
         draw_region(&Frame { rec, ..*frame }, node, 0, None);
         // SAFETY: rendering began above.
