@@ -188,8 +188,9 @@ impl Renderer {
             curved: !curved.is_empty(),
             cube_maps: !probes.is_empty() || !curved.is_empty(),
         };
-        let pipelines = Pipelines::new(&ctx, &resources, needs)?;
-        let techniques = Techniques::new(&ctx, &resources, &pipelines)?;
+        let (pipelines, techniques) = Pipelines::new(&ctx, &resources, needs, |layouts| {
+            Techniques::new(&ctx, &resources, layouts)
+        })?;
         log::debug!("pipelines made in {:.1?}", start.elapsed());
         let encoder = Encoder::new(
             &ctx,

@@ -134,9 +134,29 @@ fn pick(pipelines: &[Option<Pipeline>; Shading::COUNT], variant: Shading) -> &Pi
         .expect("a scene pipeline set holds every variant its scene uses, or the one for all")
 }
 
+/// The layouts the techniques' own pipelines are made with, and what the
+/// scene needs: what [`Pipelines::new`] hands the step it runs beside its
+/// slowest pipeline.
+pub struct Layouts<'a> {
+    /// Set 1 of every scene pipeline: the view.
+    pub view_set: &'a SetLayout,
+    /// Sets 0 and 1 and the scene push block.
+    pub scene: &'a PipelineLayout,
+    /// What the scene can draw.
+    pub needs: Needs,
+}
+
 impl Pipelines {
-    /// Builds those `needs` asks for, for the context's HDR and depth formats.
-    pub fn new(ctx: &Arc<Context>, resources: &SceneResources, needs: Needs) -> Result<Pipelines> {
+    /// Builds those `needs` asks for, for the context's HDR and depth
+    /// formats, and runs `beside` (the techniques' own pipelines) on this
+    /// thread while the placement pass's pipeline, the slowest, is made on
+    /// another.
+    pub fn new<T>(
+        ctx: &Arc<Context>,
+        resources: &SceneResources,
+        needs: Needs,
+        beside: impl FnOnce(&Layouts) -> Result<T>,
+    ) -> Result<(Pipelines, T)> {
         // Binding 1: the frame's explosion maps, which curved views read;
         // binding 2: their placed vertices, as the placement pass writes
         // them, and binding 3 as the curved vertex program reads them.
@@ -158,11 +178,12 @@ impl Pipelines {
             ScenePipelines::new(ctx, resources, &scene_layout, shaders, variants)
         };
         // lavapipe compiles a pipeline on the thread that creates it (a
-        // graphics one 2-7 ms, the placement pass about 35 ms, even from
+        // graphics one 2-7 ms, the placement pass about 60 ms, even from
         // Mesa's shader cache): the linear views' variants and the
         // placement pass are made on threads of their own while this one
-        // makes the rest (a pipeline cache is internally synchronized).
-        let (linear, place, refract_exact, curved) = std::thread::scope(|s| {
+        // makes the rest, then `beside` (a pipeline cache is internally
+        // synchronized).
+        let (linear, place, refract_exact, curved, extra) = std::thread::scope(|s| {
             let linear = s.spawn(|| set((spirv::BASE_SCENE_VERT, spirv::BASE_SCENE_FRAG), true));
             let place = s.spawn(|| {
                 needs
@@ -180,9 +201,15 @@ impl Pipelines {
                 needs.curved,
                 (spirv::CURVED_VIRTUAL_VERT, spirv::REFRACTION_EXACT_FRAG),
             );
-            (join(linear), join(place), refract_exact, curved)
+            let extra = beside(&Layouts {
+                view_set: &view_set_layout,
+                scene: &scene_layout,
+                needs,
+            });
+            (join(linear), join(place), refract_exact, curved, extra)
         });
         let (linear, place, refract_exact, curved) = (linear?, place?, refract_exact?, curved?);
+        let extra = extra?;
         let fill_layout = PipelineLayout::new(ctx, &[], 16)?;
         let fill_desc = |color_write| GraphicsDesc {
             vertex: spirv::BASE_FULLSCREEN_VERT,
@@ -198,7 +225,7 @@ impl Pipelines {
         };
         let fill = Pipeline::graphics(ctx, &fill_layout, &fill_desc(true))?;
         let fill_depth = Pipeline::graphics(ctx, &fill_layout, &fill_desc(false))?;
-        Ok(Pipelines {
+        let pipelines = Pipelines {
             place,
             needs,
             view_set_layout,
@@ -209,7 +236,8 @@ impl Pipelines {
             fill_layout,
             fill,
             fill_depth,
-        })
+        };
+        Ok((pipelines, extra))
     }
 }
 

@@ -29,7 +29,7 @@ use crate::render::draw::wholly_clipped;
 use crate::render::draw::Recorder;
 use crate::render::gpu_data::Push;
 use crate::render::paths::PathNode;
-use crate::render::pipelines::Pipelines;
+use crate::render::pipelines::Layouts;
 use crate::render::portal::{Kind, Portal, PortalTransform};
 use crate::render::probe::Probe;
 use crate::render::resources::FineGeometry;
@@ -50,7 +50,7 @@ struct Targets {
 
 impl Curved {
     /// Builds the map pipeline (scene sets 0 and 1, no vertex buffer).
-    pub fn new(ctx: &Arc<Context>, pipelines: &Pipelines) -> Result<Curved> {
+    pub fn new(ctx: &Arc<Context>, layouts: &Layouts) -> Result<Curved> {
         let formats = [vk::Format::R32_UINT];
         let desc = GraphicsDesc {
             vertex: spirv::CURVED_MAP_VERT,
@@ -65,7 +65,7 @@ impl Curved {
             constants: &[],
         };
         Ok(Curved {
-            map: Pipeline::graphics(ctx, &pipelines.scene_layout, &desc)?,
+            map: Pipeline::graphics(ctx, layouts.scene, &desc)?,
         })
     }
 }

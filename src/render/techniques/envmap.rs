@@ -42,7 +42,7 @@ use crate::gpu::shaders::spirv;
 use crate::gpu::{Context, Image, ImageDesc, Sampler};
 use crate::render::draw::Recorder;
 use crate::render::gpu_data::PUSH_SIZE;
-use crate::render::pipelines::{scene_desc, Pipelines};
+use crate::render::pipelines::{scene_desc, Layouts};
 use crate::render::portal::{Kind, Portal};
 use crate::render::probe::Probe;
 use crate::render::resources::SceneResources;
@@ -95,17 +95,13 @@ impl Envmap {
     pub fn new(
         ctx: &Arc<Context>,
         resources: &SceneResources,
-        pipelines: &Pipelines,
+        layouts: &Layouts,
     ) -> Result<Envmap> {
         let sampled = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1);
         let images_layout = SetLayout::new(ctx, &[sampled, sampled, sampled])?;
         let layout = PipelineLayout::new(
             ctx,
-            &[
-                &resources.set_layout,
-                &pipelines.view_set_layout,
-                &images_layout,
-            ],
+            &[&resources.set_layout, layouts.view_set, &images_layout],
             2 * PUSH_SIZE,
         )?;
         let hdr = [ctx.hdr_format()];
@@ -127,7 +123,7 @@ impl Envmap {
         let two = [ctx.hdr_format(), ctx.hdr_format()];
         let backface = Pipeline::graphics(
             ctx,
-            &pipelines.scene_layout,
+            layouts.scene,
             &GraphicsDesc {
                 color_formats: &two,
                 ..scene_desc(

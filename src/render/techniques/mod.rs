@@ -31,7 +31,7 @@ use glam::Vec4;
 
 use super::draw::Recorder;
 use super::paths::{PathNode, PathTree};
-use super::pipelines::Pipelines;
+use super::pipelines::Layouts;
 use super::portal::{Kind, Portal};
 use super::probe::Probe;
 use super::resources::Piece;
@@ -166,27 +166,27 @@ impl Techniques {
     pub fn new(
         ctx: &Arc<Context>,
         resources: &SceneResources,
-        pipelines: &Pipelines,
+        layouts: &Layouts,
     ) -> Result<Techniques> {
-        let needs = pipelines.needs;
+        let needs = layouts.needs;
         // The registration lines: one per technique.
         let mut list: Vec<Box<dyn Technique>> = vec![
             Box::new(stencil::StencilMirror),
             Box::new(stencil_erase::StencilErase),
-            Box::new(texture::Texture::new(ctx, resources, pipelines)?),
+            Box::new(texture::Texture::new(ctx, resources, layouts)?),
         ];
         if needs.refraction {
             list.push(Box::new(planar_refraction::PlanarRefraction::new(
-                ctx, resources, pipelines,
+                ctx, resources, layouts,
             )?));
         }
         // Before envmap: a cube map can see a curved reflector, whose
         // explosion maps must be written before any view reads them.
         if needs.curved {
-            list.push(Box::new(curved::Curved::new(ctx, pipelines)?));
+            list.push(Box::new(curved::Curved::new(ctx, layouts)?));
         }
         if needs.cube_maps {
-            list.push(Box::new(envmap::Envmap::new(ctx, resources, pipelines)?));
+            list.push(Box::new(envmap::Envmap::new(ctx, resources, layouts)?));
         }
         Ok(Techniques { list })
     }

@@ -37,7 +37,7 @@ use crate::gpu::shaders::spirv;
 use crate::gpu::{Context, Sampler};
 use crate::render::gpu_data::PUSH_SIZE;
 use crate::render::paths::PathNode;
-use crate::render::pipelines::{scene_desc, Pipelines};
+use crate::render::pipelines::{scene_desc, Layouts};
 use crate::render::portal::{Kind, Portal, PortalTransform};
 use crate::render::probe::Probe;
 use crate::render::resources::SceneResources;
@@ -89,17 +89,13 @@ impl PlanarRefraction {
     pub fn new(
         ctx: &Arc<Context>,
         resources: &SceneResources,
-        pipelines: &Pipelines,
+        layouts: &Layouts,
     ) -> Result<PlanarRefraction> {
         let sampled = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1);
         let images_layout = SetLayout::new(ctx, &[sampled, sampled])?;
         let layout = PipelineLayout::new(
             ctx,
-            &[
-                &resources.set_layout,
-                &pipelines.view_set_layout,
-                &images_layout,
-            ],
+            &[&resources.set_layout, layouts.view_set, &images_layout],
             PUSH_SIZE,
         )?;
         let hdr = [ctx.hdr_format()];

@@ -15,7 +15,7 @@ use crate::gpu::shaders::spirv;
 use crate::gpu::{Context, Sampler};
 use crate::render::gpu_data::PUSH_SIZE;
 use crate::render::paths::PathNode;
-use crate::render::pipelines::{scene_desc, Pipelines};
+use crate::render::pipelines::{scene_desc, Layouts};
 use crate::render::portal::Kind;
 use crate::render::portal::Portal;
 use crate::render::probe::Probe;
@@ -92,7 +92,7 @@ impl Texture {
     pub fn new(
         ctx: &Arc<Context>,
         resources: &SceneResources,
-        pipelines: &Pipelines,
+        layouts: &Layouts,
     ) -> Result<Texture> {
         let reflection_set_layout =
             SetLayout::new(ctx, &[(vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1)])?;
@@ -100,7 +100,7 @@ impl Texture {
             ctx,
             &[
                 &resources.set_layout,
-                &pipelines.view_set_layout,
+                layouts.view_set,
                 &reflection_set_layout,
             ],
             PUSH_SIZE,
