@@ -189,16 +189,11 @@ impl Technique for PlanarRefraction {
     /// (clipped to the eye's side, winding flipped), each with the portals
     /// inside it, into their images.
     fn offscreen(&self, frame: &Frame, node: &PathNode, targets: Option<&dyn Any>) {
-        // The surface reads both images only at its own pixels: nothing
-        // outside its screen bounds needs drawing.
-        let scissor = frame
-            .portal(node)
-            .and_then(|p| frame.rec.narrowed_to(&frame.camera.view, p.bounds).scissor);
         for t in RefractorTargets::of(targets) {
             if node.portal == Some(t.refraction) {
-                t.refracted.record(frame, node, scissor);
+                t.refracted.record(frame, node);
             } else if node.portal == Some(t.reflection) {
-                t.reflected.record(frame, node, scissor);
+                t.reflected.record(frame, node);
             }
         }
     }

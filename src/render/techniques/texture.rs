@@ -46,37 +46,6 @@ pub struct MirrorTarget {
     pub set: DescriptorSet,
 }
 
-/// The part of a mirror's image of size `image` its surface can read: the
-/// mirror's screen bounds as the camera sees it (`Recorder::narrowed_to`,
-/// a pixel wider than its projected corners), scaled to the image, two
-/// texels wider each way for the bilinear lookup; `None` (all of it) where
-/// the bounds cannot be known from the corners.
-fn read_rect(frame: &Frame, mirror: &Portal, image: vk::Extent2D) -> Option<vk::Rect2D> {
-    let screen = frame
-        .rec
-        .narrowed_to(&frame.camera.view, mirror.bounds)
-        .scissor?;
-    Some(scaled(screen, frame.rec.extent, image))
-}
-
-/// `rect` of an image of size `from`, scaled to one of size `to`, two
-/// pixels wider each way, within `to`.
-fn scaled(rect: vk::Rect2D, from: vk::Extent2D, to: vk::Extent2D) -> vk::Rect2D {
-    let span = |start: i32, len: u32, from: u32, to: u32| {
-        let scale = |v: i64| v as f64 * f64::from(to) / f64::from(from.max(1));
-        let lo = scale(i64::from(start)).floor() as i64 - 2;
-        let hi = scale(i64::from(start) + i64::from(len)).ceil() as i64 + 2;
-        let (lo, hi) = (lo.clamp(0, i64::from(to)), hi.clamp(0, i64::from(to)));
-        (lo as i32, (hi - lo) as u32)
-    };
-    let (x, width) = span(rect.offset.x, rect.extent.width, from.width, to.width);
-    let (y, height) = span(rect.offset.y, rect.extent.height, from.height, to.height);
-    vk::Rect2D {
-        offset: vk::Offset2D { x, y },
-        extent: vk::Extent2D { width, height },
-    }
-}
-
 /// The images of one frame slot, one per texture mirror.
 struct MirrorTargets(Vec<MirrorTarget>);
 
@@ -182,10 +151,7 @@ impl Technique for Texture {
         let Some(target) = MirrorTargets::of(targets, node.portal) else {
             return;
         };
-        let read = frame
-            .portal(node)
-            .and_then(|p| read_rect(frame, p, target.image.extent()));
-        target.image.record(frame, node, read);
+        target.image.record(frame, node);
     }
 
     /// Step 2, in the main pass after the real scene's depth: draw the
@@ -205,51 +171,5 @@ impl Technique for Texture {
             .set
             .bind_graphics(rec.cmd, self.layout.handle(), 2, &[]);
         rec.draw(&self.layout, mirror.piece, camera);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn rect(x: i32, y: i32, width: u32, height: u32) -> vk::Rect2D {
-        vk::Rect2D {
-            offset: vk::Offset2D { x, y },
-            extent: vk::Extent2D { width, height },
-        }
-    }
-
-    fn size(width: u32, height: u32) -> vk::Extent2D {
-        vk::Extent2D { width, height }
-    }
-
-    #[test]
-    fn a_read_rect_is_the_scaled_bounds_two_texels_wider_within_the_image() {
-        let frame = size(320, 180);
-        // Same size: two pixels more each way.
-        assert_eq!(
-            scaled(rect(10, 20, 30, 40), frame, frame),
-            rect(8, 18, 34, 44)
-        );
-        // At the image's edges it stops there.
-        assert_eq!(
-            scaled(rect(0, 1, 320, 179), frame, frame),
-            rect(0, 0, 320, 180)
-        );
-        // Into a square of 97: x by 97/320, y by 97/180, rounded outwards
-        // (30.3..60.9 to 30..61, 26.9..59.3 to 26..60), then two more each way.
-        let r = scaled(rect(100, 50, 101, 60), frame, size(97, 97));
-        assert_eq!(r, rect(28, 24, 35, 38));
-        // Both texels a bilinear lookup at a pixel centre inside the
-        // bounds reads lie in it.
-        for (px, first, len) in [(100..201, r.offset.x, r.extent.width)] {
-            for p in px {
-                let t = ((f64::from(p) + 0.5) / 320.0 * 97.0 - 0.5).floor() as i32;
-                assert!(
-                    t >= first && t + 1 < first + len as i32,
-                    "pixel {p}: texel {t}"
-                );
-            }
-        }
     }
 }
