@@ -17,10 +17,10 @@ layout(location = 0) flat out uint out_id;
 void main() {
     uint tri = uint(gl_VertexIndex) / 3u;
     uint corner = uint(gl_VertexIndex) % 3u;
-    Tri t = load_tri(view.curved.x + tri);
-    vec3 eye = view.params0.xyz;
-    vec3 centre = view.params1.xyz;
-    float radius = opaque(pc.ids.y) == 0u ? view.params0.w : view.params1.w;
+    Tri t = load_tri(views[0].curved.x + tri);
+    vec3 eye = views[0].params0.xyz;
+    vec3 centre = views[0].params1.xyz;
+    float radius = opaque(pc.ids.y) == 0u ? views[0].params0.w : views[0].params1.w;
     mat3 frame = map_frame(centre, eye);
     vec2 st[3];
     bool facing = false;

@@ -33,15 +33,15 @@ void main() {
     out_position = in_position;
     out_normal = in_normal;
     out_uv = in_uv;
-    vec3 p = (view.pre * vec4(in_position, 1.0)).xyz;
-    vec3 eye = view.params0.xyz;
+    vec3 p = (views[0].pre * vec4(in_position, 1.0)).xyz;
+    vec3 eye = views[0].params0.xyz;
     vec3 image = p;
     vec3 shade_from = eye;
     float front = -1.0;
     vec3 edges = vec3(1.0);
     if (view.program.x == 2u) {
         // One instance per facet, a planar mirror clipped to its triangle.
-        Tri t = load_tri(view.curved.x + uint(gl_InstanceIndex));
+        Tri t = load_tri(views[0].curved.x + uint(gl_InstanceIndex));
         vec3 n = safe_normalize(cross(t.p[1] - t.p[0], t.p[2] - t.p[0]));
         image = p - 2.0 * dot(p - t.p[0], n) * n;
         shade_from = eye - 2.0 * dot(eye - t.p[0], n) * n;
@@ -63,9 +63,9 @@ void main() {
         shade_from = b.xyz;
         edges.x = b.w;
     }
-    gl_Position = view.clip_from_world * vec4(image, 1.0);
-    out_eye = (view.pre_inverse * vec4(shade_from, 1.0)).xyz;
-    gl_ClipDistance[0] = dot(vec4(in_position, 1.0), view.clip_plane);
+    gl_Position = views[0].clip_from_world * vec4(image, 1.0);
+    out_eye = (views[0].pre_inverse * vec4(shade_from, 1.0)).xyz;
+    gl_ClipDistance[0] = dot(vec4(in_position, 1.0), views[0].clip_plane);
     gl_ClipDistance[1] = front;
     gl_ClipDistance[2] = edges.x;
     gl_ClipDistance[3] = edges.y;

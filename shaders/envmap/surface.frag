@@ -19,6 +19,7 @@ layout(push_constant) uniform Probe {
     uvec4 ids;
     vec4 centre; // xyz: the cube map's centre
 } pc;
+#define SURFACE_OWN
 #include "surface.glsl"
 
 layout(location = 0) in vec3 in_position;
@@ -48,7 +49,7 @@ vec3 through_solid(vec3 p, vec3 t1, float ior, out vec3 exit) {
     // three rounds (the chord a refracted ray crosses is longer than the
     // view ray's, most of all near the silhouette).
     for (int i = 0; i < 3; ++i) {
-        vec4 clip = view.clip_from_world * vec4(p + t1 * distance(exit, p), 1.0);
+        vec4 clip = views[0].clip_from_world * vec4(p + t1 * distance(exit, p), 1.0);
         if (clip.w <= 0.0) {
             break;
         }
@@ -71,8 +72,6 @@ vec3 through_solid(vec3 p, vec3 t1, float ior, out vec3 exit) {
 
 void main() {
     Material m = surface_material();
-    // What the local shading does not read, from the buffer.
-    Material own = materials[pc.ids.x];
     uint mode = opaque(pc.ids.y);
     float ior = uintBitsToFloat(pc.ids.z);
     bool bounce_left = opaque(pc.ids.w) != 0u;
@@ -83,7 +82,7 @@ void main() {
     vec3 c = local_color(m, in_position, N, in_uv, eye);
     vec3 mirrored = bounce_left ? env_along(env, x0, reflect(incident, N)) : vec3(0.0);
     if (mode == 0u) {
-        out_color = vec4(c + own.reflectance.rgb * mirrored, 1.0);
+        out_color = vec4(c + surface_reflectance.rgb * mirrored, 1.0);
         return;
     }
     vec3 refracted;
@@ -98,9 +97,9 @@ void main() {
         refracted = env_along(env, exit - pc.centre.xyz, normalize(t2));
     }
     float cos_i = clamp(-dot(incident, N), 0.0, 1.0);
-    vec3 T = own.transmittance.rgb;
-    vec3 R = own.reflectance.rgb;
-    if (own.flags.x != 0u) {
+    vec3 T = surface_transmittance.rgb;
+    vec3 R = surface_reflectance.rgb;
+    if (surface_flags.x != 0u) {
         float F = fresnel_dielectric(cos_i, 1.0, ior);
         c += T * (1.0 - F) * refracted + R * F * mirrored;
     } else {

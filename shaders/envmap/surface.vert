@@ -13,6 +13,7 @@ layout(push_constant) uniform Probe {
     vec4 centre;
 } pc;
 #define SURFACE_VERTEX
+#define SURFACE_OWN
 #include "surface.glsl"
 
 layout(location = 0) in vec3 in_position;
@@ -34,10 +35,10 @@ void main() {
     out_position = in_position;
     out_normal = in_normal;
     out_uv = in_uv;
-    gl_Position = view.clip_from_world * vec4(in_position, 1.0);
-    gl_ClipDistance[0] = dot(vec4(in_position, 1.0), view.clip_plane);
+    gl_Position = views[0].clip_from_world * vec4(in_position, 1.0);
+    gl_ClipDistance[0] = dot(vec4(in_position, 1.0), views[0].clip_plane);
     float ior = uintBitsToFloat(pc.ids.z);
-    vec3 incident = normalize(in_position - view.eye.xyz);
+    vec3 incident = normalize(in_position - views[0].eye.xyz);
     vec3 n = normalize(in_normal);
     vec3 t = refract(incident, n, 1.0 / ior);
     out_refracted = dot(t, t) > 0.0 ? t : reflect(incident, n);

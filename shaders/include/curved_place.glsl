@@ -19,30 +19,30 @@ layout(set = 1, binding = 3) uniform samplerBuffer placed;
 #endif
 
 uint placed_index(uint vertex) {
-    return 2u * (view.program.z * frame.counts.y + vertex);
+    return 2u * (views[0].program.z * frame.counts.y + vertex);
 }
 
 // `interpolated`: every triangle tried.
 Candidate brute_force(vec3 eye, vec3 p) {
     Candidate best = no_candidate();
     for (uint i = 0u; i < view.curved.y; i++) {
-        best = better(best, solve_triangle(load_tri(view.curved.x + i), eye, p), eye, p);
+        best = better(best, solve_triangle(load_tri(views[0].curved.x + i), eye, p), eye, p);
     }
     return best;
 }
 
 uint map_texel(uint which, vec2 st) {
-    uint size = view.curved.w;
+    uint size = views[0].curved.w;
     uvec2 xy = uvec2(clamp(floor(st * float(size)), vec2(0.0), vec2(float(size - 1u))));
-    return texelFetch(map_texels, int(view.curved.z + which * size * size + xy.y * size + xy.x)).x;
+    return texelFetch(map_texels, int(views[0].curved.z + which * size * size + xy.y * size + xy.x)).x;
 }
 
 // Looks map `m` up (lookup() in optics/explosion.rs): first in P's direction
 // from the centre, then where the ray from the reflection point found to P
 // meets the map's sphere, which is what the map is indexed by.
 Candidate map_lookup(uint m, vec3 eye, vec3 p) {
-    vec3 centre = view.params1.xyz;
-    float radius = m == 0u ? view.params0.w : view.params1.w;
+    vec3 centre = views[0].params1.xyz;
+    float radius = m == 0u ? views[0].params0.w : views[0].params1.w;
     mat3 frame = map_frame(centre, eye);
     vec3 u = safe_normalize(p - centre);
     Candidate c = no_candidate();
@@ -55,7 +55,7 @@ Candidate map_lookup(uint m, vec3 eye, vec3 p) {
             break;
         }
         last = id;
-        Candidate next = solve_triangle(load_tri(view.curved.x + id - 1u), eye, p);
+        Candidate next = solve_triangle(load_tri(views[0].curved.x + id - 1u), eye, p);
         if (!next.found) {
             break;
         }
@@ -69,15 +69,15 @@ Candidate map_lookup(uint m, vec3 eye, vec3 p) {
 // `explosion`: the triangle each of the two maps holds for P, the one that
 // reflects P where only one does, else the two blended by P's distance.
 Candidate explosion(vec3 eye, vec3 p) {
-    vec3 centre = view.params1.xyz;
+    vec3 centre = views[0].params1.xyz;
     Candidate c[2];
     c[0] = map_lookup(0u, eye, p);
     c[1] = map_lookup(1u, eye, p);
     if (!c[0].found || !c[1].found || good(c[0], eye, p) != good(c[1], eye, p)) {
         return better(c[0], c[1], eye, p);
     }
-    float w = clamp((length(p - centre) - view.params0.w)
-                    / max(view.params1.w - view.params0.w, 1e-6), 0.0, 1.0);
+    float w = clamp((length(p - centre) - views[0].params0.w)
+                    / max(views[0].params1.w - views[0].params0.w, 1e-6), 0.0, 1.0);
     Candidate b = c[0];
     b.image = mix(c[0].image, c[1].image, w);
     b.point = mix(c[0].point, c[1].point, w);
@@ -93,8 +93,8 @@ struct Placement {
 };
 
 Placement place_smooth(vec3 position, bool brute) {
-    vec3 p = (view.pre * vec4(position, 1.0)).xyz;
-    vec3 eye = view.params0.xyz;
+    vec3 p = (views[0].pre * vec4(position, 1.0)).xyz;
+    vec3 eye = views[0].params0.xyz;
     Placement r;
     r.image = p;
     r.shade_from = eye;

@@ -31,6 +31,15 @@ layout(set = 0, binding = 2) uniform sampler2D textures[MAX_TEXTURES];
 // showcase took 15 s instead of 5 s and `mirage bench` on a curved reflector
 // grew by 13 MB a frame until the process was killed. Loads at an unknown
 // offset are never inlined (docs/performance.md).
+//
+// So `view` is only for the values that decide a branch or bound a loop
+// (`program.x`, `curved.y`). Everything else is read as `views[0]`: at an
+// index it cannot know, llvmpipe loads a uniform buffer lane by lane, one
+// scalar at a time, in every vertex; at index 0 it loads it once for all
+// lanes, and a value that decides no branch is never inlined (the fragment
+// shaders' `surface_eye()` has always read it so). The matrices of the
+// vertex programs read lane by lane were a tenth of the showcase's main
+// pass (change 28 in docs/performance.md).
 layout(std140, set = 1, binding = 0) uniform Views {
     ViewData views[1];
 };

@@ -27,6 +27,6 @@ void main() {
     out_position = in_position;
     out_normal = in_normal;
     out_uv = in_uv;
-    gl_Position = view.clip_from_world * vec4(in_position, 1.0);
-    gl_ClipDistance[0] = dot(vec4(in_position, 1.0), view.clip_plane);
+    gl_Position = views[0].clip_from_world * vec4(in_position, 1.0);
+    gl_ClipDistance[0] = dot(vec4(in_position, 1.0), views[0].clip_plane);
 }

@@ -29,12 +29,12 @@ void main() {
     out_position = in_position;
     out_normal = in_normal;
     out_uv = in_uv;
-    vec3 p = (view.pre * vec4(in_position, 1.0)).xyz;
+    vec3 p = (views[0].pre * vec4(in_position, 1.0)).xyz;
     vec3 crossing;
-    vec3 moved = refract_exact_point(view.eye.xyz, p, view.params0.xyz, view.params1.xyz,
-                                     view.params0.w, crossing);
-    gl_Position = view.clip_from_world * vec4(moved, 1.0);
+    vec3 moved = refract_exact_point(views[0].eye.xyz, p, views[0].params0.xyz, views[0].params1.xyz,
+                                     views[0].params0.w, crossing);
+    gl_Position = views[0].clip_from_world * vec4(moved, 1.0);
     // The light reaching the eye leaves the point towards its crossing.
-    out_eye = (view.pre_inverse * vec4(crossing == p ? view.eye.xyz : crossing, 1.0)).xyz;
-    gl_ClipDistance[0] = dot(vec4(in_position, 1.0), view.clip_plane);
+    out_eye = (views[0].pre_inverse * vec4(crossing == p ? views[0].eye.xyz : crossing, 1.0)).xyz;
+    gl_ClipDistance[0] = dot(vec4(in_position, 1.0), views[0].clip_plane);
 }
