@@ -1,6 +1,7 @@
 //! What the host machine can hold: the memory a job may still take, so that
 //! work too large for it is refused before it starts, with the figures, not
-//! killed by the kernel halfway.
+//! killed by the kernel halfway; and how the process's allocator keeps the
+//! memory it frees ([`keep_freed_memory`]).
 
 /// Bytes of memory available to this process now: the kernel's
 /// `MemAvailable`, lowered to what a cgroup (v2) memory limit still allows.
@@ -53,6 +54,51 @@ fn cgroup_headroom() -> Option<u64> {
     Some(max.saturating_sub(current))
 }
 
+/// Asks glibc's allocator to keep memory it is given back, instead of
+/// returning it to the kernel at every `free` and faulting it in again,
+/// zeroed, at the next `malloc`: keep up to 512 MiB free at the top of a
+/// heap (default 128 KiB) and serve blocks under 32 MiB from the heaps
+/// (default: blocks from 128 KiB up each a fresh `mmap`). lavapipe's
+/// rasterizer allocates its bins for every render pass and frees them after
+/// it: with the defaults, corner_mirrors at 1280×720 and bounces 4 took
+/// about 2 600 page faults a frame, and its frames took 17–58 % longer
+/// (docs/performance.md, change 29). The peak is what it was; less of it
+/// goes back to the system between frames. Call it first in `main`, in a
+/// program that renders. It leaves the allocator alone where
+/// `GLIBC_TUNABLES` sets its tunables already (the user's choice wins), and
+/// outside glibc. Returns whether both settings were made.
+pub fn keep_freed_memory() -> bool {
+    if sets_malloc_tunables(std::env::var_os("GLIBC_TUNABLES").as_deref()) {
+        return false;
+    }
+    set_malloc_thresholds()
+}
+
+/// Whether a `GLIBC_TUNABLES` value sets any of the allocator's tunables.
+fn sets_malloc_tunables(value: Option<&std::ffi::OsStr>) -> bool {
+    value.is_some_and(|v| {
+        v.to_string_lossy()
+            .split(':')
+            .any(|t| t.starts_with("glibc.malloc."))
+    })
+}
+
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn set_malloc_thresholds() -> bool {
+    // SAFETY: mallopt only sets allocator parameters, and both values are in
+    // the ranges glibc accepts (32 MiB is its largest mmap threshold); it
+    // returns 1 where it made the setting.
+    unsafe {
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 512 << 20) == 1
+            && libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20) == 1
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn set_malloc_thresholds() -> bool {
+    false
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -73,5 +119,23 @@ mod tests {
         assert!(e.starts_with("comparing two images needs about "), "{e}");
         assert!(e.contains("MiB available"), "{e}");
         assert!(check_memory(1, || unreachable!()).is_ok());
+    }
+
+    #[test]
+    fn the_allocator_is_left_alone_where_glibc_tunables_set_it() {
+        use std::ffi::OsStr;
+        assert!(!sets_malloc_tunables(None));
+        assert!(!sets_malloc_tunables(Some(OsStr::new(""))));
+        assert!(!sets_malloc_tunables(Some(OsStr::new("glibc.rtld.nns=2"))));
+        assert!(sets_malloc_tunables(Some(OsStr::new(
+            "glibc.malloc.trim_threshold=1"
+        ))));
+        assert!(sets_malloc_tunables(Some(OsStr::new(
+            "glibc.rtld.nns=2:glibc.malloc.arena_max=1"
+        ))));
+        // A name that only contains the prefix is not the allocator's.
+        assert!(!sets_malloc_tunables(Some(OsStr::new(
+            "glibc.cpu.x_glibc.malloc.y=1"
+        ))));
     }
 }

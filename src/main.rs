@@ -15,7 +15,9 @@ use cli::{Cli, Command, RenderJob};
 use run::{bench, compare, reference, render, view};
 
 fn main() -> ExitCode {
-    // First, before any thread exists: Ctrl-C must not leave temporary files.
+    // Before anything is allocated: lavapipe's per-frame memory stays mapped.
+    let kept = mirage::host::keep_freed_memory();
+    // Then, before any thread exists: Ctrl-C must not leave temporary files.
     mirage::interrupt::install();
     let cli = Cli::parse();
     let level = match cli.verbose {
@@ -26,6 +28,7 @@ fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level))
         .format_timestamp(None)
         .init();
+    log::debug!("allocator keeps freed memory for reuse: {kept}");
     if cli.version {
         return version(cli.verbose > 0);
     }
