@@ -54,9 +54,9 @@ fn cgroup_headroom() -> Option<u64> {
     Some(max.saturating_sub(current))
 }
 
-/// Asks glibc's allocator to keep memory it is given back, instead of
-/// returning it to the kernel at every `free` and faulting it in again,
-/// zeroed, at the next `malloc`: keep up to 512 MiB free at the top of a
+/// Asks glibc's allocator to keep freed memory for the next allocations,
+/// instead of returning it to the kernel at every `free` and faulting it in
+/// again, zeroed, at the next `malloc`: keep up to 512 MiB free at the top of a
 /// heap (default 128 KiB) and serve blocks under 32 MiB from the heaps
 /// (default: blocks from 128 KiB up each a fresh `mmap`). lavapipe's
 /// rasterizer allocates its bins for every render pass and frees them after
