@@ -85,9 +85,9 @@ fn sets_malloc_tunables(value: Option<&std::ffi::OsStr>) -> bool {
 
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn set_malloc_thresholds() -> bool {
-    // SAFETY: mallopt only sets allocator parameters, and both values are in
-    // the ranges glibc accepts (32 MiB is its largest mmap threshold); it
-    // returns 1 where it made the setting.
+    // SAFETY: mallopt only sets allocator parameters. It returns 1 where it
+    // made the setting, 0 where it refused the value (32 MiB is glibc's
+    // largest mmap threshold on 64-bit targets, 512 KiB on 32-bit ones).
     unsafe {
         libc::mallopt(libc::M_TRIM_THRESHOLD, 512 << 20) == 1
             && libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20) == 1

@@ -28,7 +28,7 @@ layout(location = 9) SURFACE_IO vec4 surface_specular;
 layout(location = 10) SURFACE_IO vec4 surface_emissive;
 
 // SURFACE_OWN: the rest of the material too, for the surfaces that reflect
-// or transmit (texture/mirror, refraction/surface). llvmpipe
+// or transmit (texture/mirror, refraction/surface, envmap/surface). llvmpipe
 // has no scalar load of a storage buffer in a fragment shader, even at an
 // index every lane shares: `materials[pc.ids.x]` there was a quarter to a
 // third of the texture technique's and the refractors' main pass
@@ -55,7 +55,7 @@ void pass_surface() {
 #else
 // The draw's material as local_color reads it: diffuse, specular and
 // emissive (reflectance, transmittance and flags are zero; a surface that
-// needs them reads them from `materials`).
+// needs them defines SURFACE_OWN and reads its flat inputs).
 Material surface_material() {
     return Material(surface_diffuse, surface_specular, vec4(surface_emissive.rgb, 0.0),
                     vec4(0.0), vec4(0.0), uvec4(0u));

@@ -162,13 +162,17 @@ mod tests {
         let r = scaled(rect(100, 50, 101, 60), frame, size(97, 97));
         assert_eq!(r, rect(28, 24, 35, 38));
         // Both texels a bilinear lookup at a pixel centre inside the
-        // bounds reads lie in it.
-        for (px, first, len) in [(100..201, r.offset.x, r.extent.width)] {
-            for p in px {
-                let t = ((f64::from(p) + 0.5) / 320.0 * 97.0 - 0.5).floor() as i32;
+        // bounds reads lie in it, along x and along y.
+        let axes = [
+            (100..201, 320.0, r.offset.x, r.extent.width),
+            (50..110, 180.0, r.offset.y, r.extent.height),
+        ];
+        for (pixels, from, first, len) in axes {
+            for p in pixels {
+                let t = ((f64::from(p) + 0.5) / from * 97.0 - 0.5).floor() as i32;
                 assert!(
                     t >= first && t + 1 < first + len as i32,
-                    "pixel {p}: texel {t}"
+                    "pixel {p} of {from}: texel {t}"
                 );
             }
         }
