@@ -6,7 +6,7 @@
 
 // The placed vertices of the frame, two vec4 per vertex and view: xyz where
 // the vertex is seen, w its front clip distance; xyz the point it is shaded
-// from, w its validity clip distance. A view's first is view.program.z times
+// from, w its validity clip distance. A view's first is views[0].program.z times
 // the subdivided vertex count (frame.counts.y).
 // Written only by the placement pass (vertex stages may not write storage).
 // The vertex program reads them as texels (curved.glsl says why).

@@ -45,7 +45,8 @@ void pass_surface() {
     Material m = materials[pc.ids.x];
     surface_diffuse = m.diffuse;
     surface_specular = m.specular;
-    surface_emissive = vec4(m.emissive.rgb, view.program.y != 0u ? 1.0 : 0.0);
+    // A select, not a branch: read at index 0 (scene_data.glsl says why).
+    surface_emissive = vec4(m.emissive.rgb, views[0].program.y != 0u ? 1.0 : 0.0);
 #ifdef SURFACE_OWN
     surface_reflectance = m.reflectance;
     surface_transmittance = m.transmittance;
