@@ -70,7 +70,7 @@ pub struct ReadBack {
 /// The result of a benchmark run.
 #[derive(Debug, Clone)]
 pub struct Report {
-    /// Device name.
+    /// The device, its driver and version, and the Vulkan version (`Context::driver`).
     pub device: String,
     /// Frame size.
     pub size: (u32, u32),
@@ -115,7 +115,7 @@ fn read_back(renderer: &mut Renderer, frames: usize) -> Result<ReadBack> {
 /// technique the scene can use.
 pub fn run(scene: &Scene, options: &RenderOptions, bench: Options) -> Result<Report> {
     let mut renderer = Renderer::new(scene, options)?;
-    let device = renderer.context().device_name().to_string();
+    let device = renderer.context().driver().to_string();
     let mut rows = Vec::new();
     renderer.set_virtual_scenes(false);
     let mut off = time(&mut renderer, "off", &bench)?;
@@ -180,7 +180,7 @@ pub fn sweep_bounces(
     bench: Options,
 ) -> Result<Report> {
     let mut renderer = Renderer::new(scene, options)?;
-    let device = renderer.context().device_name().to_string();
+    let device = renderer.context().driver().to_string();
     let mut rows = Vec::new();
     for &b in bounces {
         renderer.set_bounces(b)?;
