@@ -39,7 +39,7 @@ pub fn capture(
         window: None,
     })?;
     let report = capture::run(&ctx, &options)?;
-    println!(
+    mirage::say!(
         "{} rendered, {} up to date, {} failed; index: {}",
         report.rendered,
         report.up_to_date,
@@ -54,13 +54,13 @@ pub fn capture(
             .map(|e| (e.name.clone(), output.join(&e.name)))
             .collect();
         write_png(&diff::sheet::sheet_of(&files)?, path)?;
-        println!("contact sheet: {}", path.display());
+        mirage::say!("contact sheet: {}", path.display());
     }
     if report.failures.is_empty() {
         return Ok(());
     }
     for f in &report.failures {
-        eprintln!("failed: {}: {}", f.name, f.error);
+        mirage::tell!("failed: {}: {}", f.name, f.error);
     }
     Err(Error::Threshold(format!(
         "{} capture(s) failed (listed above and in the index)",
@@ -120,14 +120,14 @@ pub fn diff(
     let base_side = Side::load(&[base.to_path_buf()])?;
     let new_side = Side::load(new)?;
     let result = Diff::run(&base_side, &new_side, max_flip);
-    print!("{}", result.summary());
+    mirage::put!("{}", result.summary());
     if let Some(path) = report {
         mirage::output::write_atomically(path, diff::report::html(&result)?.as_bytes())?;
-        println!("report: {}", path.display());
+        mirage::say!("report: {}", path.display());
     }
     if let Some(path) = junit {
         mirage::output::write_atomically(path, diff::junit::junit(&result).as_bytes())?;
-        println!("junit: {}", path.display());
+        mirage::say!("junit: {}", path.display());
     }
     if let Some(path) = sheet {
         let files: Vec<(String, PathBuf)> = result
@@ -136,11 +136,11 @@ pub fn diff(
             .map(|r| (r.name.clone(), r.new.clone()))
             .collect();
         write_png(&diff::sheet::sheet_of(&files)?, path)?;
-        println!("contact sheet: {}", path.display());
+        mirage::say!("contact sheet: {}", path.display());
     }
     if bless {
         let n = diff::bless(&result, &new_side, base)?;
-        println!("blessed {n} image(s) into {}", base.display());
+        mirage::say!("blessed {n} image(s) into {}", base.display());
         return Ok(());
     }
     if result.failed() {
@@ -188,7 +188,7 @@ pub fn accuracy(
     })?;
     let (mut rows, mut digests, mut left_out) = (Vec::new(), Vec::new(), Vec::new());
     for path in &scenes {
-        eprintln!("accuracy: {}", path.display());
+        mirage::tell!("accuracy: {}", path.display());
         let scene = accuracy::load(path, size)?;
         let name = path
             .file_stem()
@@ -208,7 +208,7 @@ pub fn accuracy(
         digests.push((name, scene.digest));
     }
     let table = accuracy::table(&rows);
-    print!("{table}");
+    mirage::put!("{table}");
     let Some(path) = output else {
         return Ok(());
     };
@@ -244,6 +244,6 @@ pub fn accuracy(
         doc += &format!("| `{name}` | `{digest}` |\n");
     }
     mirage::output::write_atomically(path, doc.as_bytes())?;
-    println!("wrote {}", path.display());
+    mirage::say!("wrote {}", path.display());
     Ok(())
 }

@@ -5,6 +5,7 @@ pub mod accuracy;
 pub mod bench;
 pub mod capture;
 pub mod compare;
+pub mod console;
 pub mod diff;
 pub mod error;
 pub mod gpu;

@@ -151,12 +151,13 @@ fn main() -> ExitCode {
     let code = match result {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {e}");
+            mirage::tell!("error: {e}");
             e.exit_code()
         }
     };
+    let code = code.max(stdout_failure());
     if let Some(line) = mirage::gpu::fault::report() {
-        eprintln!("{line}");
+        mirage::tell!("{line}");
     }
     if mirage::gpu::context::any_stuck() {
         exit_now(code);
@@ -178,19 +179,32 @@ fn exit_now(code: i32) -> ! {
     unsafe { libc::_exit(code) }
 }
 
+/// 1 (and an error on standard error) when writing standard output failed,
+/// else 0. A closed pipe is not a failure: its reader has stopped reading
+/// (`mirage diff … | head`), and the command's own status stands.
+fn stdout_failure() -> i32 {
+    match mirage::console::stdout_error() {
+        None | Some((std::io::ErrorKind::BrokenPipe, _)) => 0,
+        Some((_, message)) => {
+            mirage::tell!("error: writing to standard output: {message}");
+            1
+        }
+    }
+}
+
 /// `mirage --version [-v]`.
 fn version(verbose: bool) -> ExitCode {
-    println!("mirage {}", env!("CARGO_PKG_VERSION"));
+    mirage::say!("mirage {}", env!("CARGO_PKG_VERSION"));
     if !verbose {
-        return ExitCode::SUCCESS;
+        return ExitCode::from(stdout_failure() as u8);
     }
     match Context::new(&ContextOptions::default()) {
         Ok(ctx) => {
-            println!("Vulkan: {}", ctx.driver());
-            ExitCode::SUCCESS
+            mirage::say!("Vulkan: {}", ctx.driver());
+            ExitCode::from(stdout_failure() as u8)
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            mirage::tell!("error: {e}");
             ExitCode::from(e.exit_code() as u8)
         }
     }

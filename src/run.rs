@@ -72,15 +72,15 @@ pub fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
     };
     print_wrote(&output, &scene, start);
     if let Some(metrics) = metrics {
-        println!(
+        mirage::say!(
             "reference: {}, FLIP heatmap: {}",
             paths.reference.display(),
             paths.heatmap.display()
         );
-        println!("{metrics}");
+        mirage::say!("{metrics}");
     }
     if counts.total() > 0 {
-        eprintln!(
+        mirage::tell!(
             "validation: {} error(s), {} warning(s)",
             counts.errors(),
             counts.warnings()
@@ -125,7 +125,7 @@ pub fn reference(
 /// its size and how long the command took.
 pub fn print_wrote(output: &Path, scene: &Scene, start: Instant) {
     let shown = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
-    println!(
+    mirage::say!(
         "wrote {} ({}x{}) in {:.2} s",
         shown.display(),
         scene.render.width,
@@ -186,14 +186,14 @@ pub fn compare(
         Some(path) => {
             let (metrics, map) = mirage::compare::compare_with_heatmap(&a, &b)?;
             drop((a, b));
-            println!("{metrics}");
+            mirage::say!("{metrics}");
             write_png(&map, path)?;
-            println!("heatmap: {}", path.display());
+            mirage::say!("heatmap: {}", path.display());
             metrics
         }
         None => {
             let metrics = mirage::compare::compare(&a, &b)?;
-            println!("{metrics}");
+            mirage::say!("{metrics}");
             metrics
         }
     };
@@ -221,12 +221,12 @@ pub fn bench(
             for &b in &list {
                 scene.set_bounces(b)?;
             }
-            print!(
+            mirage::put!(
                 "{}",
                 mirage::bench::sweep_bounces(&scene, &RenderOptions::default(), &list, options)?
             )
         }
-        None => print!(
+        None => mirage::put!(
             "{}",
             mirage::bench::run(&scene, &RenderOptions::default(), options)?
         ),

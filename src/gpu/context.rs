@@ -471,7 +471,7 @@ pub(crate) fn test_context(options: &ContextOptions) -> Option<Arc<Context>> {
     match Context::new(options) {
         Ok(ctx) => Some(ctx),
         Err(Error::NoVulkan(why)) if std::env::var_os("CI").is_none() => {
-            eprintln!("SKIPPED (no Vulkan; under CI this fails): {why}");
+            crate::tell!("SKIPPED (no Vulkan; under CI this fails): {why}");
             None
         }
         Err(e) => panic!("{e}"),

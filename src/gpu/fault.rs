@@ -39,7 +39,9 @@ fn plan() -> Plan {
     *PLAN.get_or_init(|| match std::env::var("MIRAGE_TEST_FAULT") {
         Ok(text) => parse(&text).unwrap_or_else(|| {
             // A typo must not silently test nothing.
-            eprintln!("mirage: MIRAGE_TEST_FAULT={text:?} is not oom:N, lost:N or count; ignored");
+            crate::tell!(
+                "mirage: MIRAGE_TEST_FAULT={text:?} is not oom:N, lost:N or count; ignored"
+            );
             Plan::None
         }),
         Err(_) => Plan::None,

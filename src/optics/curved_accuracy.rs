@@ -63,8 +63,8 @@ fn errors(found: &[(Vec3, Vec3)]) -> (f32, f32, f32, usize) {
 #[test]
 fn curved_accuracy() {
     let mut worst = std::collections::HashMap::new();
-    println!("| segments | technique | map | points | median error (m) | max error (m) | max error (px) |");
-    println!("|---|---|---|---|---|---|---|");
+    crate::say!("| segments | technique | map | points | median error (m) | max error (m) | max error (px) |");
+    crate::say!("|---|---|---|---|---|---|---|");
     for segments in [16usize, 32, 64] {
         let tris = sphere(segments, 0.5);
         let frame = MapFrame::new(Vec3::ZERO, EYE);
@@ -74,7 +74,7 @@ fn curved_accuracy() {
             .collect();
         let row = |name: &str, map: &str, found: Vec<(Vec3, Vec3)>| {
             let (m, x, px, n) = errors(&found);
-            println!(
+            crate::say!(
                 "| {segments} | {name} | {map} | {n}/{} | {m:.5} | {x:.4} | {px:.2} |",
                 exact.len()
             );

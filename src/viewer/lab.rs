@@ -83,7 +83,7 @@ impl View {
     pub(super) fn add_keyframe(&mut self) {
         self.keyframes.push(self.controls.camera);
         let c = self.controls.camera;
-        println!(
+        crate::say!(
             "keyframe {}: eye {:?}, target {:?}, fov_y {:?}",
             self.keyframes.len(),
             c.eye.to_array(),
@@ -114,7 +114,7 @@ impl View {
         );
         let path = keyframes_path(options);
         crate::output::write_atomically(&path, text.as_bytes())?;
-        println!(
+        crate::say!(
             "wrote {} ({} keyframes; mirage capture {} -o DIR renders them)",
             path.display(),
             self.keyframes.len(),
@@ -173,7 +173,7 @@ impl View {
             if self.truth.complete() && self.truth_image.is_some() {
                 // For scripts (and the tests): from the next frame on, the
                 // window shows the finished comparison.
-                println!("# truth: {} complete on screen", self.truth.mode.name());
+                crate::say!("# truth: {} complete on screen", self.truth.mode.name());
             }
         }
         Ok(())

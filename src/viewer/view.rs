@@ -223,7 +223,7 @@ impl View {
             self.add_keyframe();
             let shot = PathBuf::from(format!("keyframe-{}.png", self.keyframes.len()));
             self.screenshot(&shot, scene)?;
-            println!("wrote {}", shot.display());
+            crate::say!("wrote {}", shot.display());
         }
         for change in changes {
             if change == Change::SaveKeyframes {
@@ -318,7 +318,7 @@ impl View {
                     ui.visible = !ui.visible;
                 }
             }
-            KeyCode::KeyC => println!("{}", self.controls.toml()),
+            KeyCode::KeyC => crate::say!("{}", self.controls.toml()),
             KeyCode::KeyK => self.add_keyframe(),
             KeyCode::KeyG => {
                 let picked = if self.gallery.is_some() {
@@ -337,7 +337,7 @@ impl View {
             SCREENSHOT_KEY => {
                 let path = next_screenshot_path();
                 self.screenshot(&path, scene)?;
-                println!("wrote {}", path.display());
+                crate::say!("wrote {}", path.display());
             }
             _ => {}
         }
@@ -347,7 +347,7 @@ impl View {
     /// Scripted runs end here: screenshot and the final camera on stdout.
     pub(super) fn finish(&mut self, options: &ViewerOptions, scene: &Scene) -> Result<()> {
         let frames = self.frames.saturating_sub(1).max(1);
-        println!(
+        crate::say!(
             "# mean frame {:.1} ms over {} frames",
             self.frame_seconds * 1e3 / f64::from(frames),
             frames
@@ -360,17 +360,17 @@ impl View {
                 g.poll();
             }
             let name = scene.objects.get(g.object).map_or("?", |o| o.name.as_str());
-            println!("# gallery {name}: {}", g.labels().join(", "));
+            crate::say!("# gallery {name}: {}", g.labels().join(", "));
             if let (Some(path), Some(grid)) = (&options.screenshot, &g.image) {
                 write_png(grid, path)?;
-                println!("wrote {}", path.display());
+                crate::say!("wrote {}", path.display());
             }
         } else if let Some(path) = &options.screenshot {
             self.screenshot(path, scene)?;
-            println!("wrote {}", path.display());
+            crate::say!("wrote {}", path.display());
         }
         if self.truth.mode != Mode::RealTime {
-            println!("# truth: {}", self.truth.status());
+            crate::say!("# truth: {}", self.truth.status());
         }
         if !self.keyframes.is_empty() && options.keyframes.is_some() {
             self.save_keyframes(options)?;
@@ -380,7 +380,7 @@ impl View {
             .swapchain
             .as_ref()
             .map_or((0, 0), |s| (s.extent.width, s.extent.height));
-        println!(
+        crate::say!(
             "# window {}x{} after {} frames, {} swapchain(s)\n{}",
             size.0,
             size.1,
