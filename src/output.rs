@@ -39,7 +39,20 @@ pub fn check_png_path(path: &Path) -> Result<()> {
     if path.is_dir() {
         return Err(Error::Usage(format!("{}: is a directory", path.display())));
     }
-    Ok(())
+    check_replaceable(path)
+}
+
+/// Refuses a `path` that exists and is neither a regular file nor a link:
+/// output is renamed into place, which would replace a device, FIFO or
+/// socket (as root, `/dev/null` itself) with a regular file.
+fn check_replaceable(path: &Path) -> Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if !m.is_file() && !m.file_type().is_symlink() => Err(Error::Usage(format!(
+            "{}: is not a regular file (a directory, device, FIFO or socket); mirage writes only regular files",
+            path.display()
+        ))),
+        _ => Ok(()),
+    }
 }
 
 /// Encodes `image` as an 8-bit sRGB PNG next to `path`, then renames it into
@@ -83,6 +96,7 @@ fn write_with(
     path: &Path,
     write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<()>,
 ) -> Result<()> {
+    check_replaceable(path)?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
