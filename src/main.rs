@@ -29,10 +29,8 @@ fn main() -> ExitCode {
         .format_timestamp(None)
         .init();
     log::debug!("allocator keeps freed memory for reuse: {kept}");
-    if cli.version {
-        return version(cli.verbose > 0);
-    }
     let result = match cli.command {
+        _ if cli.version => version(cli.verbose > 0),
         None => render(
             None,
             RenderJob {
@@ -193,19 +191,13 @@ fn stdout_failure() -> i32 {
 }
 
 /// `mirage --version [-v]`.
-fn version(verbose: bool) -> ExitCode {
+fn version(verbose: bool) -> mirage::Result<()> {
     mirage::say!("mirage {}", env!("CARGO_PKG_VERSION"));
-    if !verbose {
-        return ExitCode::from(stdout_failure() as u8);
+    if verbose {
+        mirage::say!(
+            "Vulkan: {}",
+            Context::new(&ContextOptions::default())?.driver()
+        );
     }
-    match Context::new(&ContextOptions::default()) {
-        Ok(ctx) => {
-            mirage::say!("Vulkan: {}", ctx.driver());
-            ExitCode::from(stdout_failure() as u8)
-        }
-        Err(e) => {
-            mirage::tell!("error: {e}");
-            ExitCode::from(e.exit_code() as u8)
-        }
-    }
+    Ok(())
 }
