@@ -582,3 +582,48 @@ fn captures_that_would_share_a_name_are_refused() {
     );
     assert!(!ws.path().join("a/index.json").exists());
 }
+
+/// A keyframe path's frames are checked as a scene's camera is: each bad
+/// one is refused (exit 2) naming the set, the path and the frame, before
+/// anything is written (they rendered blank images, exit 0).
+#[test]
+fn keyframe_cameras_are_checked_like_a_scenes_camera() {
+    if gpu().is_none() {
+        return;
+    }
+    let ws = workspace();
+    let cases = [
+        // Eye and target swap: the middle frame has them at one point.
+        (
+            "{ keyframes = [{ eye = [0, 1, 3], target = [0, 1, -3] }, { eye = [0, 1, -3], target = [0, 1, 3] }], frames = 3 }",
+            "camera.target equals camera.eye",
+        ),
+        (
+            "{ keyframes = [{ eye = [0, 5, 0], target = [0, 0, 0] }], frames = 1 }",
+            "camera.up is parallel",
+        ),
+        (
+            "{ keyframes = [{ eye = [0, 1, 3], target = [0, 1, 0], fov_y = 1e-7 }], frames = 1 }",
+            "camera.fov_y",
+        ),
+        (
+            "{ keyframes = [{ eye = [0, 1, 3e6], target = [0, 1, 0] }], frames = 1 }",
+            "camera.eye",
+        ),
+    ];
+    for (path, why) in cases {
+        std::fs::write(
+            ws.path().join("set.toml"),
+            format!("[[scene]]\nfile = \"two_mirrors.toml\"\nsizes = [\"32x18\"]\ncameras = [{path}]\n"),
+        )
+        .unwrap();
+        let out = capture(ws.path(), "a", &[]);
+        let t = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{path}: {t}");
+        assert!(
+            t.contains("set.toml") && t.contains("scene[0].cameras") && t.contains("keyframes[0]") && t.contains(why),
+            "{path}: {t}"
+        );
+        assert!(!ws.path().join("a/index.json").exists(), "{path}");
+    }
+}

@@ -118,6 +118,18 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
                         format!("two captures would both be named {} (a value or camera path listed twice?)", c.name),
                     ));
                 }
+                // A camera path's frames are cameras the scene file never
+                // checked: a keyframe may put the eye on the target, or
+                // look along the scene's up.
+                for c in all.iter().filter(|c| c.camera != scene.camera) {
+                    if let Err((key, why)) = c.camera.check() {
+                        return Err(Error::input(
+                            &set.source,
+                            format!("{}.cameras", spec.key),
+                            format!("{}, frame of {}: camera.{key} {why}", c.camera_label, c.name),
+                        ));
+                    }
+                }
                 let captures: Vec<Capture> = all
                     .into_iter()
                     .filter(|c| in_shard(&c.name, options.shard))

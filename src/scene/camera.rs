@@ -2,6 +2,8 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
+use super::validate::{MAX_COORD, MAX_DEPTH_RATIO, MIN_FOV_Y};
+
 /// A perspective camera (vertical field of view, aspect = width / height).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
@@ -20,6 +22,77 @@ pub struct Camera {
 }
 
 impl Camera {
+    /// Checks what either renderer needs of a camera: points within reach
+    /// of 32-bit floats, a view direction, an up hint not along it, a field
+    /// of view and a depth range the depth buffer can resolve. On failure,
+    /// the key (`eye`, `up`, `fov_y`, ...) and why.
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        let vectors = [("eye", self.eye), ("target", self.target), ("up", self.up)];
+        let scalars = [("fov_y", self.fov_y), ("near", self.near), ("far", self.far)];
+        if let Some((key, v)) = vectors.iter().find(|(_, v)| !v.is_finite()) {
+            return Err((key, format!("{v} is not finite")));
+        }
+        if let Some((key, v)) = scalars.iter().find(|(_, v)| !v.is_finite()) {
+            return Err((key, format!("{v} is not a finite number")));
+        }
+        for (key, p) in [("eye", self.eye), ("target", self.target)] {
+            if p.abs().max_element() > MAX_COORD {
+                return Err((
+                    key,
+                    format!("{p} is beyond ±{MAX_COORD:e}: 32-bit floats there are too coarse to render"),
+                ));
+            }
+        }
+        let view = self.target - self.eye;
+        if view.length() < 1e-6 {
+            return Err((
+                "target",
+                "equals camera.eye: the view direction is undefined".into(),
+            ));
+        }
+        if self.up.length() < 1e-6 {
+            return Err(("up", "has zero length".into()));
+        }
+        if view.normalize().cross(self.up.normalize()).length() < 1e-4 {
+            return Err((
+                "up",
+                "is parallel to the view direction (target - eye)".into(),
+            ));
+        }
+        let (fov_y, near, far) = (self.fov_y, self.near, self.far);
+        if !(fov_y > 0.0 && fov_y < 180.0) {
+            return Err((
+                "fov_y",
+                format!("{fov_y} must be between 0 and 180 degrees (exclusive)"),
+            ));
+        }
+        if near <= 0.0 {
+            return Err(("near", format!("{near} must be greater than 0")));
+        }
+        if far <= near {
+            return Err((
+                "far",
+                format!("{far} must be greater than camera.near ({near})"),
+            ));
+        }
+        if fov_y < MIN_FOV_Y {
+            return Err((
+                "fov_y",
+                format!("{fov_y} is below {MIN_FOV_Y} degrees: a view that narrow is beyond 32-bit float precision"),
+            ));
+        }
+        if far / near > MAX_DEPTH_RATIO {
+            return Err((
+                "near",
+                format!(
+                    "{near} is too small for camera.far = {far}: far / near may be at most {MAX_DEPTH_RATIO:e}, \
+                     beyond which a 32-bit depth buffer cannot tell a mirror from what is behind it"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// The camera's orthonormal basis: (right, up, forward).
     fn basis(&self) -> (Vec3, Vec3, Vec3) {
         let forward = (self.target - self.eye).normalize();

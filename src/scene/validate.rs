@@ -176,62 +176,18 @@ impl Builder<'_> {
         let fov_y = self.finite("camera.fov_y", c.fov_y)?;
         let near = self.finite("camera.near", c.near)?;
         let far = self.finite("camera.far", c.far)?;
-        for (key, p) in [("camera.eye", eye), ("camera.target", target)] {
-            self.within_reach(key, p)?;
-        }
-        if (target - eye).length() < 1e-6 {
-            return Err(self.err(
-                "camera.target",
-                "equals camera.eye: the view direction is undefined",
-            ));
-        }
-        if up.length() < 1e-6 {
-            return Err(self.err("camera.up", "has zero length"));
-        }
-        if (target - eye).normalize().cross(up.normalize()).length() < 1e-4 {
-            return Err(self.err(
-                "camera.up",
-                "is parallel to the view direction (target - eye)",
-            ));
-        }
-        if !(fov_y > 0.0 && fov_y < 180.0) {
-            return Err(self.err(
-                "camera.fov_y",
-                format!("{fov_y} must be between 0 and 180 degrees (exclusive)"),
-            ));
-        }
-        if near <= 0.0 {
-            return Err(self.err("camera.near", format!("{near} must be greater than 0")));
-        }
-        if far <= near {
-            return Err(self.err(
-                "camera.far",
-                format!("{far} must be greater than camera.near ({near})"),
-            ));
-        }
-        if fov_y < MIN_FOV_Y {
-            return Err(self.err(
-                "camera.fov_y",
-                format!("{fov_y} is below {MIN_FOV_Y} degrees: a view that narrow is beyond 32-bit float precision"),
-            ));
-        }
-        if far / near > MAX_DEPTH_RATIO {
-            return Err(self.err(
-                "camera.near",
-                format!(
-                    "{near} is too small for camera.far = {far}: far / near may be at most {MAX_DEPTH_RATIO:e}, \
-                     beyond which a 32-bit depth buffer cannot tell a mirror from what is behind it"
-                ),
-            ));
-        }
-        Ok(Camera {
+        let camera = Camera {
             eye,
             target,
             up,
             fov_y,
             near,
             far,
-        })
+        };
+        camera
+            .check()
+            .map_err(|(key, message)| self.err(format!("camera.{key}"), message))?;
+        Ok(camera)
     }
 
     /// Refuses a position with a coordinate beyond [`MAX_COORD`].
