@@ -42,6 +42,41 @@ pub fn check_png_path(path: &Path) -> Result<()> {
     check_replaceable(path)
 }
 
+/// Refuses an output `path` that is one of the command's `inputs` (the same
+/// file, by any name): writing it would replace what the command reads, as
+/// `compare a.png b.png --heatmap a.png` did. `what` says which output.
+pub fn check_not_input(path: &Path, what: &str, inputs: &[&Path]) -> Result<()> {
+    match inputs.iter().find(|input| same_file(path, input)) {
+        Some(input) => Err(Error::Usage(format!(
+            "{}: the {what} would replace {}, an input of this command; name another file",
+            path.display(),
+            input.display()
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Whether `a` and `b` name one existing file (through links, `..` or
+/// hard links).
+fn same_file(a: &Path, b: &Path) -> bool {
+    let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) else {
+        return false;
+    };
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        ma.dev() == mb.dev() && ma.ino() == mb.ino()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = (ma, mb);
+        matches!(
+            (std::fs::canonicalize(a), std::fs::canonicalize(b)),
+            (Ok(x), Ok(y)) if x == y
+        )
+    }
+}
+
 /// Refuses a `path` that exists and is neither a regular file nor a link:
 /// output is renamed into place, which would replace a device, FIFO or
 /// socket (as root, `/dev/null` itself) with a regular file.

@@ -50,8 +50,12 @@ pub fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
     let paths = ComparisonPaths::for_output(&output);
     if job.compare {
         paths.check()?;
+        for path in [&paths.image, &paths.reference, &paths.heatmap] {
+            check_not_texture(path, &scene)?;
+        }
     } else {
         check_png_path(&output)?;
+        check_not_texture(&output, &scene)?;
     }
     let ctx = Context::new(&ContextOptions {
         validation: job.validate || validation_requested_by_env(),
@@ -108,6 +112,7 @@ pub fn reference(
         PathBuf::from(format!("{stem}-reference.png"))
     });
     check_png_path(&output)?;
+    check_not_texture(&output, &scene)?;
     // The image (3 bytes a pixel) and its PNG encoding's buffers: refused
     // before tracing when the machine cannot hold them.
     let (w, h) = (scene.render.width, scene.render.height);
@@ -119,6 +124,16 @@ pub fn reference(
     write_png(&image, &output)?;
     print_wrote(&output, &scene, start);
     Ok(())
+}
+
+/// Refuses an output that is one of the textures the scene was read with
+/// (the built-in showcase's are compiled in, so none is on disk).
+fn check_not_texture(output: &Path, scene: &Scene) -> Result<(), Error> {
+    if scene.source == Path::new(mirage::scene::files::SHOWCASE_NAME) {
+        return Ok(());
+    }
+    let textures: Vec<&Path> = scene.textures.iter().map(|t| t.path.as_path()).collect();
+    mirage::output::check_not_input(output, "image", &textures)
 }
 
 /// Says where the image went (absolute, so it can be found from anywhere),
@@ -147,6 +162,7 @@ pub fn compare(
 ) -> Result<(), Error> {
     if let Some(path) = heatmap {
         check_png_path(path)?;
+        mirage::output::check_not_input(path, "heatmap", &[reference, test])?;
     }
     if let Some(max) = max_flip.filter(|m| !(0.0..=1.0).contains(m)) {
         return Err(Error::Usage(format!(

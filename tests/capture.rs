@@ -614,14 +614,19 @@ fn keyframe_cameras_are_checked_like_a_scenes_camera() {
     for (path, why) in cases {
         std::fs::write(
             ws.path().join("set.toml"),
-            format!("[[scene]]\nfile = \"two_mirrors.toml\"\nsizes = [\"32x18\"]\ncameras = [{path}]\n"),
+            format!(
+                "[[scene]]\nfile = \"two_mirrors.toml\"\nsizes = [\"32x18\"]\ncameras = [{path}]\n"
+            ),
         )
         .unwrap();
         let out = capture(ws.path(), "a", &[]);
         let t = text(&out);
         assert_eq!(out.status.code(), Some(2), "{path}: {t}");
         assert!(
-            t.contains("set.toml") && t.contains("scene[0].cameras") && t.contains("keyframes[0]") && t.contains(why),
+            t.contains("set.toml")
+                && t.contains("scene[0].cameras")
+                && t.contains("keyframes[0]")
+                && t.contains(why),
             "{path}: {t}"
         );
         assert!(!ws.path().join("a/index.json").exists(), "{path}");

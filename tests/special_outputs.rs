@@ -1,6 +1,7 @@
 //! An output path that names a FIFO (or a device, or a socket) is refused,
 //! never replaced by a regular file: outputs are renamed into place, and as
-//! root that would have replaced even `/dev/null`.
+//! root that would have replaced even `/dev/null`. Nor may an output be
+//! one of the command's own inputs.
 
 use std::os::unix::fs::FileTypeExt;
 use std::path::Path;
@@ -58,5 +59,70 @@ fn diff_reports_onto_a_fifo_are_refused() {
             .output()
             .unwrap();
         assert_refused_and_kept(out, &target);
+    }
+}
+
+fn assert_input_kept(out: std::process::Output, input: &Path, bytes: &[u8]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("an input of this command"), "{stderr}");
+    assert_eq!(
+        std::fs::read(input).unwrap(),
+        bytes,
+        "{} kept",
+        input.display()
+    );
+}
+
+/// `compare a b --heatmap a` replaced `a` with the heatmap; by any name of
+/// the same file it is now refused before anything is compared.
+#[test]
+fn a_heatmap_onto_an_input_image_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.png"), dir.path().join("b.png"));
+    std::fs::copy(golden("light_point"), &a).unwrap();
+    std::fs::copy(golden("light_directional"), &b).unwrap();
+    std::fs::create_dir(dir.path().join("sub")).unwrap();
+    std::fs::hard_link(&b, dir.path().join("b-too.png")).unwrap();
+    let bytes_b = std::fs::read(&b).unwrap();
+    for (heatmap, input) in [("a.png", &a), ("sub/../b.png", &b), ("b-too.png", &b)] {
+        let bytes = std::fs::read(input).unwrap();
+        let out = mirage()
+            .current_dir(dir.path())
+            .args(["compare", "a.png", "b.png", "--heatmap", heatmap])
+            .output()
+            .unwrap();
+        assert_input_kept(out, input, &bytes);
+    }
+    assert_eq!(std::fs::read(&b).unwrap(), bytes_b);
+}
+
+/// `render -o` (and `reference -o`, and `render --compare`'s images beside
+/// it) naming a texture the scene reads is refused before rendering.
+#[test]
+fn an_image_onto_the_scenes_texture_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let texture = dir.path().join("tex-flip.png");
+    std::fs::copy(golden("light_point"), &texture).unwrap();
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "[camera]\neye = [0, 1, 3]\ntarget = [0, 0, 0]\n\
+         [materials.t]\ntexture = \"tex-flip.png\"\n\
+         [[object]]\nprimitive = \"cube\"\nmaterial = \"t\"\n",
+    )
+    .unwrap();
+    let bytes = std::fs::read(&texture).unwrap();
+    for args in [
+        &["render", "s.toml", "-o", "tex-flip.png"][..],
+        // Its heatmap would be tex-flip.png.
+        &["render", "s.toml", "-o", "tex.png", "--compare"][..],
+        &["reference", "s.toml", "-o", "./tex-flip.png"][..],
+    ] {
+        let out = mirage()
+            .current_dir(dir.path())
+            .args(args)
+            .output()
+            .unwrap();
+        assert_input_kept(out, &texture, &bytes);
     }
 }

@@ -126,7 +126,10 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
                         return Err(Error::input(
                             &set.source,
                             format!("{}.cameras", spec.key),
-                            format!("{}, frame of {}: camera.{key} {why}", c.camera_label, c.name),
+                            format!(
+                                "{}, frame of {}: camera.{key} {why}",
+                                c.camera_label, c.name
+                            ),
                         ));
                     }
                 }

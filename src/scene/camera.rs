@@ -28,7 +28,11 @@ impl Camera {
     /// the key (`eye`, `up`, `fov_y`, ...) and why.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         let vectors = [("eye", self.eye), ("target", self.target), ("up", self.up)];
-        let scalars = [("fov_y", self.fov_y), ("near", self.near), ("far", self.far)];
+        let scalars = [
+            ("fov_y", self.fov_y),
+            ("near", self.near),
+            ("far", self.far),
+        ];
         if let Some((key, v)) = vectors.iter().find(|(_, v)| !v.is_finite()) {
             return Err((key, format!("{v} is not finite")));
         }
