@@ -196,7 +196,8 @@ pub enum Command {
         #[arg(short, long, value_name = "FILE.md")]
         output: Option<PathBuf>,
         /// Leave out one scene's technique, e.g. showcase/interpolated (a frame
-        /// that would take too long); the page lists what was left out.
+        /// that would take too long); the page lists what was left out. One
+        /// that names no row is refused before anything is measured.
         #[arg(long, value_name = "SCENE/TECH")]
         exclude: Vec<String>,
     },

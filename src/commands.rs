@@ -181,19 +181,40 @@ pub fn accuracy(
     } else {
         scenes.to_vec()
     };
+    if let Some(path) = output {
+        mirage::output::check_output_path(path)?;
+    }
+    // Every scene is read, and every --exclude matched, before anything
+    // renders: a typo should not cost a whole run.
+    let mut loaded = Vec::new();
+    for path in &scenes {
+        let scene = accuracy::load(path, size)?;
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        loaded.push((path, name, scene));
+    }
+    let keys = |name: &str, scene: &mirage::Scene| -> Vec<String> {
+        accuracy::choices(scene)
+            .iter()
+            .map(|c| format!("{name}/{}", c.technique()))
+            .collect()
+    };
+    let all: Vec<String> = loaded.iter().flat_map(|(_, n, s)| keys(n, s)).collect();
+    if let Some(e) = exclude.iter().find(|e| !all.contains(e)) {
+        return Err(Error::Usage(format!(
+            "--exclude {e}: no such row (scene file stem / technique) among the scenes measured"
+        )));
+    }
     let ctx = Context::new(&ContextOptions {
         validation: validation_requested_by_env(),
         device: None,
         window: None,
     })?;
     let (mut rows, mut digests, mut left_out) = (Vec::new(), Vec::new(), Vec::new());
-    for path in &scenes {
+    for (path, name, scene) in loaded {
         mirage::tell!("accuracy: {}", path.display());
-        let scene = accuracy::load(path, size)?;
-        let name = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
         let reference = mirage::reference::render(&scene, false);
         for choice in accuracy::choices(&scene) {
             let key = format!("{name}/{}", choice.technique());

@@ -25,6 +25,12 @@ pub fn check_png_path(path: &Path) -> Result<()> {
             path.display()
         )));
     }
+    check_output_path(path)
+}
+
+/// Checks, before any work, that the file `path` can be written: its
+/// directory exists, and it is not a directory, device, FIFO or socket.
+pub fn check_output_path(path: &Path) -> Result<()> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),

@@ -344,6 +344,38 @@ fn bad_flags_are_refused_before_any_work() {
     }
 }
 
+/// `accuracy` takes minutes: its output path, its --exclude rows and every
+/// scene (with --size) are checked before the first scene is measured,
+/// which prints `accuracy: SCENE` (they were checked after all of them).
+#[test]
+fn accuracy_refuses_bad_flags_before_measuring_anything() {
+    let dir = tempfile::tempdir().unwrap();
+    let floor = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/floor_mirror.toml");
+    let here = dir.path().to_str().unwrap();
+    let cases: [(&[&str], &str); 5] = [
+        (&["accuracy", floor, "-o", "nowhere/x.md"], "nowhere"),
+        (&["accuracy", floor, "-o", here], "is a directory"),
+        (
+            &["accuracy", floor, "--exclude", "floor_mirror/stencl"],
+            "--exclude floor_mirror/stencl",
+        ),
+        (
+            &["accuracy", floor, "--exclude", "floor/stencil"],
+            "--exclude floor/stencil",
+        ),
+        (&["accuracy", floor, "nothere.toml"], "nothere.toml"),
+    ];
+    for (args, says) in cases {
+        let (code, stderr) = run_bounded(dir.path(), args);
+        assert_eq!(code, Some(2), "{args:?}: stderr: {stderr}");
+        assert!(stderr.contains(says), "{args:?}: says {says}: {stderr}");
+        assert!(
+            !stderr.contains("accuracy:"),
+            "{args:?}: measured nothing: {stderr}"
+        );
+    }
+}
+
 /// A name of megabytes is not echoed whole into the message.
 #[test]
 fn a_huge_unknown_name_is_shortened_in_the_message() {
