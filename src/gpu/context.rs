@@ -324,6 +324,22 @@ impl Context {
             .unwrap_or(u64::MAX)
     }
 
+    /// The most bytes one memory allocation may hold (Vulkan 1.1's
+    /// `maxMemoryAllocationSize`; 2 GiB on lavapipe), so one image too.
+    pub fn max_allocation(&self) -> u64 {
+        let mut m3 = vk::PhysicalDeviceMaintenance3Properties::default();
+        let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut m3);
+        // SAFETY: plain query on a valid physical device of a 1.1+ instance.
+        unsafe {
+            self.instance
+                .get_physical_device_properties2(self.physical, &mut props)
+        };
+        match m3.max_memory_allocation_size {
+            0 => u64::MAX,
+            n => n,
+        }
+    }
+
     /// Whether the device is the CPU (lavapipe): its "GPU" work runs on the
     /// cores the host's work needs too.
     pub fn is_cpu(&self) -> bool {

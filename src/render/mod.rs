@@ -8,6 +8,7 @@ pub mod draw;
 mod encode;
 mod frame;
 mod gpu_data;
+mod image_limits;
 pub mod layouts;
 pub mod paths;
 pub mod pipelines;
@@ -108,6 +109,8 @@ pub struct Renderer {
     ctx: Arc<Context>,
     /// The scene file, for messages.
     source: std::path::PathBuf,
+    /// Each object's name, for messages.
+    names: Vec<String>,
     resources: SceneResources,
     pipelines: Pipelines,
     techniques: Techniques,
@@ -201,6 +204,7 @@ impl Renderer {
         Ok(Renderer {
             ctx,
             source: scene.source.clone(),
+            names: scene.objects.iter().map(|o| o.name.clone()).collect(),
             pieces,
             resources,
             pipelines,
@@ -358,6 +362,7 @@ impl Renderer {
             }
             None => {
                 self.check_size(width, height)?;
+                self.check_images((width, height))?;
                 self.new_targets((width, height), views, map_words, placed)
             }
         }
