@@ -75,6 +75,18 @@ impl From<vk::Result> for Error {
 }
 
 impl Error {
+    /// An I/O error with `note` (what the failure left behind) added to its
+    /// message, its exit status unchanged; any other error as it is.
+    pub fn noting(self, note: impl std::fmt::Display) -> Error {
+        match self {
+            Error::Io { path, source } => Error::Io {
+                path,
+                source: std::io::Error::new(source.kind(), format!("{source}; {note}")),
+            },
+            e => e,
+        }
+    }
+
     /// A bad-input error naming the file and key.
     pub fn input(
         file: impl Into<PathBuf>,

@@ -128,15 +128,43 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
-/// The one way mirage writes a file: `write` fills a temporary file next to
-/// `path`; its buffer is flushed (that error is not lost), the file synced,
-/// renamed into place and its directory synced. On any failure, or when the
-/// process is interrupted (`interrupt`), the temporary file is removed and
-/// whatever was at `path` stays as it was.
+/// The one way mirage writes a file: [`stage`] it, then [`Staged::commit`].
 fn write_with(
     path: &Path,
     write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<()>,
 ) -> Result<()> {
+    stage(path, write)?.commit()
+}
+
+/// A file written whole to a temporary file next to its path, waiting to be
+/// renamed into place. Dropped uncommitted, the temporary file is removed
+/// and whatever is at the path stays as it was: several files can be
+/// staged first and committed only when all of them were written.
+#[must_use = "a staged file is removed unless committed"]
+pub struct Staged {
+    tmp: std::path::PathBuf,
+    path: std::path::PathBuf,
+    done: bool,
+}
+
+/// Stages `bytes` for `path` (see [`Staged`]).
+pub fn stage_bytes(path: &Path, bytes: &[u8]) -> Result<Staged> {
+    use std::io::Write;
+    stage(path, |w| {
+        w.write_all(bytes).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    })
+}
+
+/// `write` fills a temporary file next to `path`; its buffer is flushed
+/// (that error is not lost) and the file synced. On any failure, or when the
+/// process is interrupted (`interrupt`), the temporary file is removed.
+fn stage(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<()>,
+) -> Result<Staged> {
     check_replaceable(path)?;
     let name = path
         .file_name()
@@ -148,25 +176,43 @@ fn write_with(
         source,
     };
     crate::interrupt::track(&tmp);
-    let result = std::fs::File::create(&tmp)
-        .map_err(io)
-        .and_then(|file| {
-            let mut w = std::io::BufWriter::new(file);
-            write(&mut w)?;
-            let file = w.into_inner().map_err(|e| io(e.into_error()))?;
-            file.sync_all().map_err(io)
-        })
-        .and_then(|()| {
-            test_delay();
-            std::fs::rename(&tmp, path).map_err(io)
-        });
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    } else {
-        sync_parent(path);
+    // From here on, dropping it removes the temporary file.
+    let staged = Staged {
+        tmp,
+        path: path.to_path_buf(),
+        done: false,
+    };
+    let file = std::fs::File::create(&staged.tmp).map_err(io)?;
+    let mut w = std::io::BufWriter::new(file);
+    write(&mut w)?;
+    let file = w.into_inner().map_err(|e| io(e.into_error()))?;
+    file.sync_all().map_err(io)?;
+    Ok(staged)
+}
+
+impl Staged {
+    /// Renames the file into place (readers see the old file or the whole
+    /// new one) and syncs its directory.
+    pub fn commit(mut self) -> Result<()> {
+        test_delay();
+        std::fs::rename(&self.tmp, &self.path).map_err(|source| Error::Io {
+            path: self.path.clone(),
+            source,
+        })?;
+        self.done = true;
+        crate::interrupt::untrack(&self.tmp);
+        sync_parent(&self.path);
+        Ok(())
     }
-    crate::interrupt::untrack(&tmp);
-    result
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.tmp);
+            crate::interrupt::untrack(&self.tmp);
+        }
+    }
 }
 
 /// For the tests of interrupted writes only: `MIRAGE_TEST_WRITE_DELAY_MS`

@@ -78,9 +78,15 @@ impl Index {
 
     /// Writes it to `path` (whole or not at all).
     pub fn save(&self, path: &Path) -> Result<()> {
+        self.stage(path)?.commit()
+    }
+
+    /// Writes it next to `path`, to be renamed into place by
+    /// [`Staged::commit`](crate::output::Staged::commit).
+    pub fn stage(&self, path: &Path) -> Result<crate::output::Staged> {
         let mut text = serde_json::to_string_pretty(self)
             .map_err(|e| Error::Usage(format!("cannot encode the index: {e}")))?;
         text.push('\n');
-        crate::output::write_atomically(path, text.as_bytes())
+        crate::output::stage_bytes(path, text.as_bytes())
     }
 }

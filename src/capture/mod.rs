@@ -232,7 +232,22 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
         captures: entries,
         failures: failures.clone(),
     };
-    index.save(&index_file)?;
+    if let Err(e) = index.save(&index_file) {
+        // Without an index nothing else would say which captures failed.
+        for f in &failures {
+            crate::tell!("failed: {}: {}", f.name, f.error);
+        }
+        return Err(e.noting(format!(
+            "the index was not written; {} image(s) were, {} capture(s) failed{}",
+            report.rendered,
+            failures.len(),
+            if failures.is_empty() {
+                ""
+            } else {
+                " (listed above)"
+            }
+        )));
+    }
     report.failures = failures;
     report.index = index_file;
     Ok(report)

@@ -306,6 +306,8 @@ fn changes(base: Option<&Entry>, new: Option<&Entry>) -> Vec<String> {
 
 /// Copies the new image over the base for every pair that changed and every
 /// extra image, into `base_dir`, and updates its index when it has one.
+/// Every file is written whole first; only when all were (a full disk fails
+/// one) are they renamed into place, so a failed bless changes nothing.
 /// Returns how many were copied.
 pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<usize> {
     let names: Vec<&String> = diff
@@ -321,10 +323,13 @@ pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<usize> {
     } else {
         None
     };
+    let nothing = |e: Error| e.noting("nothing was blessed, the base is as it was");
+    let mut staged = Vec::with_capacity(names.len() + 1);
     for name in &names {
         let (from, entry) = &new.images[*name];
-        let bytes = crate::output::read_bounded(from, MAX_PNG_BYTES)?;
-        crate::output::write_atomically(&base_dir.join(name), &bytes)?;
+        let bytes = crate::output::read_bounded(from, MAX_PNG_BYTES).map_err(nothing)?;
+        let to = base_dir.join(name);
+        staged.push(crate::output::stage_bytes(&to, &bytes).map_err(nothing)?);
         if let (Some(index), Some(entry)) = (index.as_mut(), entry) {
             index.captures.retain(|e| &e.name != *name);
             index.captures.push(entry.clone());
@@ -332,7 +337,16 @@ pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<usize> {
     }
     if let Some(mut index) = index {
         index.captures.sort_by(|a, b| a.name.cmp(&b.name));
-        index.save(&index_file)?;
+        staged.push(index.stage(&index_file).map_err(nothing)?);
+    }
+    let total = staged.len();
+    for (done, file) in staged.into_iter().enumerate() {
+        // A rename needs no room; failing here is rare, and said exactly.
+        file.commit().map_err(|e| {
+            e.noting(format!(
+                "bless stopped after {done} of {total} files (the rest are as they were)"
+            ))
+        })?;
     }
     Ok(names.len())
 }
