@@ -83,17 +83,35 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-/// Refuses a `path` that exists and is neither a regular file nor a link:
-/// output is renamed into place, which would replace a device, FIFO or
-/// socket (as root, `/dev/null` itself) with a regular file.
+/// Refuses a `path` that exists and is not a regular file (through any
+/// links): output is renamed into place, which would replace a device,
+/// FIFO or socket (as root, `/dev/null` itself) with a regular file.
 fn check_replaceable(path: &Path) -> Result<()> {
-    match std::fs::symlink_metadata(path) {
-        Ok(m) if !m.is_file() && !m.file_type().is_symlink() => Err(Error::Usage(format!(
+    match std::fs::symlink_metadata(through_links(path)) {
+        Ok(m) if !m.is_file() => Err(Error::Usage(format!(
             "{}: is not a regular file (a directory, device, FIFO or socket); mirage writes only regular files",
             path.display()
         ))),
         _ => Ok(()),
     }
+}
+
+/// Where `path` leads through its symbolic links (the file a link names,
+/// even one not made yet), so that an output written through a link
+/// replaces the file, not the link. At most 40 links, as the kernel allows.
+fn through_links(path: &Path) -> std::path::PathBuf {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        let is_link = std::fs::symlink_metadata(&p).is_ok_and(|m| m.file_type().is_symlink());
+        let Some(target) = is_link.then(|| std::fs::read_link(&p).ok()).flatten() else {
+            break;
+        };
+        p = match p.parent() {
+            Some(dir) if target.is_relative() => dir.join(target),
+            _ => target,
+        };
+    }
+    p
 }
 
 /// Encodes `image` as an 8-bit sRGB PNG next to `path`, then renames it into
@@ -143,7 +161,10 @@ fn write_with(
 #[must_use = "a staged file is removed unless committed"]
 pub struct Staged {
     tmp: std::path::PathBuf,
+    /// Where it goes (through any links).
     path: std::path::PathBuf,
+    /// The path as given, for messages.
+    shown: std::path::PathBuf,
     done: bool,
 }
 
@@ -166,11 +187,14 @@ fn stage(
     write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<()>,
 ) -> Result<Staged> {
     check_replaceable(path)?;
-    let name = path
+    // Through a link, the file it names is replaced (beside it, so that the
+    // rename stays on one file system), and the link kept.
+    let target = through_links(path);
+    let name = target
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.{}.tmp", std::process::id(), next_tmp()));
+    let tmp = target.with_file_name(format!(".{name}.{}.{}.tmp", std::process::id(), next_tmp()));
     let io = |source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -179,10 +203,15 @@ fn stage(
     // From here on, dropping it removes the temporary file.
     let staged = Staged {
         tmp,
-        path: path.to_path_buf(),
+        path: target.clone(),
+        shown: path.to_path_buf(),
         done: false,
     };
     let file = std::fs::File::create(&staged.tmp).map_err(io)?;
+    // A file replaced keeps its permissions (a private 600 stays private).
+    if let Ok(old) = std::fs::metadata(&target) {
+        file.set_permissions(old.permissions()).map_err(io)?;
+    }
     let mut w = std::io::BufWriter::new(file);
     write(&mut w)?;
     let file = w.into_inner().map_err(|e| io(e.into_error()))?;
@@ -196,7 +225,7 @@ impl Staged {
     pub fn commit(mut self) -> Result<()> {
         test_delay();
         std::fs::rename(&self.tmp, &self.path).map_err(|source| Error::Io {
-            path: self.path.clone(),
+            path: self.shown.clone(),
             source,
         })?;
         self.done = true;

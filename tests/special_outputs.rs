@@ -126,3 +126,54 @@ fn an_image_onto_the_scenes_texture_is_refused() {
         assert_input_kept(out, &texture, &bytes);
     }
 }
+
+/// An output replaced keeps its permissions, and one reached through a
+/// symbolic link replaces the file the link names, keeping the link (the
+/// link was replaced by a file, and a 600 file became 644). A link to a
+/// FIFO is refused as the FIFO is.
+#[test]
+fn an_output_keeps_its_mode_and_is_written_through_links() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (golden("light_point"), golden("light_directional"));
+    let real = dir.path().join("real.png");
+    std::fs::write(&real, b"old").unwrap();
+    std::fs::set_permissions(&real, std::fs::Permissions::from_mode(0o600)).unwrap();
+    let link = dir.path().join("link.png");
+    std::os::unix::fs::symlink("real.png", &link).unwrap();
+    for target in [&real, &link] {
+        let out = mirage()
+            .args(["compare", &a, &b, "--heatmap"])
+            .arg(target)
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let mode = std::fs::metadata(&real).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o600, "written to {}", target.display());
+        assert!(std::fs::read(&real).unwrap().starts_with(b"\x89PNG"));
+        let kind = std::fs::symlink_metadata(&link).unwrap().file_type();
+        assert!(kind.is_symlink(), "the link is still a link");
+        std::fs::write(&real, b"old").unwrap();
+    }
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "no temporary file: {names:?}");
+    // Through a link to a FIFO: refused, the FIFO kept.
+    let pipe = dir.path().join("pipe");
+    fifo(&pipe);
+    let to_pipe = dir.path().join("to-pipe.png");
+    std::os::unix::fs::symlink(&pipe, &to_pipe).unwrap();
+    let out = mirage()
+        .args(["compare", &a, &b, "--heatmap"])
+        .arg(&to_pipe)
+        .output()
+        .unwrap();
+    assert_refused_and_kept(out, &pipe);
+}
