@@ -414,6 +414,16 @@ fn bad_capture_sets_are_refused_with_their_key() {
             format!("[[scene]]\nfile = \"{floor}\"\nsize = [\"8x8\"]\n"),
             "size",
         ),
+        (
+            "bad default",
+            format!("[defaults]\nreflect = [\"shiny\"]\n[[scene]]\nfile = \"{floor}\"\n"),
+            "set.toml: defaults.reflect:",
+        ),
+        (
+            "a directory as the scene",
+            format!("[[scene]]\nfile = \"{SCENES}\"\n"),
+            "is not a regular file",
+        ),
     ];
     for (what, set, key) in cases {
         let path = dir.path().join("set.toml");

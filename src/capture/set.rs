@@ -145,16 +145,31 @@ impl CaptureSet {
                 "the set names no scene: add a [[scene]] with file = \"...\"".into(),
             ));
         }
+        // `[defaults]` is checked on its own, so that its errors name it
+        // rather than the first scene that inherits it.
+        spec(&file.defaults, PathBuf::new(), "defaults".into()).map_err(|(k, m)| err(k, m))?;
         let mut stems: HashMap<String, usize> = HashMap::new();
         let mut scenes = Vec::with_capacity(file.scenes.len());
         for (i, entry) in file.scenes.iter().enumerate() {
             let key = format!("scene[{i}]");
             let path = dir.join(&entry.file);
-            if !path.is_file() {
-                return Err(err(
-                    format!("{key}.file"),
-                    format!("no scene file {}", path.display()),
-                ));
+            match std::fs::metadata(&path) {
+                Ok(m) if m.is_file() => {}
+                Ok(_) => {
+                    return Err(err(
+                        format!("{key}.file"),
+                        format!(
+                            "{} is not a regular file (a directory, FIFO or device cannot be read as a scene)",
+                            path.display()
+                        ),
+                    ))
+                }
+                Err(e) => {
+                    return Err(err(
+                        format!("{key}.file"),
+                        format!("no scene file {}: {e}", path.display()),
+                    ))
+                }
             }
             let stem = path
                 .file_stem()
