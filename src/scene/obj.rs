@@ -27,6 +27,9 @@ pub struct ObjFile {
     /// Materials from its MTL files (empty when it names none). An MTL that
     /// cannot be read is an error message here, raised only if it is needed.
     pub materials: Result<Vec<tobj::Material>, String>,
+    /// A `usemtl` that names no material of the MTL files, as a message;
+    /// an error only where the object takes the OBJ's materials.
+    pub unknown_material: Option<String>,
 }
 
 /// Loads `rel` through `files`. Errors are messages; the caller adds file and key.
@@ -38,6 +41,10 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_default();
+    // Text in another encoding (a Latin-1 comment, say) is read with its
+    // stray bytes replaced: tobj refuses the whole file as "read error".
+    let text = String::from_utf8_lossy(&bytes).into_owned();
+    let asked = usemtl_names(&text);
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -46,13 +53,14 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
     // tobj's error loses the MTL's name; remember it for the message.
     let failed_mtl = RefCell::new(None);
     let (models, materials) =
-        tobj::load_obj_buf(&mut BufReader::new(Cursor::new(bytes)), &options, |mtl| {
+        tobj::load_obj_buf(&mut BufReader::new(Cursor::new(text)), &options, |mtl| {
             let mtl_rel = dir.join(mtl);
             let mtl_rel = mtl_rel.to_string_lossy();
             *failed_mtl.borrow_mut() = Some(files.display(&mtl_rel));
             let data = files
                 .read(&mtl_rel, crate::output::MAX_MESH_BYTES)
                 .map_err(|_| tobj::LoadError::OpenFileFailed)?;
+            let data = String::from_utf8_lossy(&data).into_owned();
             let parsed = tobj::load_mtl_buf(&mut BufReader::new(Cursor::new(data)))?;
             *failed_mtl.borrow_mut() = None;
             Ok(parsed)
@@ -141,5 +149,67 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
             files.display(rel).display()
         ));
     }
-    Ok(ObjFile { parts, materials })
+    // tobj draws a part whose `usemtl` names no loaded material without one:
+    // a typo would silently be grey.
+    let unknown_material = match &materials {
+        Ok(loaded) if !loaded.is_empty() => asked
+            .into_iter()
+            .find(|name| !loaded.iter().any(|m| &m.name == name))
+            .map(|name| {
+                let known: Vec<&str> = loaded.iter().map(|m| m.name.as_str()).collect();
+                format!(
+                    "{}: `usemtl {name}` names no material of its MTL files (they have: {})",
+                    files.display(rel).display(),
+                    known.join(", ")
+                )
+            }),
+        _ => None,
+    };
+    Ok(ObjFile {
+        parts,
+        materials,
+        unknown_material,
+    })
+}
+
+/// The names of the OBJ's `usemtl` lines, read as tobj reads them.
+fn usemtl_names(text: &str) -> Vec<String> {
+    text.lines()
+        .filter(|l| l.split_whitespace().next() == Some("usemtl"))
+        .filter_map(|l| l.split_once(' ').map(|(_, n)| n.trim().to_owned()))
+        .filter(|n| !n.is_empty())
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_latin1_comment_or_name_does_not_refuse_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("m.obj"),
+            b"# caf\xe9 mod\xe8le\nmtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl r\xf6t\nf 1 2 3\n",
+        )
+        .unwrap();
+        std::fs::write(dir.path().join("m.mtl"), b"newmtl r\xf6t\nKd 1 0 0\n").unwrap();
+        let file = load(&Files::disk(dir.path()), "m.obj").unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(file.parts.len(), 1);
+        assert_eq!(file.parts[0].mesh.triangle_count(), 1);
+        assert_eq!(
+            file.parts[0].material,
+            Some(0),
+            "the name matches its MTL entry"
+        );
+        assert!(file.unknown_material.is_none());
+    }
+
+    #[test]
+    fn usemtl_names_are_read_as_tobj_reads_them() {
+        assert_eq!(
+            usemtl_names("usemtl Gold\nusemtl  Ruby red \n# usemtl no\nusemtl\n"),
+            ["Gold", "Ruby red"]
+        );
+    }
 }

@@ -79,14 +79,19 @@ impl Builder<'_> {
             } else {
                 key("primitive")
             };
-            check_mesh(&mesh).map_err(|m| self.err(&mesh_key, format!("{part_name}: {m}")))?;
+            // An OBJ's part is named with its file: tobj names a part
+            // without `o` or `g` "unnamed_object".
+            let part = match &o.mesh {
+                Some(rel) => format!(
+                    "{}, object `{part_name}`",
+                    self.files.display(rel).display()
+                ),
+                None => part_name.clone(),
+            };
+            check_mesh(&mesh).map_err(|m| self.err(&mesh_key, format!("{part}: {m}")))?;
             let mesh = mesh.transformed(model);
-            check_mesh(&mesh).map_err(|m| {
-                self.err(
-                    key("scale"),
-                    format!("{part_name}: after the transform, {m}"),
-                )
-            })?;
+            check_mesh(&mesh)
+                .map_err(|m| self.err(key("scale"), format!("{part}: after the transform, {m}")))?;
             let material = match material {
                 Some(m) => m,
                 None => self.default_material(),
@@ -215,6 +220,12 @@ impl Builder<'_> {
             .parent()
             .map(|p| p.to_string_lossy().into_owned())
             .unwrap_or_default();
+        if let (None, Some(m)) = (scene_material, &file.unknown_material) {
+            return Err(self.err(
+                &key,
+                format!("{name}: {m} (fix the name, or give the object a `material`)"),
+            ));
+        }
         if let (None, Err(m)) = (scene_material, &file.materials) {
             return Err(self.err(
                 &key,
