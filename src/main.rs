@@ -19,7 +19,10 @@ fn main() -> ExitCode {
     let kept = mirage::host::keep_freed_memory();
     // Then, before any thread exists: Ctrl-C must not leave temporary files.
     mirage::interrupt::install();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return ExitCode::from(usage(e)),
+    };
     let level = match cli.verbose {
         0 => "warn",
         1 => "info",
@@ -175,6 +178,30 @@ fn exit_now(code: i32) -> ! {
     // keeping was written (and flushed) above, and output files are only
     // ever renamed into place whole.
     unsafe { libc::_exit(code) }
+}
+
+/// What clap's parse gives back: help (exit 0) printed through `console`,
+/// so that a standard output that cannot be written is an error (clap's
+/// own printing ignored it and exited 0), and usage errors (exit 2).
+fn usage(e: clap::Error) -> u8 {
+    use std::io::IsTerminal;
+    // Styled only where someone reads it, as clap does.
+    let styled = |tty: bool| {
+        let text = e.render();
+        if tty {
+            text.ansi().to_string()
+        } else {
+            text.to_string()
+        }
+    };
+    if e.use_stderr() {
+        let text = styled(std::io::stderr().is_terminal());
+        mirage::console::err(format_args!("{text}"));
+        return e.exit_code().clamp(0, 255) as u8;
+    }
+    let text = styled(std::io::stdout().is_terminal());
+    mirage::console::out(format_args!("{text}"));
+    stdout_failure().clamp(0, 255) as u8
 }
 
 /// 1 (and an error on standard error) when writing standard output failed,

@@ -30,6 +30,31 @@ fn a_full_standard_output_is_an_error_not_a_panic() {
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
 
+/// `--help` too (clap printed it itself and exited 0 whatever happened).
+#[test]
+fn help_onto_a_full_standard_output_is_an_error() {
+    for args in [&["--help"][..], &["render", "--help"][..]] {
+        let out = mirage()
+            .args(args)
+            .stdout(File::create("/dev/full").unwrap())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains("writing to standard output"), "{stderr}");
+        let ok = mirage().args(args).output().unwrap();
+        assert_eq!(ok.status.code(), Some(0));
+        assert!(String::from_utf8_lossy(&ok.stdout).contains("Usage:"));
+        assert!(
+            !String::from_utf8_lossy(&ok.stdout).contains('\x1b'),
+            "no colour into a pipe"
+        );
+    }
+    let bad = mirage().arg("--frobnicate").output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--frobnicate"));
+}
+
 #[test]
 fn a_full_standard_error_keeps_the_exit_status() {
     let out = mirage()
