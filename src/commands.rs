@@ -22,7 +22,10 @@ pub fn capture(
     sheet: Option<&Path>,
 ) -> Result<(), Error> {
     if let Some(path) = sheet {
+        // Often inside the output directory, which the capture makes.
+        make_parent(path)?;
         check_png_path(path)?;
+        mirage::output::check_not_input(path, "contact sheet", &[&capture::index_path(output)])?;
     }
     let options = CaptureOptions {
         set: set.to_path_buf(),
@@ -53,6 +56,9 @@ pub fn capture(
             .iter()
             .map(|e| (e.name.clone(), output.join(&e.name)))
             .collect();
+        // Known only now: the sheet may not replace a capture.
+        let captured: Vec<&Path> = files.iter().map(|(_, p)| p.as_path()).collect();
+        mirage::output::check_not_input(path, "contact sheet", &captured)?;
         write_png(&diff::sheet::sheet_of(&files)?, path)?;
         mirage::say!("contact sheet: {}", path.display());
     }
@@ -91,25 +97,28 @@ pub fn diff(
         junit,
         sheet,
     } = outputs;
-    if let Some(path) = sheet {
-        check_png_path(path)?;
-    }
     if let Some(max) = max_flip.filter(|m| !(0.0..=1.0).contains(m)) {
         return Err(Error::Usage(format!(
             "--max-flip {max}: FLIP lies between 0 and 1"
         )));
     }
-    for path in report.iter().chain(junit.iter()) {
+    if let Some(path) =
+        sheet.filter(|p| !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")))
+    {
+        return Err(Error::Usage(format!(
+            "{}: the contact sheet must be a .png file",
+            path.display()
+        )));
+    }
+    for path in report.iter().chain(junit.iter()).chain(sheet.iter()) {
         if path.is_dir() {
             return Err(Error::Usage(format!("{}: is a directory", path.display())));
         }
         // CI steps name a fresh report directory: make it.
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|source| Error::Io {
-                path: dir.to_path_buf(),
-                source,
-            })?;
-        }
+        make_parent(path)?;
+    }
+    if let Some(path) = sheet {
+        check_png_path(path)?;
     }
     if bless && !base.is_dir() {
         return Err(Error::Usage(format!(
@@ -119,6 +128,31 @@ pub fn diff(
     }
     let base_side = Side::load(&[base.to_path_buf()])?;
     let new_side = Side::load(new)?;
+    if base_side.images.is_empty() && new_side.images.is_empty() {
+        // A CI step whose artifacts never arrived must not pass.
+        return Err(Error::Usage(format!(
+            "no images in either run ({} and {}): nothing to compare",
+            base.display(),
+            new.iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    let inputs: Vec<&Path> = base_side
+        .files()
+        .into_iter()
+        .chain(new_side.files())
+        .collect();
+    for (path, what) in [
+        (report, "report"),
+        (junit, "JUnit file"),
+        (sheet, "contact sheet"),
+    ] {
+        if let Some(path) = path {
+            mirage::output::check_not_input(path, what, &inputs)?;
+        }
+    }
     let result = Diff::run(&base_side, &new_side, max_flip);
     mirage::put!("{}", result.summary());
     if let Some(path) = report {
@@ -183,6 +217,8 @@ pub fn accuracy(
     };
     if let Some(path) = output {
         mirage::output::check_output_path(path)?;
+        let read: Vec<&Path> = scenes.iter().map(PathBuf::as_path).collect();
+        mirage::output::check_not_input(path, "table", &read)?;
     }
     // Every scene is read, and every --exclude matched, before anything
     // renders: a typo should not cost a whole run.
@@ -267,4 +303,15 @@ pub fn accuracy(
     mirage::output::write_atomically(path, doc.as_bytes())?;
     mirage::say!("wrote {}", path.display());
     Ok(())
+}
+
+/// Makes the directory `path` is to be written in, if it is missing.
+fn make_parent(path: &Path) -> Result<(), Error> {
+    match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(dir) => std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+            path: dir.to_path_buf(),
+            source,
+        }),
+        None => Ok(()),
+    }
 }

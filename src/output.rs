@@ -50,11 +50,12 @@ pub fn check_output_path(path: &Path) -> Result<()> {
 
 /// Refuses an output `path` that is one of the command's `inputs` (the same
 /// file, by any name): writing it would replace what the command reads, as
-/// `compare a.png b.png --heatmap a.png` did. `what` says which output.
+/// `compare a.png b.png --heatmap a.png` did, or another of its outputs.
+/// `what` says which output.
 pub fn check_not_input(path: &Path, what: &str, inputs: &[&Path]) -> Result<()> {
     match inputs.iter().find(|input| same_file(path, input)) {
         Some(input) => Err(Error::Usage(format!(
-            "{}: the {what} would replace {}, an input of this command; name another file",
+            "{}: the {what} would replace {}, which this command reads or writes; name another file",
             path.display(),
             input.display()
         ))),
@@ -86,7 +87,7 @@ fn same_file(a: &Path, b: &Path) -> bool {
 /// Refuses a `path` that exists and is not a regular file (through any
 /// links): output is renamed into place, which would replace a device,
 /// FIFO or socket (as root, `/dev/null` itself) with a regular file.
-fn check_replaceable(path: &Path) -> Result<()> {
+pub fn check_replaceable(path: &Path) -> Result<()> {
     match std::fs::symlink_metadata(through_links(path)) {
         Ok(m) if !m.is_file() => Err(Error::Usage(format!(
             "{}: is not a regular file (a directory, device, FIFO or socket); mirage writes only regular files",

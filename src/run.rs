@@ -126,14 +126,17 @@ pub fn reference(
     Ok(())
 }
 
-/// Refuses an output that is one of the textures the scene was read with
-/// (the built-in showcase's are compiled in, so none is on disk).
+/// Refuses an output that is the scene file or one of the textures the
+/// scene was read with (the built-in showcase's are compiled in, so none
+/// is on disk).
 fn check_not_texture(output: &Path, scene: &Scene) -> Result<(), Error> {
     if scene.source == Path::new(mirage::scene::files::SHOWCASE_NAME) {
         return Ok(());
     }
-    let textures: Vec<&Path> = scene.textures.iter().map(|t| t.path.as_path()).collect();
-    mirage::output::check_not_input(output, "image", &textures)
+    let reads: Vec<&Path> = std::iter::once(scene.source.as_path())
+        .chain(scene.textures.iter().map(|t| t.path.as_path()))
+        .collect();
+    mirage::output::check_not_input(output, "image", &reads)
 }
 
 /// Says where the image went (absolute, so it can be found from anywhere),

@@ -452,7 +452,28 @@ fn bad_capture_sets_are_refused_with_their_key() {
         file.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(text(&o).contains("is a file"), "{}", text(&o));
+    assert!(text(&o).contains("is not a directory"), "{}", text(&o));
+    // An index.json that is not a file: refused before anything renders
+    // (it was found only when the index was written, after every image).
+    let out = dir.path().join("odd");
+    std::fs::create_dir_all(out.join("index.json")).unwrap();
+    let o = mirage(&[
+        "capture",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("index.json: is not a regular file"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(
+        std::fs::read_dir(&out).unwrap().count(),
+        1,
+        "no image written"
+    );
 }
 
 /// The browser to open the report in: Debian's `chromium` (`.ci/run`
@@ -641,4 +662,127 @@ fn keyframe_cameras_are_checked_like_a_scenes_camera() {
         );
         assert!(!ws.path().join("a/index.json").exists(), "{path}");
     }
+}
+
+/// `diff`'s and `capture`'s outputs may not replace what they read or
+/// wrote: a report onto the base's index, a JUnit file or a contact sheet
+/// onto a capture, a capture onto its own scene's texture. Shards that
+/// share an image, two empty runs, and a bless the base's index could not
+/// record are refused too; each exits 2 and leaves every file as it was.
+#[test]
+fn diff_and_capture_never_replace_their_own_files() {
+    if gpu().is_none() {
+        return;
+    }
+    let ws = base_and_new_runs();
+    let (base, new) = (ws.path().join("base"), ws.path().join("new"));
+    let image = "floor_mirror-stencil-b1-96x54.png";
+    let before = |p: &Path| std::fs::read(p).unwrap();
+    let (index_bytes, image_bytes) = (before(&base.join("index.json")), before(&new.join(image)));
+    let refused = |args: &[&str], says: &str| {
+        let o = mirage(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains(says), "{args:?}: {}", text(&o));
+    };
+    let (b, n) = (base.to_str().unwrap(), new.to_str().unwrap());
+    let through = format!("{n}/../base/index.json");
+    refused(
+        &["diff", b, n, "--report", &through],
+        "which this command reads or writes",
+    );
+    let onto_image = format!("{n}/{image}");
+    refused(
+        &["diff", b, n, "--junit", &onto_image],
+        "which this command reads or writes",
+    );
+    refused(
+        &["diff", b, n, "--sheet", &onto_image],
+        "which this command reads or writes",
+    );
+    assert_eq!(before(&base.join("index.json")), index_bytes);
+    assert_eq!(before(&new.join(image)), image_bytes);
+    // The same image in two shards of one side.
+    refused(&["diff", b, n, n], "is in both");
+    // Two empty runs.
+    let (e1, e2) = (ws.path().join("e1"), ws.path().join("e2"));
+    std::fs::create_dir(&e1).unwrap();
+    std::fs::create_dir(&e2).unwrap();
+    refused(
+        &["diff", e1.to_str().unwrap(), e2.to_str().unwrap()],
+        "no images in either run",
+    );
+    // A new run without an index cannot be blessed into a base with one.
+    let loose = ws.path().join("loose");
+    std::fs::create_dir(&loose).unwrap();
+    std::fs::copy(new.join(image), loose.join("extra.png")).unwrap();
+    refused(
+        &["diff", b, loose.to_str().unwrap(), "--bless"],
+        "no index entry",
+    );
+    assert!(!base.join("extra.png").exists());
+    assert_eq!(before(&base.join("index.json")), index_bytes);
+    // capture --sheet onto one of its own captures.
+    let sheet = format!("{}/{image}", ws.path().join("again").display());
+    let o = capture(ws.path(), "again", &["--sheet", &sheet]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("contact sheet would replace"),
+        "{}",
+        text(&o)
+    );
+    assert!(
+        image::open(&sheet).unwrap().width() == 96,
+        "the capture is kept"
+    );
+    // A capture named like a texture its scene reads.
+    std::fs::copy(new.join(image), ws.path().join("tex-32x18.png")).unwrap();
+    std::fs::write(
+        ws.path().join("t.toml"),
+        "[camera]\neye = [0, 1, 3]\ntarget = [0, 0, 0]\n[materials.t]\ntexture = \"tex-32x18.png\"\n\
+         [[object]]\nprimitive = \"cube\"\nmaterial = \"t\"\n",
+    )
+    .unwrap();
+    std::fs::write(
+        ws.path().join("set.toml"),
+        "[[scene]]\nfile = \"tex.toml\"\nsizes = [\"32x18\"]\n",
+    )
+    .unwrap();
+    std::fs::rename(ws.path().join("t.toml"), ws.path().join("tex.toml")).unwrap();
+    let texture = before(&ws.path().join("tex-32x18.png"));
+    let o = capture(ws.path(), ".", &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("which this command reads or writes"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(before(&ws.path().join("tex-32x18.png")), texture);
+}
+
+/// Image names are unique across the whole set, not only within a scene.
+#[test]
+fn captures_of_two_scenes_that_would_share_a_name_are_refused() {
+    if gpu().is_none() {
+        return;
+    }
+    let ws = workspace();
+    std::fs::copy(
+        ws.path().join("two_mirrors.toml"),
+        ws.path().join("two_mirrors-b0.toml"),
+    )
+    .unwrap();
+    std::fs::write(
+        ws.path().join("set.toml"),
+        "[defaults]\nsizes = [\"32x18\"]\n[[scene]]\nfile = \"two_mirrors.toml\"\nbounces = [0]\n\
+         [[scene]]\nfile = \"two_mirrors-b0.toml\"\n",
+    )
+    .unwrap();
+    let o = capture(ws.path(), "a", &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("two_mirrors-b0-32x18.png") && text(&o).contains("scene[0] makes it too"),
+        "{}",
+        text(&o)
+    );
+    assert!(!ws.path().join("a/index.json").exists());
 }

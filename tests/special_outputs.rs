@@ -65,7 +65,10 @@ fn diff_reports_onto_a_fifo_are_refused() {
 fn assert_input_kept(out: std::process::Output, input: &Path, bytes: &[u8]) {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("an input of this command"), "{stderr}");
+    assert!(
+        stderr.contains("which this command reads or writes"),
+        "{stderr}"
+    );
     assert_eq!(
         std::fs::read(input).unwrap(),
         bytes,
@@ -176,4 +179,32 @@ fn an_output_keeps_its_mode_and_is_written_through_links() {
         .output()
         .unwrap();
     assert_refused_and_kept(out, &pipe);
+}
+
+/// The scene file itself is an input too: a scene named `s.png` rendered
+/// to its default output `s.png`, and `accuracy -o` naming a scene.
+#[test]
+fn an_output_onto_the_scene_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = "[camera]\neye = [0, 1, 3]\ntarget = [0, 0, 0]\n[[object]]\nprimitive = \"cube\"\n";
+    for name in ["s.png", "s.toml"] {
+        std::fs::write(dir.path().join(name), scene).unwrap();
+    }
+    for args in [
+        &["render", "s.png"][..],
+        &["reference", "s.png", "-o", "s.png"][..],
+        &["accuracy", "s.toml", "--size", "8x8", "-o", "s.toml"][..],
+    ] {
+        let out = mirage()
+            .current_dir(dir.path())
+            .args(args)
+            .output()
+            .unwrap();
+        let name = if args[1] == "s.png" {
+            "s.png"
+        } else {
+            "s.toml"
+        };
+        assert_input_kept(out, &dir.path().join(name), scene.as_bytes());
+    }
 }

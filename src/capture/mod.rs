@@ -77,10 +77,12 @@ pub fn check(options: &CaptureOptions) -> Result<CaptureSet> {
     let out = &options.out;
     if out.exists() && !out.is_dir() {
         return Err(Error::Usage(format!(
-            "{}: the output directory is a file",
+            "{}: the output directory is not a directory",
             out.display()
         )));
     }
+    // Refused now rather than after every image is rendered.
+    crate::output::check_replaceable(&index_path(out))?;
     Ok(set)
 }
 
@@ -106,17 +108,33 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
     let driver = ctx.driver().to_string();
     let mut plan: Vec<(usize, Scene, Vec<Capture>)> = Vec::new();
     let mut failures = Vec::new();
+    // Names are unique across the set: `a.toml` with bounces 0 and a scene
+    // file `a-b0.toml` both make `a-b0.png`.
+    let mut names: HashMap<String, &str> = HashMap::new();
     for (i, spec) in set.scenes.iter().enumerate() {
         match Scene::load(&spec.file) {
             Ok(scene) => {
                 let all = spec.captures(i, &scene);
-                let mut names = std::collections::HashSet::new();
-                if let Some(c) = all.iter().find(|c| !names.insert(c.name.as_str())) {
-                    return Err(Error::input(
-                        &set.source,
-                        &spec.key,
-                        format!("two captures would both be named {} (a value or camera path listed twice?)", c.name),
-                    ));
+                for c in &all {
+                    if let Some(other) = names.insert(c.name.clone(), &spec.key) {
+                        let why = if other == spec.key {
+                            "a value or camera path listed twice?".to_string()
+                        } else {
+                            format!("{other} makes it too")
+                        };
+                        return Err(Error::input(
+                            &set.source,
+                            &spec.key,
+                            format!("two captures would both be named {} ({why})", c.name),
+                        ));
+                    }
+                }
+                // An image may not replace a file its scene reads.
+                let reads: Vec<&Path> = std::iter::once(spec.file.as_path())
+                    .chain(scene.textures.iter().map(|t| t.path.as_path()))
+                    .collect();
+                for c in &all {
+                    crate::output::check_not_input(&out.join(&c.name), "capture", &reads)?;
                 }
                 // A camera path's frames are cameras the scene file never
                 // checked: a keyframe may put the eye on the target, or

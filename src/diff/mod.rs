@@ -26,6 +26,8 @@ pub struct Side {
     pub images: BTreeMap<String, (PathBuf, Option<Entry>)>,
     /// Captures the index says failed: name and why.
     pub failures: Vec<(String, String)>,
+    /// The index files read.
+    pub indexes: Vec<PathBuf>,
 }
 
 impl Side {
@@ -33,6 +35,22 @@ impl Side {
     /// one set) as one side. A directory without an index is every PNG in it.
     pub fn load(paths: &[PathBuf]) -> Result<Side> {
         let mut side = Side::default();
+        // Shards of one set hold different images: one image in two of
+        // them would leave which is compared to the order of the arguments.
+        let mut from: BTreeMap<String, PathBuf> = BTreeMap::new();
+        let mut add =
+            |side: &mut Side, path: &Path, name: String, image: (PathBuf, Option<Entry>)| {
+                if let Some(other) = from.insert(name.clone(), path.to_path_buf()) {
+                    return Err(Error::Usage(format!(
+                        "{name} is in both {} and {}: shards of one run hold different images; \
+                     compare one run with another",
+                        other.display(),
+                        path.display()
+                    )));
+                }
+                side.images.insert(name, image);
+                Ok(())
+            };
         for path in paths {
             let index = if path.is_dir() {
                 let i = index_path(path);
@@ -49,6 +67,7 @@ impl Side {
                 Some(file) => {
                     let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
                     let index = Index::load(&file)?;
+                    side.indexes.push(file.clone());
                     for e in index.captures {
                         if !plain_name(&e.name) {
                             return Err(Error::input(
@@ -57,8 +76,12 @@ impl Side {
                                 format!("`{}` is not a plain file name", e.name),
                             ));
                         }
-                        side.images
-                            .insert(e.name.clone(), (dir.join(&e.name), Some(e)));
+                        add(
+                            &mut side,
+                            path,
+                            e.name.clone(),
+                            (dir.join(&e.name), Some(e)),
+                        )?;
                     }
                     side.failures
                         .extend(index.failures.into_iter().map(|f| (f.name, f.error)));
@@ -72,13 +95,22 @@ impl Side {
                         let p = entry.path();
                         let name = entry.file_name().to_string_lossy().into_owned();
                         if p.is_file() && name.to_ascii_lowercase().ends_with(".png") {
-                            side.images.insert(name, (p, None));
+                            add(&mut side, path, name, (p, None))?;
                         }
                     }
                 }
             }
         }
         Ok(side)
+    }
+
+    /// Every file this side was read from: its images and index files.
+    pub fn files(&self) -> Vec<&Path> {
+        self.images
+            .values()
+            .map(|(p, _)| p.as_path())
+            .chain(self.indexes.iter().map(PathBuf::as_path))
+            .collect()
     }
 }
 
@@ -327,7 +359,23 @@ pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<usize> {
     let mut staged = Vec::with_capacity(names.len() + 1);
     for name in &names {
         let (from, entry) = &new.images[*name];
+        if index.is_some() && entry.is_none() {
+            // The base's index would not list it, and every later diff
+            // would call it new again.
+            return Err(Error::Usage(format!(
+                "{}: the new run has no index entry for it, and the base's index.json needs one; \
+                 bless from a capture run (with its index.json); nothing was blessed",
+                from.display()
+            )));
+        }
         let bytes = crate::output::read_bounded(from, MAX_PNG_BYTES).map_err(nothing)?;
+        image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).map_err(|e| {
+            Error::input(
+                from,
+                "image",
+                format!("not a PNG that can be read ({e}); nothing was blessed"),
+            )
+        })?;
         let to = base_dir.join(name);
         staged.push(crate::output::stage_bytes(&to, &bytes).map_err(nothing)?);
         if let (Some(index), Some(entry)) = (index.as_mut(), entry) {

@@ -43,7 +43,7 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
         .unwrap_or_default();
     // Text in another encoding (a Latin-1 comment, say) is read with its
     // stray bytes replaced: tobj refuses the whole file as "read error".
-    let text = String::from_utf8_lossy(&bytes).into_owned();
+    let text = without_lines(&String::from_utf8_lossy(&bytes));
     let asked = usemtl_names(&text);
     let options = tobj::LoadOptions {
         triangulate: true,
@@ -172,6 +172,18 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
     })
 }
 
+/// `text` with its line elements (`l`) left out: tobj reads them as
+/// faces, so a wireframe edge became a filled triangle (or a refused
+/// zero-area one). Points (`p`) it ignores already. The line count stays.
+fn without_lines(text: &str) -> String {
+    text.split_inclusive('\n')
+        .map(|line| match line.split_whitespace().next() {
+            Some("l") => "\n",
+            _ => line,
+        })
+        .collect()
+}
+
 /// The names of the OBJ's `usemtl` lines, read as tobj reads them.
 fn usemtl_names(text: &str) -> Vec<String> {
     text.lines()
@@ -203,6 +215,23 @@ mod tests {
             "the name matches its MTL entry"
         );
         assert!(file.unknown_material.is_none());
+    }
+
+    #[test]
+    fn line_elements_are_not_faces() {
+        let dir = tempfile::tempdir().unwrap();
+        let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n";
+        std::fs::write(
+            dir.path().join("l.obj"),
+            format!("{tri}l 1 2 3\nl 1 4\nf 1 2 4\n"),
+        )
+        .unwrap();
+        let file = load(&Files::disk(dir.path()), "l.obj").unwrap_or_else(|e| panic!("{e}"));
+        let triangles: usize = file.parts.iter().map(|p| p.mesh.triangle_count()).sum();
+        assert_eq!(triangles, 1, "only the face");
+        std::fs::write(dir.path().join("only.obj"), format!("{tri}l 1 2 3 4\n")).unwrap();
+        let e = load(&Files::disk(dir.path()), "only.obj").err().unwrap();
+        assert!(e.contains("no faces"), "{e}");
     }
 
     #[test]
