@@ -93,10 +93,13 @@ impl Error {
         key: impl Into<String>,
         message: impl Into<String>,
     ) -> Self {
+        // A key or value of megabytes (a name, an unknown key) is cut, so
+        // that no message floods the terminal; the key first, where the
+        // name of what is wrong usually is.
         Error::Input {
             file: file.into(),
-            key: key.into(),
-            message: message.into(),
+            key: clip(key.into(), 200),
+            message: clip(message.into(), 2000),
         }
     }
 
@@ -135,6 +138,15 @@ impl<T> VkContext<T> for std::result::Result<T, vk::Result> {
 
 /// Result with mirage's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// `text` whole when it has at most `max` characters, else its first
+/// `max` and how long it was.
+fn clip(text: String, max: usize) -> String {
+    match text.char_indices().nth(max) {
+        None => text,
+        Some((end, _)) => format!("{}… ({} bytes in all)", &text[..end], text.len()),
+    }
+}
 
 /// `text` for a message: whole when short, else its first 60 characters and
 /// its length, so that a megabyte-long name does not flood the terminal.

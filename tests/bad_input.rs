@@ -396,4 +396,18 @@ fn a_huge_unknown_name_is_shortened_in_the_message() {
         "the message is {} bytes long",
         stderr.len()
     );
+    // Elsewhere too: an unknown key, an object's name in a message, a mesh
+    // path, each a megabyte long, give messages of a few kilobytes.
+    let cases = [
+        format!("{HEADER}[[object]]\nprimitive = \"cube\"\n{name} = 1\n"),
+        format!("{HEADER}[[object]]\nname = \"{name}\"\nprimitive = \"plane\"\n[object.reflect]\ntechnique = \"explosion\"\n"),
+        format!("{HEADER}[[object]]\nmesh = \"{name}.obj\"\n"),
+    ];
+    for text in cases {
+        std::fs::write(dir.path().join("scene.toml"), text).unwrap();
+        let (code, stderr) = run_bounded(dir.path(), &["render", "scene.toml"]);
+        assert_eq!(code, Some(2), "{}", &stderr[..stderr.len().min(500)]);
+        assert!(stderr.len() < 5000, "the message is {} bytes long", stderr.len());
+        assert!(stderr.contains("bytes in all"), "{}", &stderr[..stderr.len().min(500)]);
+    }
 }
