@@ -34,11 +34,24 @@ pub fn load_scene(
 pub fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
     let start = Instant::now();
     let mut scene = load_scene(scene_path, job.size, job.bounces)?;
+    // A flag that fits nothing would change nothing: say so (the scene
+    // file's own technique that does not fit its object is an error too).
     if let Some(technique) = job.reflect {
-        scene.set_reflect_technique(technique);
+        if scene.set_reflect_technique(technique) == 0 {
+            let kind = if technique.is_planar() { "planar mirror" } else { "curved reflector" };
+            return Err(Error::Usage(format!(
+                "--reflect {technique}: {} has no {kind} for it to apply to",
+                scene.source.display()
+            )));
+        }
     }
     if let Some(technique) = job.refract {
-        scene.set_planar_refraction(technique);
+        if scene.set_planar_refraction(technique) == 0 {
+            return Err(Error::Usage(format!(
+                "--refract {technique}: {} has no planar refractor for it to apply to",
+                scene.source.display()
+            )));
+        }
     }
     let output = job.output.unwrap_or_else(|| {
         let stem = scene_path

@@ -111,6 +111,8 @@ fn cases() -> Vec<Case> {
         with_args(case("output directory missing", "", &["no/such/dir", "does not exist"]), &["-o", "no/such/dir/out.png"]),
         with_args(case("unknown flag", "", &["--frobnicate"]), &["--frobnicate"]),
         with_args(case("--refract with a reflection technique", "", &["--refract", "explosion"]), &["--refract", "explosion"]),
+        with_args(case("--reflect that fits no object", "[[object]]\nprimitive = \"plane\"\n[object.reflect]\n", &["--reflect envmap", "no curved reflector"]), &["--reflect", "envmap"]),
+        with_args(case("--refract that fits no object", "[[object]]\nprimitive = \"cube\"\n", &["--refract exact", "no planar refractor"]), &["--refract", "exact"]),
         with_args(case("--reflect with an unknown technique", "", &["--reflect", "mirrorball"]), &["--reflect", "mirrorball"]),
     ]
 }

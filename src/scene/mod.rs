@@ -213,12 +213,16 @@ impl Scene {
     /// Draws every reflector `technique` fits with it (as `--reflect`
     /// does): a planar technique applies to the planar reflectors, a curved
     /// one to the curved reflectors.
-    pub fn set_reflect_technique(&mut self, technique: ReflectTechnique) {
+    /// Returns how many objects it fits.
+    pub fn set_reflect_technique(&mut self, technique: ReflectTechnique) -> usize {
+        let mut fits = 0;
         for reflect in self.objects.iter_mut().filter_map(|o| o.reflect.as_mut()) {
             if reflect.plane.is_some() == technique.is_planar() {
                 reflect.technique = technique;
+                fits += 1;
             }
         }
+        fits
     }
 
     /// The box around every object.
@@ -230,12 +234,16 @@ impl Scene {
     }
 
     /// Draws every planar refractor with `technique` (as `--refract` does).
-    pub fn set_planar_refraction(&mut self, technique: RefractTechnique) {
+    /// Returns how many objects it fits.
+    pub fn set_planar_refraction(&mut self, technique: RefractTechnique) -> usize {
+        let mut fits = 0;
         for refract in self.objects.iter_mut().filter_map(|o| o.refract.as_mut()) {
             if refract.plane.is_some() {
                 refract.technique = technique;
+                fits += 1;
             }
         }
+        fits
     }
 
     /// Draws every refractor `technique` fits with it: a planar technique
