@@ -14,6 +14,9 @@ use crate::gpu::Context;
 use crate::scene::{ReflectTechnique, RefractTechnique};
 use crate::{Renderer, Scene};
 
+/// The size `mirage accuracy` measures at unless `--size` says otherwise.
+pub const DEFAULT_SIZE: (u32, u32) = (320, 180);
+
 /// One technique applied to every object it fits (the others keep the
 /// scene's own), or the scene as it is.
 #[derive(Debug, Clone, Copy, PartialEq)]

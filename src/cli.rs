@@ -36,8 +36,9 @@ pub enum Command {
     /// given). Drag: orbit; right-drag: look around; W A S D Q E: fly; wheel:
     /// zoom; R: reset the camera; C: print it as [camera] TOML; F12: screenshot;
     /// T: real-time / split against the reference / FLIP heatmap; [ ]: move
-    /// the split (or drag it); Esc: quit. The scene file is reloaded when it
-    /// changes.
+    /// the split (or drag it); K: add a keyframe; G or Ctrl+click: technique
+    /// gallery of the object under the cursor; Tab: show or hide the panel;
+    /// Esc: quit. The scene file is reloaded when it changes.
     View {
         /// The scene file.
         scene: Option<PathBuf>,
@@ -68,12 +69,14 @@ pub enum Command {
         /// for it.
         #[arg(long, default_value = "off", value_name = "MODE", value_parser = parse_truth)]
         truth: mirage::viewer::truth::Mode,
-        /// Where K's keyframes are saved as a capture set (default
-        /// mirage-keyframes.toml; a scripted run saves them at its end).
+        /// Where the panel saves K's keyframes as a capture set (default
+        /// mirage-keyframes.toml); a scripted run saves them at its end only
+        /// when this is given.
         #[arg(long, value_name = "SET.toml")]
         keyframes: Option<PathBuf>,
         /// Scripted run: add a keyframe after each of these frames (a
-        /// comma-separated list), with a screenshot keyframe-N.png.
+        /// comma-separated list), each with a screenshot keyframe-K.png
+        /// (K: the keyframe's number, from 1).
         #[arg(long, value_name = "N,M,..", value_delimiter = ',')]
         keyframe_at: Vec<u32>,
         /// Open the technique gallery of this object (by its scene name):

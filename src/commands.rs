@@ -204,6 +204,7 @@ pub fn accuracy(
             )));
         }
     }
+    let named = !scenes.is_empty();
     let scenes = if scenes.is_empty() {
         let dir = Path::new("scenes");
         if !dir.is_dir() {
@@ -269,18 +270,36 @@ pub fn accuracy(
     let Some(path) = output else {
         return Ok(());
     };
+    // The page says how it was made: with the repository's own page that
+    // is `mirage accuracy -o docs/accuracy.md --exclude ...`.
+    let scene_args: String = if named {
+        scenes.iter().map(|p| format!(" {}", p.display())).collect()
+    } else {
+        String::new()
+    };
+    let size_arg = if size == accuracy::DEFAULT_SIZE {
+        String::new()
+    } else {
+        format!(" --size {}x{}", size.0, size.1)
+    };
     let mut doc = format!(
         "# Accuracy of every technique on every scene\n\n\
-         Written by `mirage accuracy -o docs/accuracy.md{}` (do not edit by hand; \
-         `tests/accuracy_doc.rs` fails when it is stale). Each scene in `scenes/` at \
+         Written by `mirage accuracy{scene_args}{size_arg} -o {}{}` (do not edit by hand; \
+         `tests/accuracy_doc.rs` fails when the repository's page is stale). {} at \
          {}×{}, with each technique that applies to it set on every object it fits \
          (the others keep the scene's own), against `mirage reference`: FLIP mean, the \
          share of pixels more than 32/255 off, and the time of the frame (the first \
          frame of a new renderer, recording to readback) on {}.\n\n",
+        path.display(),
         exclude
             .iter()
             .map(|e| format!(" --exclude {e}"))
             .collect::<String>(),
+        if named {
+            "Each scene named"
+        } else {
+            "Each scene in `scenes/`"
+        },
         size.0,
         size.1,
         ctx.driver()
@@ -288,7 +307,7 @@ pub fn accuracy(
     doc += &table;
     if !left_out.is_empty() {
         doc += &format!(
-            "\nNot measured (each frame takes many minutes on this driver): {}.\n",
+            "\nNot measured (left out with `--exclude`): {}.\n",
             left_out
                 .iter()
                 .map(|e| format!("`{e}`"))

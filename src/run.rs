@@ -38,7 +38,11 @@ pub fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
     // file's own technique that does not fit its object is an error too).
     if let Some(technique) = job.reflect {
         if scene.set_reflect_technique(technique) == 0 {
-            let kind = if technique.is_planar() { "planar mirror" } else { "curved reflector" };
+            let kind = if technique.is_planar() {
+                "planar mirror"
+            } else {
+                "curved reflector"
+            };
             return Err(Error::Usage(format!(
                 "--reflect {technique}: {} has no {kind} for it to apply to",
                 scene.source.display()

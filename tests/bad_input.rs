@@ -409,7 +409,15 @@ fn a_huge_unknown_name_is_shortened_in_the_message() {
         std::fs::write(dir.path().join("scene.toml"), text).unwrap();
         let (code, stderr) = run_bounded(dir.path(), &["render", "scene.toml"]);
         assert_eq!(code, Some(2), "{}", &stderr[..stderr.len().min(500)]);
-        assert!(stderr.len() < 5000, "the message is {} bytes long", stderr.len());
-        assert!(stderr.contains("bytes in all"), "{}", &stderr[..stderr.len().min(500)]);
+        assert!(
+            stderr.len() < 5000,
+            "the message is {} bytes long",
+            stderr.len()
+        );
+        assert!(
+            stderr.contains("bytes in all"),
+            "{}",
+            &stderr[..stderr.len().min(500)]
+        );
     }
 }
