@@ -31,7 +31,9 @@ pub fn check_png_path(path: &Path) -> Result<()> {
 /// Checks, before any work, that the file `path` can be written: its
 /// directory exists, and it is not a directory, device, FIFO or socket.
 pub fn check_output_path(path: &Path) -> Result<()> {
-    let dir = match path.parent() {
+    // Through a link, the file it names is what is written.
+    let target = through_links(path);
+    let dir = match target.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
@@ -89,6 +91,10 @@ fn same_file(a: &Path, b: &Path) -> bool {
 /// FIFO or socket (as root, `/dev/null` itself) with a regular file.
 pub fn check_replaceable(path: &Path) -> Result<()> {
     match std::fs::symlink_metadata(through_links(path)) {
+        Ok(m) if m.file_type().is_symlink() => Err(Error::Usage(format!(
+            "{}: its symbolic links go round in a loop (or more than 40 deep)",
+            path.display()
+        ))),
         Ok(m) if !m.is_file() => Err(Error::Usage(format!(
             "{}: is not a regular file (a directory, device, FIFO or socket); mirage writes only regular files",
             path.display()

@@ -61,6 +61,7 @@ fn cases() -> Vec<Case> {
             scene: "[camera]\neye = [1e30, 1.0, 4.0]\ntarget = [0.0, 0.0, 0.0]\n".into(),
             ..case("huge eye", "", &["camera.eye", "too coarse"])
         },
+        case("huge scale", "[[object]]\nprimitive = \"cube\"\nscale = 1e30\n", &["object[0].scale", "too coarse"]),
         case("huge translate", "[[object]]\nprimitive = \"cube\"\ntranslate = [0.0, 3e20, 0.0]\n", &["object[0].translate", "too coarse"]),
         case("tiny near", "near = 1e-8\n", &["camera.near", "far / near"]),
         case("tiny fov", "fov_y = 1e-7\n", &["camera.fov_y", "precision"]),
@@ -322,7 +323,9 @@ fn bad_flags_are_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/facing_mirrors.toml");
     let set = concat!(env!("CARGO_MANIFEST_DIR"), "/captures/smoke.toml");
-    let cases: [(&[&str], &str); 10] = [
+    let cases: [(&[&str], &str); 11] = [
+        // Checked before the display is looked for (CI has none).
+        (&["view", "nothere.toml"], "nothere.toml"),
         (&["view", "--seconds", "NaN"], "--seconds"),
         (&["view", "--seconds=-1"], "--seconds"),
         (&["view", "--seconds", "0"], "--seconds"),

@@ -208,3 +208,28 @@ fn an_output_onto_the_scene_file_is_refused() {
         assert_input_kept(out, &dir.path().join(name), scene.as_bytes());
     }
 }
+
+/// Links that lead nowhere are refused before any work: one that loops,
+/// and one into a directory that does not exist (it failed after
+/// rendering, exit 1).
+#[test]
+fn outputs_through_broken_links_are_refused_before_rendering() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (golden("light_point"), golden("light_directional"));
+    std::os::unix::fs::symlink("loop.png", dir.path().join("loop.png")).unwrap();
+    std::os::unix::fs::symlink("nowhere/x.png", dir.path().join("dangling.png")).unwrap();
+    for (name, says) in [("loop.png", "loop"), ("dangling.png", "does not exist")] {
+        let out = mirage()
+            .current_dir(dir.path())
+            .args(["compare", &a, &b, "--heatmap", name])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+        assert!(stderr.contains(says), "{name}: {stderr}");
+        assert!(
+            !String::from_utf8_lossy(&out.stdout).contains("FLIP"),
+            "compared nothing"
+        );
+    }
+}

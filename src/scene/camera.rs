@@ -57,7 +57,7 @@ impl Camera {
         if self.up.length() < 1e-6 {
             return Err(("up", "has zero length".into()));
         }
-        if view.normalize().cross(self.up.normalize()).length() < 1e-4 {
+        if view.normalize().cross(self.unit_up()).length() < 1e-4 {
             return Err((
                 "up",
                 "is parallel to the view direction (target - eye)".into(),
@@ -97,10 +97,25 @@ impl Camera {
         Ok(())
     }
 
+    /// `up` at unit length; scaled first where its length would overflow
+    /// (an up of 1e38), else exactly as it always was.
+    fn unit_up(&self) -> Vec3 {
+        if self.up.length().is_finite() {
+            self.up.normalize()
+        } else {
+            (self.up / self.up.abs().max_element()).normalize()
+        }
+    }
+
     /// The camera's orthonormal basis: (right, up, forward).
     fn basis(&self) -> (Vec3, Vec3, Vec3) {
         let forward = (self.target - self.eye).normalize();
-        let right = forward.cross(self.up).normalize();
+        let up = if self.up.length().is_finite() {
+            self.up
+        } else {
+            self.unit_up()
+        };
+        let right = forward.cross(up).normalize();
         (right, right.cross(forward), forward)
     }
 
@@ -144,6 +159,31 @@ impl Camera {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An up hint of any finite size is a direction: 1e38 overflowed its
+    /// own length, which made it "parallel to the view" and the basis NaN.
+    #[test]
+    fn a_huge_up_is_only_a_direction() {
+        let base = Camera {
+            eye: Vec3::new(0.0, 1.0, 4.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y: 50.0,
+            near: 0.1,
+            far: 100.0,
+        };
+        let huge = Camera {
+            up: Vec3::new(0.0, 1e38, 0.0),
+            ..base
+        };
+        assert_eq!(huge.check(), Ok(()));
+        assert_eq!(huge.view(), base.view());
+        let parallel = Camera {
+            up: Vec3::new(0.0, -2.5e37, -1e38),
+            ..base
+        };
+        assert_eq!(parallel.check().unwrap_err().0, "up");
+    }
 
     /// The ray through a pixel centre must project back onto that pixel centre
     /// with the matrices the rasterizer uses (NDC y up = image top).

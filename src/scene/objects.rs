@@ -165,11 +165,14 @@ impl Builder<'_> {
             return Err(self.err(
                 format!("object[{i}].scale"),
                 format!(
-                    "{:?} has a zero component: the object would be flat",
+                    "{:?} has a zero component (or one below 1e-8): the object would be flat",
                     s.to_array()
                 ),
             ));
         }
+        // Beyond this a unit primitive reaches past the coordinates 32-bit
+        // floats can render (and its triangles' areas overflow).
+        self.within_reach(&format!("object[{i}].scale"), s)?;
         // T · Rz · Ry · Rx · S: rotations apply about X first, then Y, then Z.
         let rot = Quat::from_euler(
             EulerRot::ZYX,

@@ -126,7 +126,10 @@ impl Builder<'_> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(self.err(key, format!("{v} is not a finite number")))
+            Err(self.err(
+                key,
+                format!("{v} is not a finite number (32-bit floats end at ±3.4e38)"),
+            ))
         }
     }
 

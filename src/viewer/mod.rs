@@ -68,6 +68,8 @@ pub const SCREENSHOT_KEY: KeyCode = KeyCode::F12;
 
 /// Opens the window and runs until it is closed (or the scripted frames are done).
 pub fn run(options: ViewerOptions) -> Result<()> {
+    // A bad scene is the user's first problem, display or not.
+    let scene = load(options.scene.as_deref())?;
     let no_display =
         std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none();
     if no_display {
@@ -75,7 +77,6 @@ pub fn run(options: ViewerOptions) -> Result<()> {
             "neither DISPLAY nor WAYLAND_DISPLAY is set",
         ));
     }
-    let scene = load(options.scene.as_deref())?;
     let event_loop = EventLoop::new().map_err(|e| no_display_error(&e.to_string()))?;
     let mut app = App {
         options,
