@@ -786,3 +786,29 @@ fn captures_of_two_scenes_that_would_share_a_name_are_refused() {
     );
     assert!(!ws.path().join("a/index.json").exists());
 }
+
+/// A technique that fits no object of its scene is refused, as `--reflect`
+/// is, instead of capturing the scene's own image under its name.
+#[test]
+fn a_technique_that_fits_no_object_of_its_scene_is_refused() {
+    if gpu().is_none() {
+        return;
+    }
+    let ws = workspace();
+    for (key, value) in [("reflect", "envmap"), ("refract", "exact")] {
+        std::fs::write(
+            ws.path().join("set.toml"),
+            format!("[[scene]]\nfile = \"floor_mirror.toml\"\nsizes = [\"32x18\"]\n{key} = [\"{value}\"]\n"),
+        )
+        .unwrap();
+        let o = capture(ws.path(), "a", &[]);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(
+            text(&o).contains(&format!("scene[0].{key}"))
+                && text(&o).contains("for it to apply to"),
+            "{}",
+            text(&o)
+        );
+        assert!(!ws.path().join("a/index.json").exists());
+    }
+}

@@ -256,6 +256,21 @@ impl Scene {
         }
     }
 
+    /// How many reflectors `technique` fits (planar or curved), as
+    /// [`Scene::set_reflect_technique`] would set.
+    pub fn reflectors_for(&self, technique: ReflectTechnique) -> usize {
+        let reflects = self.objects.iter().filter_map(|o| o.reflect.as_ref());
+        reflects
+            .filter(|r| r.plane.is_some() == technique.is_planar())
+            .count()
+    }
+
+    /// How many planar refractors there are for `--refract`.
+    pub fn planar_refractors(&self) -> usize {
+        let refracts = self.objects.iter().filter_map(|o| o.refract.as_ref());
+        refracts.filter(|r| r.plane.is_some()).count()
+    }
+
     /// Objects with a `[reflect]` or `[refract]` section.
     pub fn optical_objects(&self) -> impl Iterator<Item = &Object> {
         self.objects
