@@ -282,7 +282,7 @@ impl Builder<'_> {
         };
         let files = self.files.clone();
         let material = self.material(
-            &format!("{key} (MTL material `{}`)", mtl.name),
+            &format!("{key} (MTL material `{}` of {rel})", mtl.name),
             &id,
             &section,
             &files,
