@@ -105,9 +105,7 @@ pub fn measure_choice(
     let mut s = scene.clone();
     match choice {
         Choice::Own => {}
-        Choice::Reflect(t) => {
-            s.set_reflect_technique(t);
-        }
+        Choice::Reflect(t) => s.set_reflect_technique(t),
         Choice::Refract(t) => s.set_refract_technique(t),
     }
     let mut renderer = Renderer::with_context(ctx.clone(), &s)?;

@@ -144,13 +144,7 @@ pub fn write_png(image: &RgbImage, path: &Path) -> Result<()> {
 /// renames it into place: readers see the old file or the whole new one, and
 /// a full disk is an error, not a truncated file.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    use std::io::Write;
-    write_with(path, |w| {
-        w.write_all(bytes).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    })
+    stage_bytes(path, bytes)?.commit()
 }
 
 /// The one way mirage writes a file: [`stage`] it, then [`Staged::commit`].

@@ -37,25 +37,16 @@ pub fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
     // A flag that fits nothing would change nothing: say so (the scene
     // file's own technique that does not fit its object is an error too).
     if let Some(technique) = job.reflect {
-        if scene.set_reflect_technique(technique) == 0 {
-            let kind = if technique.is_planar() {
-                "planar mirror"
-            } else {
-                "curved reflector"
-            };
-            return Err(Error::Usage(format!(
-                "--reflect {technique}: {} has no {kind} for it to apply to",
-                scene.source.display()
-            )));
-        }
+        scene
+            .reflect_fits(technique)
+            .map_err(|why| Error::Usage(format!("--reflect {technique}: {why}")))?;
+        scene.set_reflect_technique(technique);
     }
     if let Some(technique) = job.refract {
-        if scene.set_planar_refraction(technique) == 0 {
-            return Err(Error::Usage(format!(
-                "--refract {technique}: {} has no planar refractor for it to apply to",
-                scene.source.display()
-            )));
-        }
+        scene
+            .planar_refraction_fits()
+            .map_err(|why| Error::Usage(format!("--refract {technique}: {why}")))?;
+        scene.set_planar_refraction(technique);
     }
     let output = job.output.unwrap_or_else(|| {
         let stem = scene_path

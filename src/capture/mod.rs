@@ -114,36 +114,7 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
     for (i, spec) in set.scenes.iter().enumerate() {
         match Scene::load(&spec.file) {
             Ok(scene) => {
-                // As with --reflect and --refract: a technique that fits no
-                // object would capture the scene's own image under its name.
-                for t in spec.reflect.iter().flatten() {
-                    if scene.reflectors_for(*t) == 0 {
-                        let kind = if t.is_planar() {
-                            "planar mirror"
-                        } else {
-                            "curved reflector"
-                        };
-                        return Err(Error::input(
-                            &set.source,
-                            format!("{}.reflect", spec.key),
-                            format!(
-                                "`{t}`: {} has no {kind} for it to apply to",
-                                spec.file.display()
-                            ),
-                        ));
-                    }
-                }
-                if spec.refract.iter().flatten().next().is_some() && scene.planar_refractors() == 0
-                {
-                    return Err(Error::input(
-                        &set.source,
-                        format!("{}.refract", spec.key),
-                        format!(
-                            "{} has no planar refractor for it to apply to",
-                            spec.file.display()
-                        ),
-                    ));
-                }
+                check_techniques(&set.source, spec, &scene)?;
                 let all = spec.captures(i, &scene);
                 for c in &all {
                     if let Some(other) = names.insert(c.name.clone(), &spec.key) {
@@ -299,6 +270,23 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
     report.failures = failures;
     report.index = index_file;
     Ok(report)
+}
+
+/// As with `--reflect` and `--refract`: a technique that fits no object of
+/// the scene would capture the scene's own image under its name.
+fn check_techniques(source: &Path, spec: &SceneSpec, scene: &Scene) -> Result<()> {
+    let err = |key: &str, why: String| Error::input(source, format!("{}.{key}", spec.key), why);
+    for t in spec.reflect.iter().flatten() {
+        scene
+            .reflect_fits(*t)
+            .map_err(|why| err("reflect", format!("`{t}`: {why}")))?;
+    }
+    for t in spec.refract.iter().flatten() {
+        scene
+            .planar_refraction_fits()
+            .map_err(|why| err("refract", format!("`{t}`: {why}")))?;
+    }
+    Ok(())
 }
 
 /// Finishes the capture in flight, if there is one, and hands it to `sink`.

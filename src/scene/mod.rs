@@ -213,16 +213,12 @@ impl Scene {
     /// Draws every reflector `technique` fits with it (as `--reflect`
     /// does): a planar technique applies to the planar reflectors, a curved
     /// one to the curved reflectors.
-    /// Returns how many objects it fits.
-    pub fn set_reflect_technique(&mut self, technique: ReflectTechnique) -> usize {
-        let mut fits = 0;
+    pub fn set_reflect_technique(&mut self, technique: ReflectTechnique) {
         for reflect in self.objects.iter_mut().filter_map(|o| o.reflect.as_mut()) {
             if reflect.plane.is_some() == technique.is_planar() {
                 reflect.technique = technique;
-                fits += 1;
             }
         }
-        fits
     }
 
     /// The box around every object.
@@ -234,16 +230,12 @@ impl Scene {
     }
 
     /// Draws every planar refractor with `technique` (as `--refract` does).
-    /// Returns how many objects it fits.
-    pub fn set_planar_refraction(&mut self, technique: RefractTechnique) -> usize {
-        let mut fits = 0;
+    pub fn set_planar_refraction(&mut self, technique: RefractTechnique) {
         for refract in self.objects.iter_mut().filter_map(|o| o.refract.as_mut()) {
             if refract.plane.is_some() {
                 refract.technique = technique;
-                fits += 1;
             }
         }
-        fits
     }
 
     /// Draws every refractor `technique` fits with it: a planar technique
@@ -256,19 +248,36 @@ impl Scene {
         }
     }
 
-    /// How many reflectors `technique` fits (planar or curved), as
-    /// [`Scene::set_reflect_technique`] would set.
-    pub fn reflectors_for(&self, technique: ReflectTechnique) -> usize {
-        let reflects = self.objects.iter().filter_map(|o| o.reflect.as_ref());
-        reflects
-            .filter(|r| r.plane.is_some() == technique.is_planar())
-            .count()
+    /// Why `technique` would change nothing here (no reflector of its kind,
+    /// planar or curved), if it would: what `--reflect` and a capture set's
+    /// `reflect` refuse.
+    pub fn reflect_fits(&self, technique: ReflectTechnique) -> std::result::Result<(), String> {
+        let mut reflects = self.objects.iter().filter_map(|o| o.reflect.as_ref());
+        if reflects.any(|r| r.plane.is_some() == technique.is_planar()) {
+            return Ok(());
+        }
+        let kind = if technique.is_planar() {
+            "planar mirror"
+        } else {
+            "curved reflector"
+        };
+        Err(format!(
+            "{} has no {kind} for it to apply to",
+            self.source.display()
+        ))
     }
 
-    /// How many planar refractors there are for `--refract`.
-    pub fn planar_refractors(&self) -> usize {
-        let refracts = self.objects.iter().filter_map(|o| o.refract.as_ref());
-        refracts.filter(|r| r.plane.is_some()).count()
+    /// Why a planar-refraction technique would change nothing here (no
+    /// planar refractor), if it would.
+    pub fn planar_refraction_fits(&self) -> std::result::Result<(), String> {
+        let mut refracts = self.objects.iter().filter_map(|o| o.refract.as_ref());
+        if refracts.any(|r| r.plane.is_some()) {
+            return Ok(());
+        }
+        Err(format!(
+            "{} has no planar refractor for it to apply to",
+            self.source.display()
+        ))
     }
 
     /// Objects with a `[reflect]` or `[refract]` section.
