@@ -22,10 +22,7 @@ pub fn capture(
     sheet: Option<&Path>,
 ) -> Result<(), Error> {
     if let Some(path) = sheet {
-        // Often inside the output directory, which the capture makes.
-        make_parent(path)?;
-        check_png_path(path)?;
-        mirage::output::check_not_input(path, "contact sheet", &[&capture::index_path(output)])?;
+        check_png_name(path, "contact sheet")?;
     }
     let options = CaptureOptions {
         set: set.to_path_buf(),
@@ -34,14 +31,21 @@ pub fn capture(
         shard: shard.unwrap_or((1, 1)),
         progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
         frames_in_flight,
+        sheet: sheet.map(Path::to_path_buf),
     };
-    capture::check(&options)?;
+    // Every check of the set before a device is opened or a directory made.
+    let plan = capture::check(&options)?;
+    if let Some(path) = sheet {
+        // Often inside the output directory, which the capture makes.
+        make_parent(path)?;
+        check_png_path(path)?;
+    }
     let ctx = Context::new(&ContextOptions {
         validation: validate || validation_requested_by_env(),
         device: None,
         window: None,
     })?;
-    let report = capture::run(&ctx, &options)?;
+    let report = capture::run_plan(&ctx, &options, plan)?;
     mirage::say!(
         "{} rendered, {} up to date, {} failed; index: {}",
         report.rendered,
@@ -56,9 +60,6 @@ pub fn capture(
             .iter()
             .map(|e| (e.name.clone(), output.join(&e.name)))
             .collect();
-        // Known only now: the sheet may not replace a capture.
-        let captured: Vec<&Path> = files.iter().map(|(_, p)| p.as_path()).collect();
-        mirage::output::check_not_input(path, "contact sheet", &captured)?;
         write_png(&diff::sheet::sheet_of(&files)?, path)?;
         mirage::say!("contact sheet: {}", path.display());
     }
@@ -102,23 +103,19 @@ pub fn diff(
             "--max-flip {max}: FLIP lies between 0 and 1"
         )));
     }
-    if let Some(path) =
-        sheet.filter(|p| !p.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")))
-    {
-        return Err(Error::Usage(format!(
-            "{}: the contact sheet must be a .png file",
-            path.display()
-        )));
+    if let Some(path) = sheet {
+        check_png_name(path, "contact sheet")?;
     }
-    for path in report.iter().chain(junit.iter()).chain(sheet.iter()) {
-        if path.is_dir() {
-            return Err(Error::Usage(format!("{}: is a directory", path.display())));
-        }
+    let written: Vec<&Path> = report
+        .iter()
+        .chain(junit.iter())
+        .chain(sheet.iter())
+        .copied()
+        .collect();
+    for path in &written {
         // CI steps name a fresh report directory: make it.
         make_parent(path)?;
-    }
-    if let Some(path) = sheet {
-        check_png_path(path)?;
+        mirage::output::check_output_path(path)?;
     }
     if bless && !base.is_dir() {
         return Err(Error::Usage(format!(
@@ -126,8 +123,10 @@ pub fn diff(
             base.display()
         )));
     }
-    let base_side = Side::load(&[base.to_path_buf()])?;
-    let new_side = Side::load(new)?;
+    // A directory without an index is every PNG in it, and an earlier run
+    // of this very diff may have left its sheet there: not an image to diff.
+    let base_side = Side::load(&[base.to_path_buf()])?.without(&written);
+    let new_side = Side::load(new)?.without(&written);
     if base_side.images.is_empty() && new_side.images.is_empty() {
         // A CI step whose artifacts never arrived must not pass.
         return Err(Error::Usage(format!(
@@ -154,6 +153,11 @@ pub fn diff(
         }
     }
     let result = Diff::run(&base_side, &new_side, max_flip);
+    if bless {
+        // Before any report is written: a bless that cannot be done is
+        // refused whole.
+        diff::check_bless(&result, &new_side, base)?;
+    }
     mirage::put!("{}", result.summary());
     if let Some(path) = report {
         mirage::output::write_atomically(path, diff::report::html(&result)?.as_bytes())?;
@@ -333,4 +337,18 @@ fn make_parent(path: &Path) -> Result<(), Error> {
         }),
         None => Ok(()),
     }
+}
+
+/// Refuses a `what` path that is not named `.png`, before anything else.
+fn check_png_name(path: &Path, what: &str) -> Result<(), Error> {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        return Ok(());
+    }
+    Err(Error::Usage(format!(
+        "{}: the {what} must be a .png file",
+        path.display()
+    )))
 }

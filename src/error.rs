@@ -151,9 +151,5 @@ fn clip(text: String, max: usize) -> String {
 /// `text` for a message: whole when short, else its first 60 characters and
 /// its length, so that a megabyte-long name does not flood the terminal.
 pub fn shorten(text: &str) -> String {
-    const KEEP: usize = 60;
-    match text.char_indices().nth(KEEP) {
-        None => text.to_string(),
-        Some((end, _)) => format!("{}… ({} bytes)", &text[..end], text.len()),
-    }
+    clip(text.to_string(), 60)
 }

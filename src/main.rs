@@ -185,10 +185,16 @@ fn exit_now(code: i32) -> ! {
 /// own printing ignored it and exited 0), and usage errors (exit 2).
 fn usage(e: clap::Error) -> u8 {
     use std::io::IsTerminal;
-    // Styled only where someone reads it, as clap does.
+    // Styled only where someone reads it and has not asked for plain text,
+    // as clap does (NO_COLOR, CLICOLOR=0, TERM=dumb; CLICOLOR_FORCE).
+    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty());
+    let forced = var("CLICOLOR_FORCE").is_some_and(|v| v != "0");
+    let plain = var("NO_COLOR").is_some()
+        || var("CLICOLOR").is_some_and(|v| v == "0")
+        || var("TERM").is_some_and(|v| v == "dumb");
     let styled = |tty: bool| {
         let text = e.render();
-        if tty {
+        if forced || (tty && !plain) {
             text.ansi().to_string()
         } else {
             text.to_string()

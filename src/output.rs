@@ -67,7 +67,7 @@ pub fn check_not_input(path: &Path, what: &str, inputs: &[&Path]) -> Result<()> 
 
 /// Whether `a` and `b` name one existing file (through links, `..` or
 /// hard links).
-fn same_file(a: &Path, b: &Path) -> bool {
+pub fn same_file(a: &Path, b: &Path) -> bool {
     let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) else {
         return false;
     };
@@ -210,8 +210,11 @@ fn stage(
     };
     let file = std::fs::File::create(&staged.tmp).map_err(io)?;
     // A file replaced keeps its permissions (a private 600 stays private).
+    // Best effort: some file systems (FUSE, CIFS) refuse a chmod.
     if let Ok(old) = std::fs::metadata(&target) {
-        file.set_permissions(old.permissions()).map_err(io)?;
+        if let Err(e) = file.set_permissions(old.permissions()) {
+            log::debug!("could not keep the permissions of {}: {e}", path.display());
+        }
     }
     let mut w = std::io::BufWriter::new(file);
     write(&mut w)?;

@@ -619,9 +619,7 @@ fn captures_that_would_share_a_name_are_refused() {
 /// anything is written (they rendered blank images, exit 0).
 #[test]
 fn keyframe_cameras_are_checked_like_a_scenes_camera() {
-    if gpu().is_none() {
-        return;
-    }
+    // Checked before any device is opened: no GPU needed.
     let ws = workspace();
     let cases = [
         // Eye and target swap: the middle frame has them at one point.
@@ -721,7 +719,7 @@ fn diff_and_capture_never_replace_their_own_files() {
     );
     assert!(!base.join("extra.png").exists());
     assert_eq!(before(&base.join("index.json")), index_bytes);
-    // capture --sheet onto one of its own captures.
+    // capture --sheet onto one of its own captures (known from the set).
     let sheet = format!("{}/{image}", ws.path().join("again").display());
     let o = capture(ws.path(), "again", &["--sheet", &sheet]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
@@ -731,8 +729,8 @@ fn diff_and_capture_never_replace_their_own_files() {
         text(&o)
     );
     assert!(
-        image::open(&sheet).unwrap().width() == 96,
-        "the capture is kept"
+        !ws.path().join("again").exists(),
+        "refused before anything is rendered or made"
     );
     // A capture named like a texture its scene reads.
     std::fs::copy(new.join(image), ws.path().join("tex-32x18.png")).unwrap();
@@ -762,9 +760,7 @@ fn diff_and_capture_never_replace_their_own_files() {
 /// Image names are unique across the whole set, not only within a scene.
 #[test]
 fn captures_of_two_scenes_that_would_share_a_name_are_refused() {
-    if gpu().is_none() {
-        return;
-    }
+    // Checked before any device is opened: no GPU needed.
     let ws = workspace();
     std::fs::copy(
         ws.path().join("two_mirrors.toml"),
@@ -791,9 +787,7 @@ fn captures_of_two_scenes_that_would_share_a_name_are_refused() {
 /// is, instead of capturing the scene's own image under its name.
 #[test]
 fn a_technique_that_fits_no_object_of_its_scene_is_refused() {
-    if gpu().is_none() {
-        return;
-    }
+    // Checked before any device is opened: no GPU needed.
     let ws = workspace();
     for (key, value) in [("reflect", "envmap"), ("refract", "exact")] {
         std::fs::write(
@@ -811,4 +805,34 @@ fn a_technique_that_fits_no_object_of_its_scene_is_refused() {
         );
         assert!(!ws.path().join("a/index.json").exists());
     }
+}
+
+/// A diff re-run in the same place finds its own earlier contact sheet in
+/// a compared directory that has no index: that is not an image to
+/// compare, and the re-run gives what the first run gave.
+#[test]
+fn a_diff_rerun_ignores_its_own_earlier_sheet() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    std::fs::create_dir(&a).unwrap();
+    std::fs::create_dir(&b).unwrap();
+    image::RgbImage::from_pixel(8, 8, image::Rgb([0, 0, 0]))
+        .save(a.join("x.png"))
+        .unwrap();
+    image::RgbImage::from_pixel(8, 8, image::Rgb([9, 0, 0]))
+        .save(b.join("x.png"))
+        .unwrap();
+    let sheet = b.join("sheet.png");
+    let args = [
+        "diff",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--sheet",
+        sheet.to_str().unwrap(),
+    ];
+    let first = mirage(&args);
+    assert!(sheet.exists(), "{}", text(&first));
+    let again = mirage(&args);
+    assert_eq!(again.status.code(), first.status.code(), "{}", text(&again));
+    assert!(!text(&again).contains("sheet.png is"), "{}", text(&again));
 }

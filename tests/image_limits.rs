@@ -62,7 +62,14 @@ fn images_the_device_cannot_make_are_refused_naming_the_key() {
         "stencil",
         "technique = \"texture\"\nresolution = 16384",
     );
-    if 16384 * 16384 * 16 > ctx.max_allocation() {
+    // Bytes per texel of the device's HDR target (RGBA16F where RGBA32F
+    // cannot be blended).
+    let texel: u64 = if ctx.hdr_format() == ash::vk::Format::R16G16B16A16_SFLOAT {
+        8
+    } else {
+        16
+    };
+    if 16384 * 16384 * texel > ctx.max_allocation() {
         refused(
             &texture,
             &[
@@ -76,8 +83,8 @@ fn images_the_device_cannot_make_are_refused_naming_the_key() {
     }
     // 11 000² fits one allocation on lavapipe (1.8 GiB) but not, with its
     // depth, the 2 GiB lavapipe reports as its memory.
-    let total = 11_000u64 * 11_000 * (16 + 8);
-    if total > ctx.device_memory() && 11_000 * 11_000 * 16 <= ctx.max_allocation() {
+    let total = 11_000u64 * 11_000 * (texel + 8);
+    if total > ctx.device_memory() && 11_000 * 11_000 * texel <= ctx.max_allocation() {
         refused(
             &texture.replace("resolution = 16384", "resolution = 11000"),
             &[

@@ -6,6 +6,7 @@ mod encoders;
 mod frames;
 pub mod index;
 pub mod keyframes;
+mod plan;
 pub mod png_text;
 pub mod set;
 
@@ -21,7 +22,8 @@ use crate::Scene;
 use encoders::{encoders, Sink};
 use frames::{Frames, Started};
 use index::{Entry, Failure, Index};
-use set::{in_shard, Capture, CaptureSet, SceneSpec};
+pub use plan::Plan;
+use set::{Capture, CaptureSet, SceneSpec};
 
 /// What to capture and how.
 #[derive(Debug, Clone)]
@@ -39,6 +41,9 @@ pub struct CaptureOptions {
     /// Frames each renderer keeps in flight, 1 or 2 (`--frames-in-flight`);
     /// None: two on a GPU, one on a CPU device (`frames.rs` says why).
     pub frames_in_flight: Option<usize>,
+    /// Where the contact sheet goes (`--sheet`), checked against the
+    /// captures' names.
+    pub sheet: Option<PathBuf>,
 }
 
 /// What a run did.
@@ -70,27 +75,27 @@ pub fn parse_shard(s: &str) -> std::result::Result<(u32, u32), String> {
     Ok((k, n))
 }
 
-/// Reads and checks the capture set and the output directory, before any
-/// device is needed: errors here are bad input (exit 2).
-pub fn check(options: &CaptureOptions) -> Result<CaptureSet> {
-    let set = CaptureSet::load(&options.set)?;
-    let out = &options.out;
-    if out.exists() && !out.is_dir() {
-        return Err(Error::Usage(format!(
-            "{}: the output directory is not a directory",
-            out.display()
-        )));
-    }
-    // Refused now rather than after every image is rendered.
-    crate::output::check_replaceable(&index_path(out))?;
-    Ok(set)
+/// Reads and checks the capture set, every scene it names, every capture's
+/// name and camera and the output directory, before any device is needed or
+/// any directory made: errors here are bad input (exit 2).
+pub fn check(options: &CaptureOptions) -> Result<Plan> {
+    plan::plan(options)
 }
 
-/// Runs capture set `options.set` on `ctx`'s device. Bad sets and output
-/// directories are errors (exit 2) before anything renders; a capture that
-/// fails is reported and the others still written.
+/// Runs capture set `options.set` on `ctx`'s device ([`check`], then
+/// [`run_plan`]).
 pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport> {
-    let set = check(options)?;
+    run_plan(ctx, options, check(options)?)
+}
+
+/// Runs a checked capture set. A capture that fails is reported and the
+/// others still written.
+pub fn run_plan(ctx: &Arc<Context>, options: &CaptureOptions, plan: Plan) -> Result<CaptureReport> {
+    let Plan {
+        set,
+        scenes: plan,
+        failures,
+    } = plan;
     let out = &options.out;
     std::fs::create_dir_all(out).map_err(|source| Error::Io {
         path: out.clone(),
@@ -106,64 +111,6 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
         Err(_) => HashMap::new(), // none yet, or unreadable: render everything
     };
     let driver = ctx.driver().to_string();
-    let mut plan: Vec<(usize, Scene, Vec<Capture>)> = Vec::new();
-    let mut failures = Vec::new();
-    // Names are unique across the set: `a.toml` with bounces 0 and a scene
-    // file `a-b0.toml` both make `a-b0.png`.
-    let mut names: HashMap<String, &str> = HashMap::new();
-    for (i, spec) in set.scenes.iter().enumerate() {
-        match Scene::load(&spec.file) {
-            Ok(scene) => {
-                check_techniques(&set.source, spec, &scene)?;
-                let all = spec.captures(i, &scene);
-                for c in &all {
-                    if let Some(other) = names.insert(c.name.clone(), &spec.key) {
-                        let why = if other == spec.key {
-                            "a value or camera path listed twice?".to_string()
-                        } else {
-                            format!("{other} makes it too")
-                        };
-                        return Err(Error::input(
-                            &set.source,
-                            &spec.key,
-                            format!("two captures would both be named {} ({why})", c.name),
-                        ));
-                    }
-                }
-                // An image may not replace a file its scene reads.
-                let reads: Vec<&Path> = std::iter::once(spec.file.as_path())
-                    .chain(scene.textures.iter().map(|t| t.path.as_path()))
-                    .collect();
-                for c in &all {
-                    crate::output::check_not_input(&out.join(&c.name), "capture", &reads)?;
-                }
-                // A camera path's frames are cameras the scene file never
-                // checked: a keyframe may put the eye on the target, or
-                // look along the scene's up.
-                for c in all.iter().filter(|c| c.camera != scene.camera) {
-                    if let Err((key, why)) = c.camera.check() {
-                        return Err(Error::input(
-                            &set.source,
-                            format!("{}.cameras", spec.key),
-                            format!(
-                                "{}, frame of {}: camera.{key} {why}",
-                                c.camera_label, c.name
-                            ),
-                        ));
-                    }
-                }
-                let captures: Vec<Capture> = all
-                    .into_iter()
-                    .filter(|c| in_shard(&c.name, options.shard))
-                    .collect();
-                plan.push((i, scene, captures));
-            }
-            Err(e) => failures.push(Failure {
-                name: spec.file.display().to_string(),
-                error: e.to_string(),
-            }),
-        }
-    }
     let total: usize = plan.iter().map(|p| p.2.len()).sum();
     let bar = progress_bar(options.progress, total as u64);
     let mut entries = Vec::new();
@@ -270,23 +217,6 @@ pub fn run(ctx: &Arc<Context>, options: &CaptureOptions) -> Result<CaptureReport
     report.failures = failures;
     report.index = index_file;
     Ok(report)
-}
-
-/// As with `--reflect` and `--refract`: a technique that fits no object of
-/// the scene would capture the scene's own image under its name.
-fn check_techniques(source: &Path, spec: &SceneSpec, scene: &Scene) -> Result<()> {
-    let err = |key: &str, why: String| Error::input(source, format!("{}.{key}", spec.key), why);
-    for t in spec.reflect.iter().flatten() {
-        scene
-            .reflect_fits(*t)
-            .map_err(|why| err("reflect", format!("`{t}`: {why}")))?;
-    }
-    for t in spec.refract.iter().flatten() {
-        scene
-            .planar_refraction_fits()
-            .map_err(|why| err("refract", format!("`{t}`: {why}")))?;
-    }
-    Ok(())
 }
 
 /// Finishes the capture in flight, if there is one, and hands it to `sink`.

@@ -37,21 +37,30 @@ impl Side {
         let mut side = Side::default();
         // Shards of one set hold different images: one image in two of
         // them would leave which is compared to the order of the arguments.
-        let mut from: BTreeMap<String, PathBuf> = BTreeMap::new();
-        let mut add =
-            |side: &mut Side, path: &Path, name: String, image: (PathBuf, Option<Entry>)| {
-                if let Some(other) = from.insert(name.clone(), path.to_path_buf()) {
+        // Each name with the argument (its number and path) it came from.
+        let mut from: BTreeMap<String, (usize, PathBuf)> = BTreeMap::new();
+        let mut add = |side: &mut Side,
+                       (arg, path): (usize, &Path),
+                       name: String,
+                       image: (PathBuf, Option<Entry>)| {
+            if let Some((other_arg, other)) = from.insert(name.clone(), (arg, path.to_path_buf())) {
+                if other_arg == arg {
                     return Err(Error::Usage(format!(
-                        "{name} is in both {} and {}: shards of one run hold different images; \
-                     compare one run with another",
-                        other.display(),
+                        "{name} is listed twice in {}",
                         path.display()
                     )));
                 }
-                side.images.insert(name, image);
-                Ok(())
-            };
-        for path in paths {
+                return Err(Error::Usage(format!(
+                    "{name} is in both {} and {}: shards of one run hold different images; \
+                     compare one run with another",
+                    other.display(),
+                    path.display()
+                )));
+            }
+            side.images.insert(name, image);
+            Ok(())
+        };
+        for (arg, path) in paths.iter().enumerate() {
             let index = if path.is_dir() {
                 let i = index_path(path);
                 i.is_file().then_some(i)
@@ -78,7 +87,7 @@ impl Side {
                         }
                         add(
                             &mut side,
-                            path,
+                            (arg, path),
                             e.name.clone(),
                             (dir.join(&e.name), Some(e)),
                         )?;
@@ -95,13 +104,22 @@ impl Side {
                         let p = entry.path();
                         let name = entry.file_name().to_string_lossy().into_owned();
                         if p.is_file() && name.to_ascii_lowercase().ends_with(".png") {
-                            add(&mut side, path, name, (p, None))?;
+                            add(&mut side, (arg, path), name, (p, None))?;
                         }
                     }
                 }
             }
         }
         Ok(side)
+    }
+
+    /// This side less the images found by listing a directory that are
+    /// one of `outputs` (an index's images are the captures it lists).
+    pub fn without(mut self, outputs: &[&Path]) -> Side {
+        self.images.retain(|_, (path, entry)| {
+            entry.is_some() || !outputs.iter().any(|o| crate::output::same_file(path, o))
+        });
+        self
     }
 
     /// Every file this side was read from: its images and index files.
@@ -336,19 +354,52 @@ fn changes(base: Option<&Entry>, new: Option<&Entry>) -> Vec<String> {
     out
 }
 
+/// The images [`bless`] would copy: those that changed and the extra ones.
+fn to_bless(diff: &Diff) -> Vec<&String> {
+    diff.rows
+        .iter()
+        .filter(|r| r.changed())
+        .map(|r| &r.name)
+        .chain(&diff.extra)
+        .collect()
+}
+
+/// Refuses a [`bless`] that cannot be done whole: an image the base's
+/// index could not list (the new run has no index, and every later diff
+/// would call it new again), or one that is not a PNG.
+pub fn check_bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<()> {
+    let indexed = index_path(base_dir).is_file();
+    for name in to_bless(diff) {
+        let (from, entry) = &new.images[name];
+        if indexed && entry.is_none() {
+            return Err(Error::Usage(format!(
+                "{}: the new run has no index entry for it, and the base's index.json needs one; \
+                 bless from a capture run (with its index.json); nothing was blessed",
+                from.display()
+            )));
+        }
+        if entry.is_none() {
+            // An image listed by an index was decoded by the diff already.
+            let bytes = crate::output::read_bounded(from, MAX_PNG_BYTES)?;
+            image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).map_err(|e| {
+                Error::input(
+                    from,
+                    "image",
+                    format!("not a PNG that can be read ({e}); nothing was blessed"),
+                )
+            })?;
+        }
+    }
+    Ok(())
+}
+
 /// Copies the new image over the base for every pair that changed and every
 /// extra image, into `base_dir`, and updates its index when it has one.
 /// Every file is written whole first; only when all were (a full disk fails
 /// one) are they renamed into place, so a failed bless changes nothing.
 /// Returns how many were copied.
 pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<usize> {
-    let names: Vec<&String> = diff
-        .rows
-        .iter()
-        .filter(|r| r.changed())
-        .map(|r| &r.name)
-        .chain(&diff.extra)
-        .collect();
+    let names = to_bless(diff);
     let index_file = index_path(base_dir);
     let mut index = if index_file.is_file() {
         Some(Index::load(&index_file)?)
@@ -357,25 +408,10 @@ pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<usize> {
     };
     let nothing = |e: Error| e.noting("nothing was blessed, the base is as it was");
     let mut staged = Vec::with_capacity(names.len() + 1);
+    check_bless(diff, new, base_dir)?;
     for name in &names {
         let (from, entry) = &new.images[*name];
-        if index.is_some() && entry.is_none() {
-            // The base's index would not list it, and every later diff
-            // would call it new again.
-            return Err(Error::Usage(format!(
-                "{}: the new run has no index entry for it, and the base's index.json needs one; \
-                 bless from a capture run (with its index.json); nothing was blessed",
-                from.display()
-            )));
-        }
         let bytes = crate::output::read_bounded(from, MAX_PNG_BYTES).map_err(nothing)?;
-        image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).map_err(|e| {
-            Error::input(
-                from,
-                "image",
-                format!("not a PNG that can be read ({e}); nothing was blessed"),
-            )
-        })?;
         let to = base_dir.join(name);
         staged.push(crate::output::stage_bytes(&to, &bytes).map_err(nothing)?);
         if let (Some(index), Some(entry)) = (index.as_mut(), entry) {

@@ -38,7 +38,7 @@ impl Renderer {
             16
         };
         let frame = (u64::from(width), u64::from(height));
-        let mut total = frame.0 * frame.1 * (16 + 8 + 4 + 4);
+        let mut total = frame.0 * frame.1 * (hdr + 8 + 4 + 4);
         let images = self.planned_images(frame, hdr);
         for image in &images {
             let (w, h) = image.size;
@@ -71,6 +71,8 @@ impl Renderer {
             }
             total += w * h * (image.colour + image.depth);
         }
+        // Each frame in flight has targets of its own.
+        let total = total * self.slots.len().max(1) as u64;
         let memory = ctx.device_memory();
         if total <= memory {
             return Ok(());
@@ -86,10 +88,14 @@ impl Renderer {
             &self.source,
             key,
             format!(
-                "{object}the frame and the images of its reflectors and refractors would need {} MiB \
+                "{object}the frame and the images of its reflectors and refractors would need {} MiB{} \
                  (the largest: this {what}), more than the {} MiB of memory this device has; lower \
                  reflect.resolution or refract.resolution, or the size",
                 total >> 20,
+                match self.slots.len() {
+                    n if n > 1 => format!(" for its {n} frames in flight"),
+                    _ => String::new(),
+                },
                 memory >> 20
             ),
         ))
@@ -123,7 +129,8 @@ impl Renderer {
                     for what in ["refracted scene", "reflected scene"] {
                         out.push(Planned {
                             object: p.object,
-                            key: "refract.resolution",
+                            // Frame-sized: only the size makes them smaller.
+                            key: "render.width",
                             what,
                             size: frame,
                             per_resolution: None,
@@ -132,20 +139,31 @@ impl Renderer {
                         });
                     }
                 }
-                (Kind::Reflect(ReflectTechnique::Explosion), PortalTransform::Curved(c)) => {
-                    let s = u64::from(c.map_size.max(1));
-                    out.push(Planned {
-                        object: p.object,
-                        key: "reflect.resolution",
-                        what: "pair of explosion maps",
-                        size: (2 * s, s),
-                        per_resolution: Some((2, 1)),
-                        colour: 4,
-                        depth: 8,
-                    });
-                }
                 _ => {}
             }
+        }
+        // One target for every explosion map, at the largest size
+        // (`techniques/curved.rs`).
+        let explosion = self
+            .portals
+            .iter()
+            .filter_map(|p| match (p.technique, p.transform) {
+                (Kind::Reflect(ReflectTechnique::Explosion), PortalTransform::Curved(c)) => {
+                    Some((c.map_size.max(1), p.object))
+                }
+                _ => None,
+            });
+        if let Some((s, object)) = explosion.max() {
+            let s = u64::from(s);
+            out.push(Planned {
+                object,
+                key: "reflect.resolution",
+                what: "pair of explosion maps",
+                size: (2 * s, s),
+                per_resolution: Some((2, 1)),
+                colour: 4,
+                depth: 8,
+            });
         }
         for probe in &self.probes {
             let r = u64::from(probe.resolution);
