@@ -2,7 +2,7 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
-use super::validate::{MAX_COORD, MAX_DEPTH_RATIO, MIN_FOV_Y};
+use super::validate::{beyond_reach, MAX_DEPTH_RATIO, MIN_FOV_Y};
 
 /// A perspective camera (vertical field of view, aspect = width / height).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,11 +40,8 @@ impl Camera {
             return Err((key, format!("{v} is not a finite number")));
         }
         for (key, p) in [("eye", self.eye), ("target", self.target)] {
-            if p.abs().max_element() > MAX_COORD {
-                return Err((
-                    key,
-                    format!("{p} is beyond ±{MAX_COORD:e}: 32-bit floats there are too coarse to render"),
-                ));
+            if let Some(why) = beyond_reach(p) {
+                return Err((key, why));
             }
         }
         let view = self.target - self.eye;

@@ -27,6 +27,14 @@ pub const MAX_DEPTH_RATIO: f32 = 1e5;
 /// leaves bit 6 for refractor regions and bit 7 for finished regions.
 pub const MAX_BOUNCES: u32 = 63;
 
+/// Why `p` is too far out to render, if it is (a coordinate beyond
+/// [`MAX_COORD`]).
+pub(super) fn beyond_reach(p: Vec3) -> Option<String> {
+    (p.abs().max_element() > MAX_COORD).then(|| {
+        format!("{p} is beyond ±{MAX_COORD:e}: 32-bit floats there are too coarse to render")
+    })
+}
+
 pub(super) fn build(text: &str, source: &Path, files: &Files) -> Result<Scene> {
     let file = parse(text, source)?;
     let mut b = Builder {
@@ -195,15 +203,10 @@ impl Builder<'_> {
 
     /// Refuses a position with a coordinate beyond [`MAX_COORD`].
     pub(super) fn within_reach(&self, key: &str, p: glam::Vec3) -> Result<()> {
-        if p.abs().max_element() > MAX_COORD {
-            return Err(self.err(
-                key,
-                format!(
-                    "{p} is beyond ±{MAX_COORD:e}: 32-bit floats there are too coarse to render"
-                ),
-            ));
+        match beyond_reach(p) {
+            Some(why) => Err(self.err(key, why)),
+            None => Ok(()),
         }
-        Ok(())
     }
 
     fn light(&self, i: usize, l: &LightSection) -> Result<Light> {
