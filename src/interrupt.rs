@@ -14,6 +14,21 @@ use std::sync::Mutex;
 
 static IN_PROGRESS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
+/// What to save when the process is stopped (see [`on_stop`]).
+type Hook = Box<dyn FnOnce() + Send>;
+static ON_STOP: Mutex<Option<Hook>> = Mutex::new(None);
+
+/// Sets what to do, before the temporary files are removed, when a signal
+/// stops the process (None: nothing). `capture` saves the index of the
+/// images finished so far, so that a rerun renders only the rest. The hook
+/// runs on the signal thread while the others go on: what it reads must
+/// be behind a lock.
+pub fn on_stop(hook: Option<Hook>) {
+    if let Ok(mut slot) = ON_STOP.lock() {
+        *slot = hook;
+    }
+}
+
 /// Registers `tmp` as a temporary file to remove if the process is stopped.
 pub fn track(tmp: &std::path::Path) {
     if let Ok(mut list) = IN_PROGRESS.lock() {
@@ -60,6 +75,11 @@ pub fn install() {
             // SAFETY: the set is initialised and blocked in every thread.
             if unsafe { libc::sigwait(&set, &mut sig) } != 0 {
                 return;
+            }
+            // Taken out first, so that clearing it cannot wait on the hook.
+            let hook = ON_STOP.lock().ok().and_then(|mut h| h.take());
+            if let Some(hook) = hook {
+                hook();
             }
             if let Ok(list) = IN_PROGRESS.lock() {
                 for tmp in list.iter() {

@@ -176,3 +176,95 @@ fn a_signal_during_a_capture_leaves_whole_images_only() {
         );
     }
 }
+
+/// A capture stopped part way saves the index of the images it finished,
+/// so that a rerun renders only the rest (it left no index, and a rerun
+/// rendered everything again).
+#[test]
+fn an_interrupted_capture_keeps_what_it_finished() {
+    let scenes = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("set.toml"),
+        format!(
+            "[defaults]\nsizes = [\"32x18\"]\n\n[[scene]]\nfile = \"{scenes}/floor_mirror.toml\"\nbounces = [0, 1, 2, 3, 4, 5]\n"
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("caps");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(["capture", "set.toml", "-o", "caps", "--jobs", "1"])
+        .current_dir(dir.path())
+        .env("MIRAGE_TEST_WRITE_DELAY_MS", "400")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pngs = |out: &Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(out)
+            .map(|d| {
+                d.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                    .filter(|n| n.ends_with(".png"))
+                    .collect()
+            })
+            .unwrap_or_default();
+        v.sort();
+        v
+    };
+    // Stopped once two images are whole and a third is being written.
+    let start = Instant::now();
+    while pngs(&out).len() < 2 {
+        if child.try_wait().unwrap().is_some() {
+            let mut stderr = String::new();
+            use std::io::Read;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut stderr)
+                .unwrap();
+            if stderr.contains("Vulkan") && std::env::var_os("CI").is_none() {
+                eprintln!("SKIPPED (no Vulkan here): {stderr}");
+                return;
+            }
+            panic!("capture ended early: {stderr}");
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no image appeared"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // SAFETY: signalling our own child.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    assert!(temporaries(&out).is_empty(), "no temporary file left");
+    let kept = pngs(&out);
+    let index: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("index.json")).expect("an index")).unwrap();
+    let mut listed: Vec<String> = index["captures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap().to_string())
+        .collect();
+    listed.sort();
+    // The index is what was finished when the signal came; an image the
+    // encoder finished while it was being saved is whole but unlisted, and
+    // is rendered again.
+    assert!(kept.len() >= 2 && kept.len() < 6, "{kept:?}");
+    assert!(!listed.is_empty(), "the index lists the images finished");
+    assert!(
+        listed.iter().all(|n| kept.contains(n)),
+        "{listed:?} within {kept:?}"
+    );
+    let rerun = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(["capture", "set.toml", "-o", "caps"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&rerun.stdout);
+    assert!(rerun.status.success(), "{said}");
+    let expected = format!("{} rendered, {} up to date", 6 - listed.len(), listed.len());
+    assert!(said.contains(&expected), "{expected}: {said}");
+}

@@ -17,9 +17,12 @@ pub type Job = (Entry, RgbImage, Vec<(&'static str, String)>);
 /// `jobs` threads that encode and write what is sent to them, each result
 /// (the finished entry, or why it failed) coming back on the receiver once
 /// the sender is dropped and the work is done.
+/// Each finished entry is also added to `finished`, which an interrupted
+/// run saves as its index.
 pub fn encoders(
     jobs: usize,
     dir: PathBuf,
+    finished: Arc<Mutex<Vec<Entry>>>,
 ) -> (
     mpsc::SyncSender<Job>,
     mpsc::Receiver<std::result::Result<Entry, Failure>>,
@@ -29,6 +32,7 @@ pub fn encoders(
     let receive = Arc::new(Mutex::new(receive));
     for _ in 0..jobs {
         let (receive, done, dir) = (receive.clone(), done.clone(), dir.clone());
+        let finished = finished.clone();
         std::thread::spawn(move || loop {
             let job = match receive.lock() {
                 Ok(r) => r.recv(),
@@ -45,6 +49,9 @@ pub fn encoders(
             let _ = done.send(match written {
                 Ok(hash) => {
                     entry.hash = hash;
+                    if let Ok(mut f) = finished.lock() {
+                        f.push(entry.clone());
+                    }
                     Ok(entry)
                 }
                 Err(e) => Err(Failure {

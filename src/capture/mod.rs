@@ -115,7 +115,28 @@ pub fn run_plan(ctx: &Arc<Context>, options: &CaptureOptions, plan: Plan) -> Res
     let bar = progress_bar(options.progress, total as u64);
     let mut entries = Vec::new();
     let mut report = CaptureReport::default();
-    let (work, results) = encoders(options.jobs.max(1), out.clone());
+    // What an interrupted run saves as its index: the images finished so
+    // far (the up-to-date ones too), so that a rerun renders only the rest.
+    let finished: Arc<std::sync::Mutex<Vec<Entry>>> = Arc::default();
+    let (work, results) = encoders(options.jobs.max(1), out.clone(), finished.clone());
+    {
+        let (finished, index_file) = (finished.clone(), index_file.clone());
+        let (set_name, shard) = (set.source.display().to_string(), shard_label(options.shard));
+        crate::interrupt::on_stop(Some(Box::new(move || {
+            let mut captures = finished.lock().map(|f| f.clone()).unwrap_or_default();
+            if captures.is_empty() {
+                return; // nothing a rerun could keep
+            }
+            captures.sort_by(|a, b| a.name.cmp(&b.name));
+            let index = Index {
+                set: set_name,
+                shard,
+                captures,
+                failures: Vec::new(),
+            };
+            let _ = index.save(&index_file);
+        })));
+    }
     let mut sink = Sink::new(work, failures);
     for (i, scene, captures) in plan {
         let spec = &set.scenes[i];
@@ -133,6 +154,9 @@ pub fn run_plan(ctx: &Arc<Context>, options: &CaptureOptions, plan: Plan) -> Res
                 // the labels) comes from the set as it is now.
                 entry.hash = p.hash.clone();
                 entry.render_ms = p.render_ms;
+                if let Ok(mut f) = finished.lock() {
+                    f.push(entry.clone());
+                }
                 entries.push(entry);
                 report.up_to_date += 1;
                 bar.inc(1);
@@ -191,10 +215,12 @@ pub fn run_plan(ctx: &Arc<Context>, options: &CaptureOptions, plan: Plan) -> Res
         });
     }
     bar.finish_and_clear();
+    // From here the run saves its own index.
+    crate::interrupt::on_stop(None);
     entries.sort_by(|a, b| a.name.cmp(&b.name));
     let index = Index {
         set: set.source.display().to_string(),
-        shard: (options.shard.1 > 1).then(|| format!("{}/{}", options.shard.0, options.shard.1)),
+        shard: shard_label(options.shard),
         captures: entries,
         failures: failures.clone(),
     };
@@ -217,6 +243,11 @@ pub fn run_plan(ctx: &Arc<Context>, options: &CaptureOptions, plan: Plan) -> Res
     report.failures = failures;
     report.index = index_file;
     Ok(report)
+}
+
+/// The index's name for shard `K/N`, none for the whole set.
+fn shard_label((k, n): (u32, u32)) -> Option<String> {
+    (n > 1).then(|| format!("{k}/{n}"))
 }
 
 /// Finishes the capture in flight, if there is one, and hands it to `sink`.
