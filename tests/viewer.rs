@@ -196,6 +196,38 @@ fn without_a_display_it_says_so_and_suggests_render() {
     );
 }
 
+/// A stale `WAYLAND_DISPLAY` (no such socket) beside a working X display:
+/// the viewer runs on X11 (winit tried Wayland, failed, and allows no second
+/// try), and a display that cannot be opened is named without winit's
+/// source path.
+#[test]
+fn a_stale_wayland_display_falls_back_to_x11() {
+    let Some(x) = Xvfb::start() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/wall_mirror.toml");
+    let run = |display: &str| {
+        Command::new(env!("CARGO_BIN_EXE_mirage"))
+            .args(["view", scene, "--size", "32x18", "--frames", "2"])
+            .current_dir(dir.path())
+            .env("DISPLAY", display)
+            .env("WAYLAND_DISPLAY", "no-such-wayland-socket")
+            .output()
+            .unwrap()
+    };
+    let out = run(&x.display);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let out = run(":4242");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("needs a display") && !stderr.contains(".cargo"),
+        "{stderr}"
+    );
+}
+
 /// Editing the scene file while the viewer runs: a broken edit shows its error
 /// and keeps the last good scene; the next good edit is picked up.
 #[test]

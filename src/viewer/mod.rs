@@ -77,7 +77,7 @@ pub fn run(options: ViewerOptions) -> Result<()> {
             "neither DISPLAY nor WAYLAND_DISPLAY is set",
         ));
     }
-    let event_loop = EventLoop::new().map_err(|e| no_display_error(&e.to_string()))?;
+    let event_loop = event_loop()?;
     let mut app = App {
         options,
         scene,
@@ -88,6 +88,48 @@ pub fn run(options: ViewerOptions) -> Result<()> {
         .run_app(&mut app)
         .map_err(|e| Error::NoVulkan(format!("the window system failed: {e}")))?;
     app.result
+}
+
+/// The window system's event loop. winit tries Wayland first wherever
+/// `WAYLAND_DISPLAY` is set, and one failed try is all it allows a process:
+/// a stale `WAYLAND_DISPLAY` (its socket gone) beside a working `DISPLAY`
+/// goes to X11 directly.
+fn event_loop() -> Result<EventLoop<()>> {
+    let mut builder = EventLoop::builder();
+    if std::env::var_os("DISPLAY").is_some() && !wayland_socket_exists() {
+        use winit::platform::x11::EventLoopBuilderExtX11;
+        builder.with_x11();
+    }
+    builder.build().map_err(|e| {
+        // winit's message starts with where in its source it failed.
+        let text = e.to_string();
+        let why = match text.strip_prefix("os error at ") {
+            Some(rest) => rest
+                .split_once(": ")
+                .map_or(rest, |(_, why)| why)
+                .to_string(),
+            None => text,
+        };
+        no_display_error(&why)
+    })
+}
+
+/// Whether `WAYLAND_DISPLAY` names a socket that exists (absolute, or in
+/// `XDG_RUNTIME_DIR`).
+fn wayland_socket_exists() -> bool {
+    let Some(name) = std::env::var_os("WAYLAND_DISPLAY").filter(|n| !n.is_empty()) else {
+        return false;
+    };
+    let name = PathBuf::from(name);
+    let path = if name.is_absolute() {
+        name
+    } else {
+        match std::env::var_os("XDG_RUNTIME_DIR") {
+            Some(dir) => PathBuf::from(dir).join(name),
+            None => return false,
+        }
+    };
+    path.exists()
 }
 
 fn no_display_error(why: &str) -> Error {
