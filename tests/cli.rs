@@ -467,3 +467,32 @@ fn a_corrupt_pipeline_cache_is_ignored_with_a_warning_and_replaced() {
         );
     }
 }
+
+/// A directory (or FIFO, or device) where the cache file goes is left
+/// alone: one warning, exit 0, nothing written beside it (it was "ignored
+/// ... it will be replaced", then "could not write", on every run). A cache
+/// directory that is a regular file says so.
+#[test]
+fn a_pipeline_cache_that_is_not_a_file_is_left_alone() {
+    let cache = tempfile::tempdir().unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let Some(_) = render_with_cache(cache.path(), out.path()) else {
+        return;
+    };
+    let file = valid_cache_file(cache.path());
+    std::fs::remove_file(&file).unwrap();
+    std::fs::create_dir(&file).unwrap();
+    let stderr = render_with_cache(cache.path(), out.path()).unwrap();
+    assert_eq!(stderr.matches("not a regular file").count(), 1, "{stderr}");
+    assert!(!stderr.contains("could not write"), "{stderr}");
+    assert!(file.is_dir());
+    assert_eq!(
+        std::fs::read_dir(cache.path()).unwrap().count(),
+        1,
+        "nothing beside it"
+    );
+    let plain = cache.path().join("plain");
+    std::fs::write(&plain, b"x").unwrap();
+    let stderr = render_with_cache(&plain, out.path()).unwrap();
+    assert!(stderr.contains("is not a directory"), "{stderr}");
+}

@@ -52,11 +52,14 @@ fn cache_dir() -> Option<PathBuf> {
     if let Some(dir) = std::env::var_os("MIRAGE_CACHE_DIR") {
         return non_empty(dir);
     }
-    if let Some(dir) = std::env::var_os("XDG_CACHE_HOME").and_then(non_empty) {
+    // The XDG base-directory spec: a relative path is to be ignored (it
+    // would put the cache wherever the command happens to run).
+    let absolute = |v: std::ffi::OsString| non_empty(v).filter(|p| p.is_absolute());
+    if let Some(dir) = std::env::var_os("XDG_CACHE_HOME").and_then(absolute) {
         return Some(dir.join("mirage"));
     }
     std::env::var_os("HOME")
-        .and_then(non_empty)
+        .and_then(absolute)
         .map(|home| home.join(".cache").join("mirage"))
 }
 
@@ -66,7 +69,14 @@ pub fn load(path: &Path, properties: &vk::PhysicalDeviceProperties) -> Option<Ve
     if !path.exists() {
         return None;
     }
-    let checked = crate::output::read_bounded(path, MAX_FILE)
+    if !usable(path) {
+        log::warn!(
+            "the pipeline cache {} is not a regular file; no cache is used (remove it to have one)",
+            path.display()
+        );
+        return None;
+    }
+    let checked = crate::output::read_limited(path, MAX_FILE)
         .map_err(|e| e.to_string())
         .and_then(|bytes| unwrap_file(&bytes).map(<[u8]>::to_vec))
         .and_then(|payload| check_vulkan_header(&payload, properties).map(|()| payload));
@@ -84,10 +94,17 @@ pub fn load(path: &Path, properties: &vk::PhysicalDeviceProperties) -> Option<Ve
 
 /// Writes `payload` (the driver's data) to `path` in our format, atomically.
 pub fn save(path: &Path, payload: &[u8]) {
+    if path.exists() && !usable(path) {
+        return; // said when it was loaded
+    }
     let result = path
         .parent()
-        .map_or(Ok(()), std::fs::create_dir_all)
-        .map_err(|e| e.to_string())
+        .map_or(Ok(()), |dir| {
+            if dir.exists() && !dir.is_dir() {
+                return Err(format!("{} is not a directory", dir.display()));
+            }
+            std::fs::create_dir_all(dir).map_err(|e| e.to_string())
+        })
         .and_then(|()| {
             crate::output::write_atomically(path, &wrap_file(payload)).map_err(|e| e.to_string())
         });
@@ -97,6 +114,12 @@ pub fn save(path: &Path, payload: &[u8]) {
             path.display()
         );
     }
+}
+
+/// Whether the cache file at `path` (which exists) is a regular file,
+/// through any links: a directory, FIFO or device there is left alone.
+fn usable(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| m.is_file())
 }
 
 /// Our header followed by `payload`.
