@@ -49,7 +49,7 @@ pub enum Command {
         #[arg(long)]
         validate: bool,
         /// Scripted run: close after N frames (printing the final camera).
-        #[arg(long, value_name = "N")]
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
         frames: Option<u32>,
         /// Scripted run: close after S seconds (printing the final camera).
         #[arg(long, value_name = "S", value_parser = parse_seconds)]
@@ -270,6 +270,9 @@ pub fn parse_list(s: &str) -> Result<BounceList, String> {
 pub fn parse_seconds(s: &str) -> Result<f32, String> {
     match s.trim().parse::<f32>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) if v == f32::INFINITY => Err(format!(
+            "`{s}` is more seconds than a 32-bit float holds (3.4e38)"
+        )),
         _ => Err(format!("`{s}` is not a positive number of seconds")),
     }
 }

@@ -195,7 +195,18 @@ fn stage(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = target.with_file_name(format!(".{name}.{}.{}.tmp", std::process::id(), next_tmp()));
+    // A name near the 255-byte limit leaves no room for the temporary's
+    // affixes: only its first 180 bytes go into the temporary's name.
+    let mut cut = name.len().min(180);
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    let tmp = target.with_file_name(format!(
+        ".{}.{}.{}.tmp",
+        &name[..cut],
+        std::process::id(),
+        next_tmp()
+    ));
     let io = |source| Error::Io {
         path: path.to_path_buf(),
         source,

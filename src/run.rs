@@ -262,6 +262,22 @@ pub fn bench(
 }
 
 pub fn view(options: mirage::viewer::ViewerOptions) -> Result<(), Error> {
+    if let Some(path) = &options.keyframes {
+        // Written at the end of the run: refused before it, as --screenshot is.
+        mirage::output::check_output_path(path)?;
+    }
+    if let Some(&k) = options
+        .keyframe_at
+        .iter()
+        .find(|&&k| k == 0 || options.frames.is_some_and(|n| k > n))
+    {
+        return Err(Error::Usage(format!(
+            "--keyframe-at {k}: a keyframe is added after frame 1 to {} of the run",
+            options
+                .frames
+                .map_or("the last".to_string(), |n| n.to_string())
+        )));
+    }
     if let Some(path) = &options.screenshot {
         check_png_path(path)?;
         if options.frames.is_none() && options.seconds.is_none() {

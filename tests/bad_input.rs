@@ -323,9 +323,22 @@ fn bad_flags_are_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/facing_mirrors.toml");
     let set = concat!(env!("CARGO_MANIFEST_DIR"), "/captures/smoke.toml");
-    let cases: [(&[&str], &str); 11] = [
+    let cases: [(&[&str], &str); 15] = [
         // Checked before the display is looked for (CI has none).
         (&["view", "nothere.toml"], "nothere.toml"),
+        (&["view", "--frames", "0"], "--frames"),
+        (
+            &["view", "--frames", "4", "--keyframe-at", "5"],
+            "--keyframe-at 5",
+        ),
+        (
+            &["view", "--frames", "4", "--keyframe-at", "0"],
+            "--keyframe-at 0",
+        ),
+        (
+            &["view", "--frames", "4", "--keyframes", "nodir/k.toml"],
+            "nodir",
+        ),
         (&["view", "--seconds", "NaN"], "--seconds"),
         (&["view", "--seconds=-1"], "--seconds"),
         (&["view", "--seconds", "0"], "--seconds"),

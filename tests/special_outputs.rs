@@ -233,3 +233,26 @@ fn outputs_through_broken_links_are_refused_before_rendering() {
         );
     }
 }
+
+/// A name near the 255-byte limit is written: its temporary file's name
+/// (`.NAME.PID.N.tmp`) went past the limit, and the write failed after
+/// the work.
+#[test]
+fn an_output_name_near_the_length_limit_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = golden("light_point");
+    let name = format!("{}.png", "é".repeat(125));
+    assert!(name.len() > 240 && name.len() <= 255);
+    let out = mirage()
+        .current_dir(dir.path())
+        .args(["compare", &a, &a, "--heatmap", &name])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.path().join(&name).is_file());
+}
