@@ -293,7 +293,8 @@ impl fmt::Display for Report {
         let with_reference = self.rows.iter().any(|r| r.reference.is_some());
         write!(
             f,
-            "{:<16}{:>12}{:>12}{:>12}{:>14}",
+            // A space before the ratio's heading, which grows with the name.
+            "{:<16}{:>12}{:>12}{:>12} {:>13}",
             "",
             "median ms",
             "min ms",

@@ -263,6 +263,11 @@ pub fn parse_list(s: &str) -> Result<BounceList, String> {
             return Err(long());
         }
     }
+    // A count twice would only be timed twice.
+    let mut seen = std::collections::HashSet::new();
+    if let Some(b) = out.iter().find(|&&b| !seen.insert(b)) {
+        return Err(format!("`{s}` names bounces {b} twice"));
+    }
     Ok(BounceList(out))
 }
 
