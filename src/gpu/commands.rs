@@ -18,7 +18,7 @@ pub const SUBMIT_TIMEOUT: Duration = Duration::from_secs(120);
 pub const TIMEOUT_ENV: &str = "MIRAGE_GPU_TIMEOUT";
 
 /// [`SUBMIT_TIMEOUT`], or what `MIRAGE_GPU_TIMEOUT` sets (ignored with a
-/// warning when it is not a number of seconds of at least a millisecond).
+/// warning when it is not a number of seconds of at least a nanosecond).
 pub fn submit_timeout() -> Duration {
     // Read once: it is asked on every submission, and a bad value warns once.
     static TIMEOUT: std::sync::OnceLock<Duration> = std::sync::OnceLock::new();
@@ -30,12 +30,13 @@ fn read_timeout() -> Duration {
         return SUBMIT_TIMEOUT;
     };
     match v.to_str().and_then(|s| s.trim().parse::<f64>().ok()) {
-        // Under a millisecond no submission could finish: 1e-300 was a
-        // timeout of 0 ns, and every command failed.
-        Some(s) if (1e-3..).contains(&s) && s.is_finite() => Duration::from_secs_f64(s.min(1e6)),
+        // At least a nanosecond: 1e-300 rounded to a timeout of 0, which
+        // means "do not wait". (The tests use a microsecond to play a
+        // stuck GPU.)
+        Some(s) if (1e-9..).contains(&s) && s.is_finite() => Duration::from_secs_f64(s.min(1e6)),
         _ => {
             log::warn!(
-                "{TIMEOUT_ENV}={v:?} is not a number of seconds of at least 0.001; using {SUBMIT_TIMEOUT:?}"
+                "{TIMEOUT_ENV}={v:?} is not a number of seconds of at least 1e-9; using {SUBMIT_TIMEOUT:?}"
             );
             SUBMIT_TIMEOUT
         }
