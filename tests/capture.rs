@@ -805,6 +805,19 @@ fn a_technique_that_fits_no_object_of_its_scene_is_refused() {
         );
         assert!(!ws.path().join("a/index.json").exists());
     }
+    // From [defaults], the error names it, and the scene that takes it.
+    std::fs::write(
+        ws.path().join("set.toml"),
+        "[defaults]\nreflect = [\"envmap\"]\n[[scene]]\nfile = \"floor_mirror.toml\"\nsizes = [\"32x18\"]\n",
+    )
+    .unwrap();
+    let o = capture(ws.path(), "a", &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("defaults.reflect") && text(&o).contains("scene[0] takes it"),
+        "{}",
+        text(&o)
+    );
 }
 
 /// A diff re-run in the same place finds its own earlier contact sheet in

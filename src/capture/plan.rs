@@ -74,7 +74,13 @@ pub fn plan(options: &CaptureOptions) -> Result<Plan> {
 /// As with `--reflect` and `--refract`: a technique that fits no object of
 /// the scene would capture the scene's own image under its name.
 fn check_techniques(source: &Path, spec: &SceneSpec, scene: &Scene) -> Result<()> {
-    let err = |key: &str, why: String| Error::input(source, format!("{}.{key}", spec.key), why);
+    let err = |key: &str, why: String| {
+        Error::input(
+            source,
+            spec.key_of(key),
+            format!("{why} ({} takes it)", spec.key),
+        )
+    };
     for t in spec.reflect.iter().flatten() {
         scene
             .reflect_fits(*t)
@@ -95,7 +101,7 @@ fn check_cameras(source: &Path, spec: &SceneSpec, scene: &Scene, all: &[Capture]
         if let Err((key, why)) = c.camera.check() {
             return Err(Error::input(
                 source,
-                format!("{}.cameras", spec.key),
+                spec.key_of("cameras"),
                 format!(
                     "{}, frame of {}: camera.{key} {why}",
                     c.camera_label, c.name

@@ -92,6 +92,21 @@ pub struct SceneSpec {
     pub cameras: Vec<CameraPath>,
     /// The FLIP mean `mirage diff` allows for these captures.
     pub max_flip: Option<f32>,
+    /// The matrix keys this scene took from `[defaults]` (`reflect`, ...),
+    /// so that an error in one names `defaults.KEY`.
+    pub inherited: Vec<&'static str>,
+}
+
+impl SceneSpec {
+    /// Where matrix key `name` of this scene was set: `scene[i].NAME`, or
+    /// `defaults.NAME` when it came from `[defaults]`.
+    pub fn key_of(&self, name: &str) -> String {
+        if self.inherited.contains(&name) {
+            format!("defaults.{name}")
+        } else {
+            format!("{}.{name}", self.key)
+        }
+    }
 }
 
 /// One image to capture.
@@ -192,7 +207,18 @@ impl CaptureSet {
                 cameras: entry.cameras.clone().or_else(|| d.cameras.clone()),
                 max_flip: entry.max_flip.or(d.max_flip),
             };
-            scenes.push(spec(&m, path, key).map_err(|(k, m)| err(k, m))?);
+            let mut spec = spec(&m, path, key).map_err(|(k, m)| err(k, m))?;
+            spec.inherited = [
+                ("reflect", entry.reflect.is_none() && d.reflect.is_some()),
+                ("refract", entry.refract.is_none() && d.refract.is_some()),
+                ("bounces", entry.bounces.is_none() && d.bounces.is_some()),
+                ("sizes", entry.sizes.is_none() && d.sizes.is_some()),
+                ("cameras", entry.cameras.is_none() && d.cameras.is_some()),
+            ]
+            .into_iter()
+            .filter_map(|(k, from_defaults)| from_defaults.then_some(k))
+            .collect();
+            scenes.push(spec);
         }
         Ok(CaptureSet {
             source: source.to_path_buf(),
@@ -288,6 +314,7 @@ fn spec(m: &Matrix, file: PathBuf, key: String) -> std::result::Result<SceneSpec
         sizes,
         cameras,
         max_flip: m.max_flip,
+        inherited: Vec::new(),
     })
 }
 
