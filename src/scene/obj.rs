@@ -44,6 +44,13 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
     // Text in another encoding (a Latin-1 comment, say) is read with its
     // stray bytes replaced: tobj refuses the whole file as "read error".
     let text = without_lines(&String::from_utf8_lossy(&bytes));
+    if let Some(line) = short_face(&text) {
+        // tobj makes a degenerate triangle of it, reported as "zero area".
+        return Err(format!(
+            "{}: line {line}: a face needs at least 3 vertices",
+            files.display(rel).display()
+        ));
+    }
     let asked = usemtl_names(&text);
     let options = tobj::LoadOptions {
         triangulate: true,
@@ -184,6 +191,16 @@ fn without_lines(text: &str) -> String {
         .collect()
 }
 
+/// The number (from 1) of the first `f` line with fewer than 3 vertices.
+fn short_face(text: &str) -> Option<usize> {
+    text.lines()
+        .position(|l| {
+            let mut words = l.split_whitespace();
+            words.next() == Some("f") && words.count() < 3
+        })
+        .map(|i| i + 1)
+}
+
 /// The names of the OBJ's `usemtl` lines, read as tobj reads them.
 fn usemtl_names(text: &str) -> Vec<String> {
     text.lines()
@@ -232,6 +249,21 @@ mod tests {
         std::fs::write(dir.path().join("only.obj"), format!("{tri}l 1 2 3 4\n")).unwrap();
         let e = load(&Files::disk(dir.path()), "only.obj").err().unwrap();
         assert!(e.contains("no faces"), "{e}");
+    }
+
+    #[test]
+    fn a_face_of_two_vertices_names_its_line() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("f.obj"),
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n",
+        )
+        .unwrap();
+        let e = load(&Files::disk(dir.path()), "f.obj").err().unwrap();
+        assert!(
+            e.contains("line 5") && e.contains("at least 3 vertices"),
+            "{e}"
+        );
     }
 
     #[test]
