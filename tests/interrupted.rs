@@ -18,8 +18,15 @@ fn temporaries(dir: &Path) -> Vec<String> {
 /// Waits until `child` has a write in progress in `dir` (a temporary file
 /// there); false (skipped) when it ended for want of Vulkan outside CI.
 fn wait_for_a_temporary(child: &mut std::process::Child, dir: &Path, what: &str) -> bool {
+    wait_until(child, what, || dir.is_dir() && !temporaries(dir).is_empty())
+}
+
+/// Waits until `ready` while `child` runs (at most 60 s); false (skipped)
+/// when it ended for want of Vulkan outside CI, a failure when it ended
+/// otherwise.
+fn wait_until(child: &mut std::process::Child, what: &str, ready: impl Fn() -> bool) -> bool {
     let start = Instant::now();
-    while !dir.is_dir() || temporaries(dir).is_empty() {
+    while !ready() {
         if let Some(status) = child.try_wait().unwrap() {
             let mut stderr = String::new();
             use std::io::Read;
@@ -33,15 +40,27 @@ fn wait_for_a_temporary(child: &mut std::process::Child, dir: &Path, what: &str)
                 eprintln!("SKIPPED {what} (no Vulkan here): {stderr}");
                 return false;
             }
-            panic!("{what} ended ({status}) before writing: {stderr}");
+            panic!("{what} ended ({status}) before it was ready: {stderr}");
         }
         assert!(
             start.elapsed() < Duration::from_secs(60),
-            "{what}: no temporary file appeared"
+            "{what}: not ready within 60 s"
         );
         std::thread::sleep(Duration::from_millis(10));
     }
     true
+}
+
+/// A capture set of floor_mirror at `size` and each of `bounces`, in `dir`.
+fn floor_mirror_set(dir: &Path, size: &str, bounces: &str) {
+    let scenes = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+    std::fs::write(
+        dir.join("set.toml"),
+        format!(
+            "[defaults]\nsizes = [\"{size}\"]\n\n[[scene]]\nfile = \"{scenes}/floor_mirror.toml\"\nbounces = [{bounces}]\n"
+        ),
+    )
+    .unwrap();
 }
 
 /// Sends `signal` to `child` once it is writing into `dir`, and checks that
@@ -147,16 +166,9 @@ fn concurrent_writers_of_one_path_leave_one_whole_image() {
 /// none).
 #[test]
 fn a_signal_during_a_capture_leaves_whole_images_only() {
-    let scenes = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
     for signal in [libc::SIGINT, libc::SIGTERM] {
         let dir = tempfile::tempdir().unwrap();
-        std::fs::write(
-            dir.path().join("set.toml"),
-            format!(
-                "[defaults]\nsizes = [\"64x36\"]\n\n[[scene]]\nfile = \"{scenes}/floor_mirror.toml\"\nbounces = [0, 1, 2]\n"
-            ),
-        )
-        .unwrap();
+        floor_mirror_set(dir.path(), "64x36", "0, 1, 2");
         let out = dir.path().join("caps");
         let args = ["capture", "set.toml", "-o", "caps", "--jobs", "1"];
         let child = slow_writer(dir.path(), &args);
@@ -182,15 +194,8 @@ fn a_signal_during_a_capture_leaves_whole_images_only() {
 /// rendered everything again).
 #[test]
 fn an_interrupted_capture_keeps_what_it_finished() {
-    let scenes = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("set.toml"),
-        format!(
-            "[defaults]\nsizes = [\"32x18\"]\n\n[[scene]]\nfile = \"{scenes}/floor_mirror.toml\"\nbounces = [0, 1, 2, 3, 4, 5]\n"
-        ),
-    )
-    .unwrap();
+    floor_mirror_set(dir.path(), "32x18", "0, 1, 2, 3, 4, 5");
     let out = dir.path().join("caps");
     let mut child = Command::new(env!("CARGO_BIN_EXE_mirage"))
         .args(["capture", "set.toml", "-o", "caps", "--jobs", "1"])
@@ -212,28 +217,8 @@ fn an_interrupted_capture_keeps_what_it_finished() {
         v
     };
     // Stopped once two images are whole and a third is being written.
-    let start = Instant::now();
-    while pngs(&out).len() < 2 {
-        if child.try_wait().unwrap().is_some() {
-            let mut stderr = String::new();
-            use std::io::Read;
-            child
-                .stderr
-                .take()
-                .unwrap()
-                .read_to_string(&mut stderr)
-                .unwrap();
-            if stderr.contains("Vulkan") && std::env::var_os("CI").is_none() {
-                eprintln!("SKIPPED (no Vulkan here): {stderr}");
-                return;
-            }
-            panic!("capture ended early: {stderr}");
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no image appeared"
-        );
-        std::thread::sleep(Duration::from_millis(10));
+    if !wait_until(&mut child, "capture", || pngs(&out).len() >= 2) {
+        return;
     }
     // SAFETY: signalling our own child.
     assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGINT) }, 0);

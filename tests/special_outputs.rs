@@ -20,6 +20,15 @@ fn fifo(path: &Path) {
     assert!(made.success(), "mkfifo {}", path.display());
 }
 
+/// `mirage compare A B --heatmap TARGET`.
+fn heatmap_onto(a: &str, b: &str, target: &Path) -> std::process::Output {
+    mirage()
+        .args(["compare", a, b, "--heatmap"])
+        .arg(target)
+        .output()
+        .unwrap()
+}
+
 fn assert_refused_and_kept(out: std::process::Output, target: &Path) {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
@@ -34,12 +43,7 @@ fn a_heatmap_onto_a_fifo_is_refused_before_comparing() {
     let target = dir.path().join("heat.png");
     fifo(&target);
     let a = golden("light_point");
-    let out = mirage()
-        .args(["compare", &a, &a, "--heatmap"])
-        .arg(&target)
-        .output()
-        .unwrap();
-    assert_refused_and_kept(out, &target);
+    assert_refused_and_kept(heatmap_onto(&a, &a, &target), &target);
 }
 
 #[test]
@@ -145,11 +149,7 @@ fn an_output_keeps_its_mode_and_is_written_through_links() {
     let link = dir.path().join("link.png");
     std::os::unix::fs::symlink("real.png", &link).unwrap();
     for target in [&real, &link] {
-        let out = mirage()
-            .args(["compare", &a, &b, "--heatmap"])
-            .arg(target)
-            .output()
-            .unwrap();
+        let out = heatmap_onto(&a, &b, target);
         assert_eq!(
             out.status.code(),
             Some(0),
@@ -173,12 +173,7 @@ fn an_output_keeps_its_mode_and_is_written_through_links() {
     fifo(&pipe);
     let to_pipe = dir.path().join("to-pipe.png");
     std::os::unix::fs::symlink(&pipe, &to_pipe).unwrap();
-    let out = mirage()
-        .args(["compare", &a, &b, "--heatmap"])
-        .arg(&to_pipe)
-        .output()
-        .unwrap();
-    assert_refused_and_kept(out, &pipe);
+    assert_refused_and_kept(heatmap_onto(&a, &b, &to_pipe), &pipe);
 }
 
 /// The scene file itself is an input too: a scene named `s.png` rendered
@@ -219,11 +214,7 @@ fn outputs_through_broken_links_are_refused_before_rendering() {
     std::os::unix::fs::symlink("loop.png", dir.path().join("loop.png")).unwrap();
     std::os::unix::fs::symlink("nowhere/x.png", dir.path().join("dangling.png")).unwrap();
     for (name, says) in [("loop.png", "loop"), ("dangling.png", "does not exist")] {
-        let out = mirage()
-            .current_dir(dir.path())
-            .args(["compare", &a, &b, "--heatmap", name])
-            .output()
-            .unwrap();
+        let out = heatmap_onto(&a, &b, &dir.path().join(name));
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
         assert!(stderr.contains(says), "{name}: {stderr}");
