@@ -496,3 +496,36 @@ fn a_pipeline_cache_that_is_not_a_file_is_left_alone() {
     let stderr = render_with_cache(&plain, out.path()).unwrap();
     assert!(stderr.contains("is not a directory"), "{stderr}");
 }
+
+/// A `MIRAGE_VALIDATION` that is neither on nor off says so (a typo left the
+/// layer off silently), and a `MIRAGE_DEVICE` that is not UTF-8 is refused
+/// as naming no device (it was ignored).
+#[test]
+fn odd_environment_values_are_not_ignored_silently() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/prim_cube.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let run = |key: &str, value: &std::ffi::OsStr| {
+        Command::new(env!("CARGO_BIN_EXE_mirage"))
+            .current_dir(dir.path())
+            .env_remove("MIRAGE_VALIDATION")
+            .env(key, value)
+            .args(["render", scene, "-o", "out.png", "--size", "16x9"])
+            .output()
+            .unwrap()
+    };
+    let out = run("MIRAGE_VALIDATION", "maybe".as_ref());
+    if no_vulkan_here(&out) {
+        return;
+    }
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("MIRAGE_VALIDATION=\"maybe\" is neither on"),
+        "{stderr}"
+    );
+    use std::os::unix::ffi::OsStrExt;
+    let out = run("MIRAGE_DEVICE", std::ffi::OsStr::from_bytes(b"\xff"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("matches no device"), "{stderr}");
+}

@@ -123,7 +123,11 @@ impl Context {
         let selector = options
             .device
             .clone()
-            .or_else(|| std::env::var("MIRAGE_DEVICE").ok());
+            // Not UTF-8: matched as written (lossily), so that it is refused
+            // as naming no device rather than ignored.
+            .or_else(|| {
+                std::env::var_os("MIRAGE_DEVICE").map(|v| v.to_string_lossy().into_owned())
+            });
         let (physical, queue_family) = pick_device(&instance, selector.as_deref())?;
         if let Some(s) = &partial.surface {
             // SAFETY: valid handles; plain query.

@@ -42,9 +42,22 @@ pub const VALIDATION_ENV: &str = "MIRAGE_VALIDATION";
 
 /// True when `MIRAGE_VALIDATION` asks for validation (`1`, `true`, `yes`, `on`).
 pub fn validation_requested_by_env() -> bool {
-    std::env::var(VALIDATION_ENV)
-        .map(|v| matches!(v.to_ascii_lowercase().as_str(), "1" | "true" | "yes" | "on"))
-        .unwrap_or(false)
+    let Some(v) = std::env::var_os(VALIDATION_ENV) else {
+        return false;
+    };
+    let v = v.to_string_lossy().to_ascii_lowercase();
+    match v.as_str() {
+        "1" | "true" | "yes" | "on" => true,
+        "" | "0" | "false" | "no" | "off" => false,
+        _ => {
+            // A typo should not silently leave the layer off (said once).
+            static SAID: std::sync::Once = std::sync::Once::new();
+            SAID.call_once(|| log::warn!(
+                "{VALIDATION_ENV}={v:?} is neither on (1, true, yes, on) nor off (0, false, no, off); validation stays off"
+            ));
+            false
+        }
+    }
 }
 
 /// Messenger create info that routes into `counts`. The pointer stays valid
