@@ -22,7 +22,7 @@ pub fn capture(
     sheet: Option<&Path>,
 ) -> Result<(), Error> {
     if let Some(path) = sheet {
-        check_png_name(path, "contact sheet")?;
+        mirage::output::check_png_name(path, "contact sheet")?;
     }
     let options = CaptureOptions {
         set: set.to_path_buf(),
@@ -104,7 +104,7 @@ pub fn diff(
         )));
     }
     if let Some(path) = sheet {
-        check_png_name(path, "contact sheet")?;
+        mirage::output::check_png_name(path, "contact sheet")?;
     }
     let written: Vec<&Path> = report
         .iter()
@@ -337,18 +337,4 @@ fn make_parent(path: &Path) -> Result<(), Error> {
         }),
         None => Ok(()),
     }
-}
-
-/// Refuses a `what` path that is not named `.png`, before anything else.
-fn check_png_name(path: &Path, what: &str) -> Result<(), Error> {
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
-    {
-        return Ok(());
-    }
-    Err(Error::Usage(format!(
-        "{}: the {what} must be a .png file",
-        path.display()
-    )))
 }

@@ -15,17 +15,22 @@ fn next_tmp() -> u64 {
 
 /// Checks, before any rendering, that `path` can be written as a PNG.
 pub fn check_png_path(path: &Path) -> Result<()> {
+    check_png_name(path, "output")?;
+    check_output_path(path)
+}
+
+/// Refuses a `what` path (the output, the contact sheet) not named `.png`.
+pub fn check_png_name(path: &Path, what: &str) -> Result<()> {
     let is_png = path
         .extension()
-        .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("png"));
     if !is_png {
         return Err(Error::Usage(format!(
-            "{}: the output must be a .png file",
+            "{}: the {what} must be a .png file",
             path.display()
         )));
     }
-    check_output_path(path)
+    Ok(())
 }
 
 /// Checks, before any work, that the file `path` can be written: its
@@ -71,19 +76,8 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
     let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) else {
         return false;
     };
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::MetadataExt;
-        ma.dev() == mb.dev() && ma.ino() == mb.ino()
-    }
-    #[cfg(not(unix))]
-    {
-        let _ = (ma, mb);
-        matches!(
-            (std::fs::canonicalize(a), std::fs::canonicalize(b)),
-            (Ok(x), Ok(y)) if x == y
-        )
-    }
+    use std::os::unix::fs::MetadataExt;
+    ma.dev() == mb.dev() && ma.ino() == mb.ino()
 }
 
 /// Refuses a `path` that exists and is not a regular file (through any

@@ -214,6 +214,10 @@ fn run_bounded(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_mirage"))
         .args(args)
         .current_dir(dir)
+        // As on a headless CI machine (the test command runs under Xvfb):
+        // a bad scene must be named before the display is looked for.
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()

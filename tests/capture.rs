@@ -71,6 +71,19 @@ fn capture(ws: &Path, out: &str, extra: &[&str]) -> std::process::Output {
     mirage(&args)
 }
 
+/// Capture set `set` (in the workspace, over its scenes) is refused with
+/// exit 2 before anything is written, saying each of `says`.
+fn set_is_refused(ws: &Path, set: &str, says: &[&str]) {
+    std::fs::write(ws.join("set.toml"), set).unwrap();
+    let out = capture(ws, "a", &[]);
+    let t = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{set}: {t}");
+    for needle in says {
+        assert!(t.contains(needle), "{set}: says {needle:?}: {t}");
+    }
+    assert!(!ws.join("a/index.json").exists(), "{set}: nothing written");
+}
+
 fn mtimes(dir: &Path) -> Vec<(String, std::time::SystemTime)> {
     let mut v: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
@@ -599,19 +612,11 @@ fn captures_that_would_share_a_name_are_refused() {
         return;
     }
     let ws = workspace();
-    std::fs::write(
-        ws.path().join("set.toml"),
+    set_is_refused(
+        ws.path(),
         "[[scene]]\nfile = \"two_mirrors.toml\"\nsizes = [\"32x18\"]\ncameras = [{ orbit = 2 }, { orbit = 2 }]\n",
-    )
-    .unwrap();
-    let out = capture(ws.path(), "a", &[]);
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
-    assert!(
-        text(&out).contains("scene[0]") && text(&out).contains("orbit2-000"),
-        "{}",
-        text(&out)
+        &["scene[0]", "orbit2-000"],
     );
-    assert!(!ws.path().join("a/index.json").exists());
 }
 
 /// A keyframe path's frames are checked as a scene's camera is: each bad
@@ -641,24 +646,13 @@ fn keyframe_cameras_are_checked_like_a_scenes_camera() {
         ),
     ];
     for (path, why) in cases {
-        std::fs::write(
-            ws.path().join("set.toml"),
-            format!(
+        set_is_refused(
+            ws.path(),
+            &format!(
                 "[[scene]]\nfile = \"two_mirrors.toml\"\nsizes = [\"32x18\"]\ncameras = [{path}]\n"
             ),
-        )
-        .unwrap();
-        let out = capture(ws.path(), "a", &[]);
-        let t = text(&out);
-        assert_eq!(out.status.code(), Some(2), "{path}: {t}");
-        assert!(
-            t.contains("set.toml")
-                && t.contains("scene[0].cameras")
-                && t.contains("keyframes[0]")
-                && t.contains(why),
-            "{path}: {t}"
+            &["set.toml", "scene[0].cameras", "keyframes[0]", why],
         );
-        assert!(!ws.path().join("a/index.json").exists(), "{path}");
     }
 }
 
@@ -767,20 +761,12 @@ fn captures_of_two_scenes_that_would_share_a_name_are_refused() {
         ws.path().join("two_mirrors-b0.toml"),
     )
     .unwrap();
-    std::fs::write(
-        ws.path().join("set.toml"),
+    set_is_refused(
+        ws.path(),
         "[defaults]\nsizes = [\"32x18\"]\n[[scene]]\nfile = \"two_mirrors.toml\"\nbounces = [0]\n\
          [[scene]]\nfile = \"two_mirrors-b0.toml\"\n",
-    )
-    .unwrap();
-    let o = capture(ws.path(), "a", &[]);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(
-        text(&o).contains("two_mirrors-b0-32x18.png") && text(&o).contains("scene[0] makes it too"),
-        "{}",
-        text(&o)
+        &["two_mirrors-b0-32x18.png", "scene[0] makes it too"],
     );
-    assert!(!ws.path().join("a/index.json").exists());
 }
 
 /// A technique that fits no object of its scene is refused, as `--reflect`
@@ -790,33 +776,17 @@ fn a_technique_that_fits_no_object_of_its_scene_is_refused() {
     // Checked before any device is opened: no GPU needed.
     let ws = workspace();
     for (key, value) in [("reflect", "envmap"), ("refract", "exact")] {
-        std::fs::write(
-            ws.path().join("set.toml"),
-            format!("[[scene]]\nfile = \"floor_mirror.toml\"\nsizes = [\"32x18\"]\n{key} = [\"{value}\"]\n"),
-        )
-        .unwrap();
-        let o = capture(ws.path(), "a", &[]);
-        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-        assert!(
-            text(&o).contains(&format!("scene[0].{key}"))
-                && text(&o).contains("for it to apply to"),
-            "{}",
-            text(&o)
+        set_is_refused(
+            ws.path(),
+            &format!("[[scene]]\nfile = \"floor_mirror.toml\"\nsizes = [\"32x18\"]\n{key} = [\"{value}\"]\n"),
+            &[&format!("scene[0].{key}"), "for it to apply to"],
         );
-        assert!(!ws.path().join("a/index.json").exists());
     }
     // From [defaults], the error names it, and the scene that takes it.
-    std::fs::write(
-        ws.path().join("set.toml"),
+    set_is_refused(
+        ws.path(),
         "[defaults]\nreflect = [\"envmap\"]\n[[scene]]\nfile = \"floor_mirror.toml\"\nsizes = [\"32x18\"]\n",
-    )
-    .unwrap();
-    let o = capture(ws.path(), "a", &[]);
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(
-        text(&o).contains("defaults.reflect") && text(&o).contains("scene[0] takes it"),
-        "{}",
-        text(&o)
+        &["defaults.reflect", "scene[0] takes it"],
     );
 }
 

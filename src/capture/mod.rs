@@ -113,7 +113,6 @@ pub fn run_plan(ctx: &Arc<Context>, options: &CaptureOptions, plan: Plan) -> Res
     let driver = ctx.driver().to_string();
     let total: usize = plan.iter().map(|p| p.2.len()).sum();
     let bar = progress_bar(options.progress, total as u64);
-    let mut entries = Vec::new();
     let mut report = CaptureReport::default();
     // What an interrupted run saves as its index: the images finished so
     // far (the up-to-date ones too), so that a rerun renders only the rest.
@@ -155,9 +154,8 @@ pub fn run_plan(ctx: &Arc<Context>, options: &CaptureOptions, plan: Plan) -> Res
                 entry.hash = p.hash.clone();
                 entry.render_ms = p.render_ms;
                 if let Ok(mut f) = finished.lock() {
-                    f.push(entry.clone());
+                    f.push(entry);
                 }
-                entries.push(entry);
                 report.up_to_date += 1;
                 bar.inc(1);
                 continue;
@@ -197,8 +195,8 @@ pub fn run_plan(ctx: &Arc<Context>, options: &CaptureOptions, plan: Plan) -> Res
     for result in results {
         match result {
             Ok(entry) => {
-                done.insert(entry.name.clone());
-                entries.push(entry);
+                // The encoder added it to `finished`.
+                done.insert(entry.name);
                 report.rendered += 1;
             }
             Err(f) => {
@@ -217,6 +215,8 @@ pub fn run_plan(ctx: &Arc<Context>, options: &CaptureOptions, plan: Plan) -> Res
     bar.finish_and_clear();
     // From here the run saves its own index.
     crate::interrupt::on_stop(None);
+    // Every image that stands: the up-to-date ones and those written.
+    let mut entries = std::mem::take(&mut *finished.lock().unwrap_or_else(|p| p.into_inner()));
     entries.sort_by(|a, b| a.name.cmp(&b.name));
     let index = Index {
         set: set.source.display().to_string(),

@@ -393,6 +393,9 @@ pub fn check_bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Call [`check_bless`] first (`mirage diff` does, before it writes its
+/// reports): this only copies.
+///
 /// Copies the new image over the base for every pair that changed and every
 /// extra image, into `base_dir`, and updates its index when it has one.
 /// Every file is written whole first; only when all were (a full disk fails
@@ -408,7 +411,6 @@ pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<usize> {
     };
     let nothing = |e: Error| e.noting("nothing was blessed, the base is as it was");
     let mut staged = Vec::with_capacity(names.len() + 1);
-    check_bless(diff, new, base_dir)?;
     for name in &names {
         let (from, entry) = &new.images[*name];
         let bytes = crate::output::read_bounded(from, MAX_PNG_BYTES).map_err(nothing)?;
