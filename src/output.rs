@@ -217,6 +217,7 @@ fn stage(
     // A file replaced keeps its permissions (a private 600 stays private).
     // Best effort: some file systems (FUSE, CIFS) refuse a chmod.
     if let Ok(old) = std::fs::metadata(&target) {
+        keep_owner(&file, &old, path);
         if let Err(e) = file.set_permissions(old.permissions()) {
             log::debug!("could not keep the permissions of {}: {e}", path.display());
         }
@@ -226,6 +227,21 @@ fn stage(
     let file = w.into_inner().map_err(|e| io(e.into_error()))?;
     file.sync_all().map_err(io)?;
     Ok(staged)
+}
+
+/// Gives the new file the owner and group of the one it replaces, where
+/// they differ: root rewriting a user's capture must not leave it owned by
+/// root. Best effort, like the permissions: only root may give a file away,
+/// and a user may change its group only to one of their own.
+fn keep_owner(file: &std::fs::File, old: &std::fs::Metadata, path: &Path) {
+    use std::os::unix::fs::MetadataExt;
+    let Ok(new) = file.metadata() else { return };
+    if (new.uid(), new.gid()) == (old.uid(), old.gid()) {
+        return;
+    }
+    if let Err(e) = std::os::unix::fs::fchown(file, Some(old.uid()), Some(old.gid())) {
+        log::debug!("could not keep the owner of {}: {e}", path.display());
+    }
 }
 
 impl Staged {

@@ -499,7 +499,8 @@ fn a_pipeline_cache_that_is_not_a_file_is_left_alone() {
 
 /// A `MIRAGE_VALIDATION` that is neither on nor off says so (a typo left the
 /// layer off silently), and a `MIRAGE_DEVICE` that is not UTF-8 is refused
-/// as naming no device (it was ignored).
+/// as naming no device (it was ignored); nor is a format override that is
+/// not UTF-8 (it was taken for unset).
 #[test]
 fn odd_environment_values_are_not_ignored_silently() {
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/prim_cube.toml");
@@ -528,4 +529,14 @@ fn odd_environment_values_are_not_ignored_silently() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("matches no device"), "{stderr}");
+    let out = run(
+        "MIRAGE_HDR_FORMAT",
+        std::ffi::OsStr::from_bytes(b"rgba16f\xff"),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("ignoring MIRAGE_HDR_FORMAT=rgba16f"),
+        "{stderr}"
+    );
 }

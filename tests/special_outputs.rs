@@ -176,6 +176,32 @@ fn an_output_keeps_its_mode_and_is_written_through_links() {
     assert_refused_and_kept(heatmap_onto(&a, &b, &to_pipe), &pipe);
 }
 
+/// As root, an output replaced keeps its owner and group: a user's image
+/// rewritten by `sudo mirage ...` must not become root's. (Only root can
+/// give a file away, so elsewhere there is nothing to check.)
+#[test]
+fn an_output_replaced_as_root_keeps_its_owner() {
+    use std::os::unix::fs::MetadataExt;
+    let dir = tempfile::tempdir().unwrap();
+    let real = dir.path().join("theirs.png");
+    std::fs::write(&real, b"old").unwrap();
+    if std::fs::metadata(&real).unwrap().uid() != 0 {
+        eprintln!("SKIPPED: not root, so no file can be given away to test with");
+        return;
+    }
+    std::os::unix::fs::chown(&real, Some(4242), Some(4343)).unwrap();
+    let out = heatmap_onto(&golden("light_point"), &golden("light_directional"), &real);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let meta = std::fs::metadata(&real).unwrap();
+    assert!(std::fs::read(&real).unwrap().starts_with(b"\x89PNG"));
+    assert_eq!((meta.uid(), meta.gid()), (4242, 4343));
+}
+
 /// The scene file itself is an input too: a scene named `s.png` rendered
 /// to its default output `s.png`, and `accuracy -o` naming a scene.
 #[test]

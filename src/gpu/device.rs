@@ -287,7 +287,10 @@ pub(super) fn pick_depth_format(
 /// measuring what each format costs, docs/performance.md); anything else is
 /// ignored with a warning.
 fn format_override(var: &str, known: &[&'static str]) -> Option<&'static str> {
-    let value = std::env::var(var).ok()?;
+    // Read as an OsString: a value that is not UTF-8 is a typo to warn of,
+    // not a variable that is unset.
+    let value = std::env::var_os(var)?;
+    let value = value.to_string_lossy();
     let found = known.iter().copied().find(|k| *k == value);
     if found.is_none() {
         log::warn!(
