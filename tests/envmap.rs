@@ -153,13 +153,12 @@ fn error_against_cube_resolution() {
     );
     // At 320×180 the ball covers about 60 pixels: even 64² faces resolve what
     // it shows, and the two-interface approximation dominates the error. The
-    // claim measured: resolution changes it by less than 0.005.
-    let (lo, hi) = rows_m
-        .iter()
-        .fold((f32::MAX, 0.0f32), |(a, b), &m| (a.min(m), b.max(m)));
+    // claim measured: no larger face is closer to the reference than 64² by
+    // more than 0.002 (larger faces buy nothing for an object this small).
+    let smallest = rows_m[0];
     assert!(
-        hi - lo < 0.005,
-        "resolution matters more than claimed: {rows_m:?}"
+        rows_m.iter().all(|&m| m > smallest - 0.002),
+        "a larger cube face is clearly closer than 64²: {rows_m:?}"
     );
 }
 
@@ -284,4 +283,32 @@ fn virtual_scenes_off_draw_probes_as_ordinary_objects() {
     };
     assert_eq!(counts.total(), 0, "validation messages");
     assert_eq!(off, render(&plain, None, None).unwrap());
+}
+
+/// An eye inside a closed refractor sees out through its back faces (each an
+/// interface from `ior` into air, SCENE_FORMAT.md), with either technique:
+/// they were culled, and the ball vanished (FLIP 0.550 against the
+/// reference: the stripes untinted and unrefracted). What is left is the
+/// cube map's parallax: the map is taken from the ball's centre and the eye
+/// is 0.26 from it, so rays that pass a stripe's edge, or meet the floor
+/// where the map saw a stripe, find the wrong surface (0.185 measured with
+/// both techniques).
+#[test]
+fn an_eye_inside_a_closed_refractor_sees_out_through_it() {
+    let mut scene = scene("glass_ball_1m");
+    scene.camera.eye = glam::Vec3::new(0.0, 0.8, 0.25);
+    scene.camera.target = glam::Vec3::new(0.0, 0.9, -1.0);
+    scene.camera.fov_y = 70.0;
+    let reference = mirage::reference::render(&scene, false);
+    for technique in [
+        RefractTechnique::EnvmapVertex,
+        RefractTechnique::EnvmapPixel,
+    ] {
+        let Some(image) = render(&scene, Some(technique), None) else {
+            return;
+        };
+        let m = compare(&reference, &image).unwrap();
+        eprintln!("inside glass_ball_1m, {technique:?}: {m}");
+        assert!(m.flip_mean < 0.2, "{technique:?}: {m}");
+    }
 }

@@ -141,3 +141,43 @@ fn object_at_names_the_first_object_a_pixel_sees() {
     assert_eq!(reference.object_at(beside.0, beside.1), index("mirror"));
     assert_eq!(reference.object_at(0, 0), None);
 }
+
+/// A point light in a plane's own plane lights it with N·L = 0 exactly: no
+/// diffuse and, by "only where N·L > 0", no highlight either (with
+/// shininess 0 the highlight is the full `specular`). The hit point was
+/// taken along the ray, a rounding off the plane, and 164 of the plane's
+/// 1156 pixels flickered to the full highlight.
+#[test]
+fn a_light_in_the_surfaces_plane_adds_nothing() {
+    let text = r#"
+        [render]
+        width = 64
+        height = 36
+        ambient = [0.1, 0.1, 0.1]
+        [camera]
+        eye = [0.0, 5.0, 0.01]
+        target = [0.0, 0.0, 0.0]
+        [[light]]
+        type = "point"
+        position = [0.3, 0.0, 0.2]
+        [materials.m]
+        diffuse = [0.5, 0.5, 0.5]
+        specular = [0.5, 0.5, 0.5]
+        shininess = 0.0
+        [[object]]
+        primitive = "plane"
+        material = "m"
+        scale = 4.0
+    "#;
+    let scene = Scene::from_toml(text, Path::new("inplane.toml"), Files::disk(".")).unwrap();
+    let image = mirage::reference::render(&scene, false);
+    // Ambient only: 0.1 × 0.5 = 0.05 linear, 63 in sRGB; the background elsewhere.
+    let background = image::Rgb([39, 39, 48]);
+    let lit: Vec<_> = image.pixels().filter(|&&p| p != background).collect();
+    assert_eq!(lit.len(), 1156, "the plane's pixels");
+    assert!(
+        lit.iter().all(|p| p.0 == [63, 63, 63]),
+        "{:?}",
+        lit.iter().find(|p| p.0 != [63, 63, 63])
+    );
+}

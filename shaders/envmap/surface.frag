@@ -32,18 +32,17 @@ layout(location = 0) out vec4 out_color;
 // Where the refracted ray leaves a solid (envmap-pixel, two interfaces, in
 // the spirit of Wyman's image-space refraction): the back surface behind this
 // pixel gives the thickness; the exit is the back surface found where the
-// refracted ray has gone that far; refract out (total internal reflection:
-// follow the internally reflected ray).
-vec3 through_solid(vec3 p, vec3 t1, float ior, out vec3 exit) {
+// refracted ray has gone that far. Returns false where no back face is seen
+// (a sliver at the silhouette); else `exit` and its outward normal `n_out`.
+bool find_exit(vec3 p, vec3 t1, out vec3 exit, out vec3 n_out) {
     ivec2 size = textureSize(back_position, 0);
     // First guess: the back surface straight behind this pixel.
     vec4 back = texelFetch(back_position, ivec2(gl_FragCoord.xy), 0);
-    vec3 n_out = texelFetch(back_normal, ivec2(gl_FragCoord.xy), 0).xyz;
-    if (back.w == 0.0) {
-        exit = p; // no back face seen here (a sliver at the silhouette)
-        return t1;
-    }
+    n_out = texelFetch(back_normal, ivec2(gl_FragCoord.xy), 0).xyz;
     exit = back.xyz;
+    if (back.w == 0.0) {
+        return false;
+    }
     // Better: go along the refracted ray as far as the current exit guess is
     // from the entry, and take the back surface found at that point's pixel;
     // three rounds (the chord a refracted ray crosses is longer than the
@@ -65,9 +64,42 @@ vec3 through_solid(vec3 p, vec3 t1, float ior, out vec3 exit) {
         exit = b.xyz;
         n_out = texelFetch(back_normal, px, 0).xyz;
     }
-    // Leaving: from `ior` into air, the normal facing the ray is -n_out.
+    return true;
+}
+
+// The colour a ray `t1` inside the solid brings through the interface it
+// meets at `from_centre` (relative to the map's centre; `n_out` the outward
+// normal there). The interface is a refractor's back face, from `ior` into
+// air (SCENE_FORMAT.md), which adds no local colour: the transmitted light is
+// tinted by `transmittance` and weighted by that interface's Fresnel term,
+// and the internally mirrored ray adds `reflectance` times what it sees. That
+// ray is looked up as leaving the solid at once (it would cross the solid
+// again), as under total internal reflection, where it is what the
+// transmitted term follows (F = 1 with fresnel).
+vec3 leaving(vec3 from_centre, vec3 t1, vec3 n_out, float ior, bool bounce_left, vec3 T, vec3 R) {
     vec3 t2 = refract(t1, -n_out, ior);
-    return dot(t2, t2) > 0.0 ? t2 : reflect(t1, -n_out);
+    bool tir = dot(t2, t2) == 0.0;
+    vec3 inside = reflect(t1, -n_out);
+    vec3 internal = (tir || bounce_left) ? env_along(env, from_centre, inside) : vec3(0.0);
+    vec3 outside = tir ? internal : env_along(env, from_centre, normalize(t2));
+    if (surface_flags.x != 0u) {
+        float F = tir ? 1.0 : fresnel_dielectric(dot(t1, n_out), ior, 1.0);
+        return T * (1.0 - F) * outside + (bounce_left ? R * F * internal : vec3(0.0));
+    }
+    return T * outside + (bounce_left ? R * internal : vec3(0.0));
+}
+
+// The colour the refracted ray t1 brings from the solid's far side: it
+// leaves where find_exit says.
+vec3 through_solid(vec3 p, vec3 t1, float ior, bool bounce_left, vec3 T, vec3 R) {
+    vec3 exit;
+    vec3 n_out;
+    if (!find_exit(p, t1, exit, n_out)) {
+        // A sliver at the silhouette: no exit to refract at; the ray still
+        // leaves through one, so it is tinted once more.
+        return T * env_along(env, p - pc.centre.xyz, t1);
+    }
+    return leaving(exit - pc.centre.xyz, t1, n_out, ior, bounce_left, T, R);
 }
 
 void main() {
@@ -79,6 +111,15 @@ void main() {
     vec3 N = normalize(in_normal);
     vec3 incident = normalize(in_position - eye);
     vec3 x0 = in_position - pc.centre.xyz;
+    vec3 T = surface_transmittance.rgb;
+    vec3 R = surface_reflectance.rgb;
+    if (!gl_FrontFacing) {
+        // A refractor's back face, seen only from inside it (the technique
+        // draws back faces only when the eye may be inside): the eye ray
+        // leaves the medium here, with either technique.
+        out_color = vec4(leaving(x0, incident, N, ior, bounce_left, T, R), 1.0);
+        return;
+    }
     vec3 c = local_color(m, in_position, N, in_uv, eye);
     vec3 mirrored = bounce_left ? env_along(env, x0, reflect(incident, N)) : vec3(0.0);
     if (mode == 0u) {
@@ -92,13 +133,12 @@ void main() {
         refracted = env_at(env, normalize(in_refracted)).rgb;
     } else {
         vec3 t1 = refract(incident, N, 1.0 / ior);
-        vec3 exit;
-        vec3 t2 = through_solid(in_position, t1, ior, exit);
-        refracted = env_along(env, exit - pc.centre.xyz, normalize(t2));
+        // No refracted ray (an ior below 1): the refracted term follows the
+        // mirrored ray, bounce or none (SCENE_FORMAT.md).
+        refracted = dot(t1, t1) == 0.0 ? env_along(env, x0, reflect(incident, N))
+                                       : through_solid(in_position, t1, ior, bounce_left, T, R);
     }
     float cos_i = clamp(-dot(incident, N), 0.0, 1.0);
-    vec3 T = surface_transmittance.rgb;
-    vec3 R = surface_reflectance.rgb;
     if (surface_flags.x != 0u) {
         float F = fresnel_dielectric(cos_i, 1.0, ior);
         c += T * (1.0 - F) * refracted + R * F * mirrored;

@@ -116,7 +116,7 @@ impl<'a> Reference<'a> {
             if object.reflect.is_none() {
                 break;
             }
-            let (p, n, _) = surface(object, &hit, origin + dir * hit.t);
+            let (p, n, _) = surface(object, &hit);
             depth += 1;
             (origin, dir, t_min, t_max) = (p, reflect(dir, n), self.epsilon, f32::INFINITY);
         }
@@ -163,7 +163,7 @@ impl<'a> Reference<'a> {
         };
         let object = &self.scene.objects[hit.object];
         let material = &self.scene.materials[object.material];
-        let (p, shading_normal, uv) = surface(object, &hit, origin + dir * hit.t);
+        let (p, shading_normal, uv) = surface(object, &hit);
         // At a refractor's back face (inside its medium) the surface faces
         // away from the ray; seen from there it adds no local colour (its
         // local colour is its front side's, lit as the scene format says).
@@ -253,11 +253,17 @@ impl<'a> Reference<'a> {
 }
 
 /// Hit point, interpolated unit normal and uv.
-fn surface(object: &Object, hit: &Hit, p: Vec3) -> (Vec3, Vec3, Vec2) {
+/// The hit point, its interpolated normal and uv. The point is interpolated
+/// from the triangle's corners, as the rasterizer's is, rather than taken as
+/// `origin + t · dir`: that lies up to a rounding off the triangle's plane,
+/// so where N·L is exactly 0 (a light in the surface's plane) its sign, and
+/// with it the highlight, flickered from pixel to pixel.
+fn surface(object: &Object, hit: &Hit) -> (Vec3, Vec3, Vec2) {
     let m = &object.mesh;
     let i = &m.indices[3 * hit.triangle..3 * hit.triangle + 3];
     let w = 1.0 - hit.u - hit.v;
     let [a, b, c] = [i[0] as usize, i[1] as usize, i[2] as usize];
+    let p = m.positions[a] * w + m.positions[b] * hit.u + m.positions[c] * hit.v;
     let n = (m.normals[a] * w + m.normals[b] * hit.u + m.normals[c] * hit.v).normalize_or_zero();
     let uv = m.uvs[a] * w + m.uvs[b] * hit.u + m.uvs[c] * hit.v;
     (p, n, uv)

@@ -31,6 +31,12 @@ pub struct Probe {
 }
 
 impl Probe {
+    /// Whether `point` may be inside the object: within its bounding sphere
+    /// (conservative; grown by a thousandth for rounding).
+    pub fn may_hold(&self, point: Vec3) -> bool {
+        point.distance(self.centre) <= self.radius * 1.001
+    }
+
     /// The cube-map probe (`envmap`) of a curved reflector, from the portals
     /// of its sheets (at least one): centred in their bounds as
     /// [`probes`] centres one, a cube of their map size.

@@ -374,6 +374,12 @@ impl Technique for Envmap {
             // The reflected term is a reflection: it needs a bounce.
             let bounce_left = frame.bounces > 0;
             rec.state(camera.view.front_face, Depth::OPAQUE, Stencil::OFF);
+            // A refractor's faces are interfaces seen from either side, but
+            // from outside a closed mesh its back faces are always hidden:
+            // drawn only when the eye is within its bounds.
+            if mode(probe.technique) != 0 && probe.may_hold(camera.view.eye) {
+                rec.cull(vk::CullModeFlags::NONE);
+            }
             rec.bind(&self.surface, &self.layout);
             let centre: Vec4 = probe.centre.extend(0.0);
             let bytes: Vec<u8> = centre
@@ -401,6 +407,7 @@ impl Technique for Envmap {
             for piece in pieces {
                 rec.draw_with(&self.layout, piece, camera, extra);
             }
+            rec.cull(vk::CullModeFlags::BACK);
         }
     }
 }
