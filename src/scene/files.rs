@@ -96,7 +96,12 @@ impl Files {
     pub(super) fn read(&self, rel: &str, max: u64) -> std::io::Result<Vec<u8>> {
         let bytes = self.read_uncounted(rel, max)?;
         if let Ok(mut read) = self.read.lock() {
-            read.push((rel.to_string(), Sha256::digest(&bytes).into()));
+            // A file read twice (an OBJ's MTL, for a second pass over the
+            // OBJ) is one input: the digest stays what one read gives.
+            let entry = (rel.to_string(), Sha256::digest(&bytes).into());
+            if !read.contains(&entry) {
+                read.push(entry);
+            }
         }
         Ok(bytes)
     }

@@ -189,9 +189,10 @@ impl Mesh {
         out
     }
 
-    /// Smooth, area-weighted vertex normals from the triangles (for OBJ files
-    /// that have none). Vertices that share a position but not an index are not
-    /// merged: the OBJ's own vertex sharing decides where the surface is smooth.
+    /// Smooth, area-weighted vertex normals from the triangles (for the
+    /// primitives, and OBJ files that have none). Vertices that share a
+    /// position but not an index are not merged (an OBJ's vertices split
+    /// for their texture coordinates are, by [`Mesh::compute_normals_shared`]).
     pub(super) fn compute_normals(&mut self) {
         let mut normals = vec![Vec3::ZERO; self.positions.len()];
         for t in 0..self.triangle_count() {
@@ -203,6 +204,32 @@ impl Mesh {
             }
         }
         self.normals = normals.into_iter().map(|n| n.normalize_or_zero()).collect();
+    }
+
+    /// [`Mesh::compute_normals`], with vertices of one `source` (the OBJ
+    /// position each came from) smoothed together: a vertex split only for
+    /// its texture coordinates gets the same normal on both sides.
+    pub(super) fn compute_normals_shared(&mut self, source: &[u32]) {
+        let shared = source.iter().filter(|&&s| s != u32::MAX).max();
+        let mut sums = vec![Vec3::ZERO; shared.map_or(0, |&s| s as usize + 1)];
+        for t in 0..self.triangle_count() {
+            let [a, b, c] = self.triangle(t);
+            let n = (b - a).cross(c - a);
+            for &i in &self.indices[3 * t..3 * t + 3] {
+                if let Some(sum) = source
+                    .get(i as usize)
+                    .and_then(|&s| sums.get_mut(s as usize))
+                {
+                    *sum += n;
+                }
+            }
+        }
+        self.compute_normals();
+        for (normal, &s) in self.normals.iter_mut().zip(source) {
+            if let Some(sum) = sums.get(s as usize) {
+                *normal = sum.normalize_or_zero();
+            }
+        }
     }
 
     /// Axis-aligned bounds `(min, max)`.

@@ -52,38 +52,49 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
         ));
     }
     let asked = usemtl_names(&text);
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ..Default::default()
-    };
     // tobj's error loses the MTL's name; remember it for the message.
     let failed_mtl = RefCell::new(None);
-    let (models, materials) =
-        tobj::load_obj_buf(&mut BufReader::new(Cursor::new(text)), &options, |mtl| {
-            let mtl_rel = dir.join(mtl);
-            let mtl_rel = mtl_rel.to_string_lossy();
-            *failed_mtl.borrow_mut() = Some(files.display(&mtl_rel));
-            let data = files
-                .read(&mtl_rel, crate::output::MAX_MESH_BYTES)
-                .map_err(|_| tobj::LoadError::OpenFileFailed)?;
-            let data = String::from_utf8_lossy(&data).into_owned();
-            let parsed = tobj::load_mtl_buf(&mut BufReader::new(Cursor::new(data)))?;
-            *failed_mtl.borrow_mut() = None;
-            Ok(parsed)
-        })
-        .map_err(|e| {
-            format!(
-                "{}: not a valid OBJ file: {e}",
-                files.display(rel).display()
-            )
-        })?;
+    let load_mtl = |mtl: &Path| {
+        let mtl_rel = dir.join(mtl);
+        let mtl_rel = mtl_rel.to_string_lossy();
+        *failed_mtl.borrow_mut() = Some(files.display(&mtl_rel));
+        let data = files
+            .read(&mtl_rel, crate::output::MAX_MESH_BYTES)
+            .map_err(|_| tobj::LoadError::OpenFileFailed)?;
+        let data = String::from_utf8_lossy(&data).into_owned();
+        let parsed = tobj::load_mtl_buf(&mut BufReader::new(Cursor::new(data)))?;
+        *failed_mtl.borrow_mut() = None;
+        Ok(parsed)
+    };
+    let parse = |single_index| {
+        let options = tobj::LoadOptions {
+            triangulate: true,
+            single_index,
+            ..Default::default()
+        };
+        tobj::load_obj_buf(&mut BufReader::new(Cursor::new(&text)), &options, load_mtl)
+    };
+    let (models, materials) = parse(true).map_err(|e| {
+        format!(
+            "{}: not a valid OBJ file: {e}",
+            files.display(rel).display()
+        )
+    })?;
+    // Normals made here are smooth across the OBJ's own shared vertices (its
+    // `v` lines), which tobj's one index per vertex splits wherever the
+    // texture coordinates do (a textured sphere's seam). The file read again
+    // with an index per attribute says which `v` each vertex came from.
+    let sources = if models.iter().any(|m| m.mesh.normals.is_empty()) {
+        parse(false).ok().map(|(multi, _)| multi)
+    } else {
+        None
+    };
     let materials = materials.map_err(|e| match failed_mtl.into_inner() {
         Some(mtl) => format!("its MTL file {} could not be loaded: {e}", mtl.display()),
         None => format!("its MTL file could not be loaded: {e}"),
     });
     let mut parts = Vec::new();
-    for model in models {
+    for (index, model) in models.into_iter().enumerate() {
         let m = &model.mesh;
         let name = if model.name.is_empty() {
             "unnamed".to_string()
@@ -136,7 +147,11 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
             indices: m.indices.clone(),
         };
         if m.normals.is_empty() {
-            mesh.compute_normals();
+            let model = sources.as_ref().and_then(|multi| multi.get(index));
+            match model.and_then(|multi| position_sources(m, &multi.mesh)) {
+                Some(source) => mesh.compute_normals_shared(&source),
+                None => mesh.compute_normals(),
+            }
         } else {
             mesh.normals = m
                 .normals
@@ -177,6 +192,32 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
         materials,
         unknown_material,
     })
+}
+
+/// For each vertex of `single` (a model loaded with one index per vertex),
+/// the OBJ position it came from, as numbered in `multi` (the same model
+/// loaded with an index per attribute). Both loads triangulate the same
+/// faces in the same order; a corner whose positions differ (or a count)
+/// says they do not correspond, and gives `None`.
+fn position_sources(single: &tobj::Mesh, multi: &tobj::Mesh) -> Option<Vec<u32>> {
+    if single.indices.len() != multi.indices.len() {
+        return None;
+    }
+    let corner = |positions: &[f32], i: u32| {
+        let i = 3 * i as usize;
+        positions
+            .get(i..i + 3)
+            .map(|p| [p[0], p[1], p[2]].map(f32::to_bits))
+    };
+    let mut source = vec![u32::MAX; single.positions.len() / 3];
+    for (&s, &m) in single.indices.iter().zip(&multi.indices) {
+        let same = corner(&single.positions, s)?;
+        if corner(&multi.positions, m)? != same {
+            return None;
+        }
+        *source.get_mut(s as usize)? = m;
+    }
+    Some(source)
 }
 
 /// `text` with its line elements (`l`) left out: tobj reads them as
@@ -272,5 +313,45 @@ mod tests {
             usemtl_names("usemtl Gold\nusemtl  Ruby red \n# usemtl no\nusemtl\n"),
             ["Gold", "Ruby red"]
         );
+    }
+    /// A tent of two slopes sharing its ridge's `v`s, with texture
+    /// coordinates that differ on either side (a seam): the ridge's normals
+    /// are those of the same tent without texture coordinates, smooth across
+    /// it. Split by its texture coordinates, each side had its own slope's
+    /// normal (a crease). Duplicated `v` lines, the OBJ's own hard edge,
+    /// stay a crease.
+    #[test]
+    fn computed_normals_are_smooth_across_a_texture_seam() {
+        let dir = tempfile::tempdir().unwrap();
+        let v = "v -1 0 -1\nv -1 0 1\nv 0 0.5 -1\nv 0 0.5 1\nv 1 0 -1\nv 1 0 1\n";
+        let vt = "vt 0 0\nvt 0 1\nvt 0.5 0\nvt 0.5 1\nvt 0.6 0\nvt 0.6 1\nvt 1 0\nvt 1 1\n";
+        let seam = "f 1/1 2/2 4/4\nf 1/1 4/4 3/3\nf 3/5 4/6 6/8\nf 3/5 6/8 5/7\n";
+        std::fs::write(dir.path().join("seam.obj"), format!("{v}{vt}{seam}")).unwrap();
+        let plain = "f 1 2 4\nf 1 4 3\nf 3 4 6\nf 3 6 5\n";
+        std::fs::write(dir.path().join("plain.obj"), format!("{v}{plain}")).unwrap();
+        // The ridge's v lines repeated (7, 8) for the right slope: a hard edge.
+        let hard = "v 0 0.5 -1\nv 0 0.5 1\nf 1 2 4\nf 1 4 3\nf 7 8 6\nf 7 6 5\n";
+        std::fs::write(dir.path().join("hard.obj"), format!("{v}{hard}")).unwrap();
+        // (position, normal) of each vertex on the ridge.
+        let ridge = |name: &str| {
+            let file = load(&Files::disk(dir.path()), name).unwrap_or_else(|e| panic!("{e}"));
+            let mesh = &file.parts[0].mesh;
+            (0..mesh.positions.len())
+                .filter(|&i| mesh.positions[i].y > 0.25)
+                .map(|i| (mesh.positions[i], mesh.normals[i]))
+                .collect::<Vec<_>>()
+        };
+        let smooth = ridge("plain.obj");
+        assert_eq!(smooth.len(), 2);
+        let seam = ridge("seam.obj");
+        assert_eq!(seam.len(), 4, "each ridge end on either side of the seam");
+        for (p, n) in seam {
+            let (_, want) = smooth.iter().find(|(q, _)| *q == p).unwrap();
+            assert!(n.abs_diff_eq(*want, 1e-6), "at {p}: {n}, smooth: {want}");
+        }
+        for (p, n) in ridge("hard.obj") {
+            let slope = Vec3::new(if n.x < 0.0 { -1.0 } else { 1.0 }, 2.0, 0.0).normalize();
+            assert!(n.abs_diff_eq(slope, 1e-6), "hard edge at {p}: {n}");
+        }
     }
 }
