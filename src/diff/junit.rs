@@ -1,54 +1,105 @@
 //! The diff as a JUnit XML report, for CI dashboards: one test case per
-//! image, failed when over its threshold, missing, new or not captured.
+//! image. An image over its threshold, missing or new is a `<failure>` (the
+//! change the test is there to catch); a capture that failed, or a pair
+//! that could not be compared, is an `<error>` (the test could not run).
 
 use super::Diff;
 
+/// What became of one test case.
+enum Outcome {
+    /// The image is as allowed.
+    Passed,
+    /// A real difference: message and body.
+    Failure(String, String),
+    /// The comparison could not be made: message and body.
+    Error(String, String),
+}
+
 /// The JUnit XML of `diff`.
 pub fn junit(diff: &Diff) -> String {
-    let mut cases = String::new();
-    let mut failures = 0;
-    let mut case = |name: &str, failure: Option<String>, out: &mut String| {
-        *out += &format!(
-            "  <testcase classname=\"mirage.diff\" name=\"{}\">\n",
-            escape(name)
-        );
-        if let Some(message) = failure {
-            failures += 1;
-            *out += &format!("    <failure message=\"{}\"/>\n", escape(&message));
-        }
-        *out += "  </testcase>\n";
-    };
-    for r in &diff.rows {
-        let failure = match &r.error {
-            Some(e) => Some(e.clone()),
-            None if r.failed() => Some(format!(
-                "FLIP mean {:.5} is over the {} allowed (max delta {}/255)",
-                r.flip_mean, r.threshold, r.max_delta
-            )),
-            None => None,
-        };
-        case(&r.name, failure, &mut cases);
+    let cases = outcomes(diff);
+    let failures = cases
+        .iter()
+        .filter(|(_, o)| matches!(o, Outcome::Failure(..)))
+        .count();
+    let errors = cases
+        .iter()
+        .filter(|(_, o)| matches!(o, Outcome::Error(..)))
+        .count();
+    let mut body = String::new();
+    for (name, outcome) in &cases {
+        body += &testcase(name, outcome);
     }
-    for m in &diff.missing {
-        case(m, Some("missing from the new run".into()), &mut cases);
-    }
-    for e in &diff.extra {
-        case(
-            e,
-            Some("not in the base: bless it to keep it".into()),
-            &mut cases,
-        );
-    }
-    for (n, e) in &diff.failures {
-        case(n, Some(format!("capture failed: {e}")), &mut cases);
-    }
-    let tests = diff.rows.len() + diff.missing.len() + diff.extra.len() + diff.failures.len();
     format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"mirage diff\" tests=\"{tests}\" failures=\"{failures}\">\n{cases}</testsuite>\n"
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"mirage diff\" tests=\"{}\" failures=\"{failures}\" errors=\"{errors}\">\n{body}</testsuite>\n",
+        cases.len()
     )
 }
 
-/// Escapes text for an XML attribute.
+/// One outcome per image, in the order of the summary.
+fn outcomes(diff: &Diff) -> Vec<(&str, Outcome)> {
+    let mut cases = Vec::new();
+    for r in &diff.rows {
+        let paths = format!("base: {}\nnew: {}", r.base.display(), r.new.display());
+        let outcome = match &r.error {
+            Some(e) => Outcome::Error(format!("cannot be compared: {e}"), paths),
+            None if r.failed() => Outcome::Failure(
+                format!(
+                    "FLIP mean {:.5} is over the {} allowed (max delta {}/255)",
+                    r.flip_mean, r.threshold, r.max_delta
+                ),
+                paths,
+            ),
+            None => Outcome::Passed,
+        };
+        cases.push((r.name.as_str(), outcome));
+    }
+    for m in &diff.missing {
+        cases.push((
+            m.as_str(),
+            Outcome::Failure(
+                "missing from the new run".into(),
+                "in the base, not in the new run".into(),
+            ),
+        ));
+    }
+    for e in &diff.extra {
+        cases.push((
+            e.as_str(),
+            Outcome::Failure(
+                "not in the base: bless it to keep it".into(),
+                "in the new run, not in the base".into(),
+            ),
+        ));
+    }
+    for (n, e) in &diff.failures {
+        cases.push((
+            n.as_str(),
+            Outcome::Error("the capture failed".into(), e.clone()),
+        ));
+    }
+    cases
+}
+
+/// The `<testcase>` element of image `name`.
+fn testcase(name: &str, outcome: &Outcome) -> String {
+    let open = format!(
+        "  <testcase classname=\"mirage.diff\" name=\"{}\"",
+        escape(name)
+    );
+    let (tag, message, body) = match outcome {
+        Outcome::Passed => return format!("{open}/>\n"),
+        Outcome::Failure(m, b) => ("failure", m, b),
+        Outcome::Error(m, b) => ("error", m, b),
+    };
+    format!(
+        "{open}>\n    <{tag} message=\"{}\">{}</{tag}>\n  </testcase>\n",
+        escape(message),
+        escape(body)
+    )
+}
+
+/// Escapes text for an XML attribute or element.
 pub fn escape(s: &str) -> String {
     s.chars()
         .map(|c| match c {

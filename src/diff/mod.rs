@@ -202,7 +202,11 @@ impl Diff {
         };
         for (name, (base_path, base_entry)) in &base.images {
             let Some((new_path, new_entry)) = new.images.get(name) else {
-                diff.missing.push(name.clone());
+                // A capture that failed is not in the new run either, but
+                // it is reported once, as the failure it is.
+                if !new.failures.iter().any(|(n, _)| n == name) {
+                    diff.missing.push(name.clone());
+                }
                 continue;
             };
             let threshold = max_flip

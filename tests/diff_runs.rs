@@ -1,0 +1,190 @@
+//! `mirage diff` and `--bless` on capture runs made here, without a GPU: a
+//! run is a directory of PNGs and the `index.json` a capture would write,
+//! failures included, so every case of the diff can be set up exactly.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use mirage::capture::index::{Entry, Failure, Index};
+
+fn mirage(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("mirage runs")
+}
+
+fn stdout(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn text(o: &std::process::Output) -> String {
+    format!("{}{}", stdout(o), String::from_utf8_lossy(&o.stderr))
+}
+
+/// A solid `w`×`h` image of grey `shade`.
+fn png(path: &Path, (w, h): (u32, u32), shade: u8) {
+    image::RgbImage::from_pixel(w, h, image::Rgb([shade, shade, shade]))
+        .save(path)
+        .unwrap();
+}
+
+/// The index entry a capture of `name` at `w`×`h` would have.
+fn entry(name: &str, (w, h): (u32, u32)) -> Entry {
+    Entry {
+        name: name.into(),
+        scene: "s.toml".into(),
+        scene_digest: "0".repeat(64),
+        reflect: None,
+        refract: None,
+        bounces: 1,
+        width: w,
+        height: h,
+        camera: "scene".into(),
+        render_ms: 1.0,
+        hash: String::new(),
+        inputs: String::new(),
+        max_flip: None,
+        mirage: "test".into(),
+        driver: "test driver".into(),
+    }
+}
+
+/// The names of a run of seven images, as `sets/ci.toml` gives.
+fn seven() -> Vec<String> {
+    (0..7).map(|i| format!("img{i}.png")).collect()
+}
+
+/// Writes capture run `dir`: `images` (name, grey shade) at 16×9, with an
+/// index listing them and `failed` as failed captures.
+fn run(dir: &Path, images: &[(&str, u8)], failed: &[&str]) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let mut index = Index {
+        set: "set.toml".into(),
+        ..Index::default()
+    };
+    for (name, shade) in images {
+        png(&dir.join(name), (16, 9), *shade);
+        index.captures.push(entry(name, (16, 9)));
+    }
+    for name in failed {
+        index.failures.push(Failure {
+            name: (*name).into(),
+            error: "Vulkan error ERROR_DEVICE_LOST in waiting for a frame".into(),
+        });
+    }
+    index.save(&dir.join("index.json")).unwrap();
+    dir.to_path_buf()
+}
+
+/// A base of seven images and a run in which five of them failed to
+/// capture (as `MIRAGE_TEST_FAULT=lost:N` makes them).
+fn base_and_failed_run(ws: &Path) {
+    let names = seven();
+    let all: Vec<(&str, u8)> = names.iter().map(|n| (n.as_str(), 100)).collect();
+    run(&ws.join("base"), &all, &[]);
+    let failed: Vec<&str> = names[2..].iter().map(String::as_str).collect();
+    run(&ws.join("failrun"), &all[..2], &failed);
+}
+
+/// A failed capture is reported once, as FAILED: it was also listed as
+/// MISSING, and the JUnit file had 12 test cases for 7 images.
+#[test]
+fn a_failed_capture_is_reported_once() {
+    let ws = tempfile::tempdir().unwrap();
+    base_and_failed_run(ws.path());
+    let o = mirage(
+        ws.path(),
+        &["diff", "base", "failrun", "--junit", "rep/fail.xml"],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let out = stdout(&o);
+    assert!(!out.contains("MISSING"), "{out}");
+    for name in &seven()[2..] {
+        let lines = out.lines().filter(|l| l.contains(name.as_str())).count();
+        assert_eq!(lines, 1, "{name} once: {out}");
+        assert!(
+            out.contains(&format!("FAILED {name}: Vulkan error")),
+            "{out}"
+        );
+    }
+    assert!(out.contains("0 missing"), "{out}");
+    assert!(out.contains("5 failed captures"), "{out}");
+
+    let xml = std::fs::read_to_string(ws.path().join("rep/fail.xml")).unwrap();
+    let doc = roxmltree::Document::parse(&xml).expect("the JUnit file parses");
+    let suite = doc.root_element();
+    assert_eq!(suite.attribute("tests"), Some("7"), "{xml}");
+    assert_eq!(suite.attribute("failures"), Some("0"), "{xml}");
+    assert_eq!(suite.attribute("errors"), Some("5"), "{xml}");
+    let mut names: Vec<&str> = suite
+        .children()
+        .filter(|n| n.has_tag_name("testcase"))
+        .filter_map(|n| n.attribute("name"))
+        .collect();
+    names.sort();
+    names.dedup();
+    assert_eq!(names.len(), 7, "one test case per image: {xml}");
+    let errors: Vec<_> = suite
+        .descendants()
+        .filter(|n| n.has_tag_name("error"))
+        .collect();
+    assert_eq!(errors.len(), 5, "{xml}");
+    for e in errors {
+        assert!(e.attribute("message").is_some(), "{xml}");
+        assert!(
+            e.text().is_some_and(|t| t.contains("ERROR_DEVICE_LOST")),
+            "{xml}"
+        );
+    }
+}
+
+/// In JUnit, a real difference is a `<failure>` with a message and a
+/// body, and a pair that cannot be compared an `<error>`.
+#[test]
+fn junit_tells_failures_from_errors() {
+    let ws = tempfile::tempdir().unwrap();
+    run(
+        &ws.path().join("base"),
+        &[("a.png", 10), ("b.png", 10)],
+        &[],
+    );
+    let new = run(
+        &ws.path().join("new"),
+        &[("a.png", 200), ("b.png", 10)],
+        &[],
+    );
+    std::fs::write(new.join("b.png"), b"\x89PNG truncated").unwrap();
+    let o = mirage(ws.path(), &["diff", "base", "new", "--junit", "j.xml"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let xml = std::fs::read_to_string(ws.path().join("j.xml")).unwrap();
+    let doc = roxmltree::Document::parse(&xml).expect("the JUnit file parses");
+    let suite = doc.root_element();
+    assert_eq!(suite.attribute("tests"), Some("2"), "{xml}");
+    assert_eq!(suite.attribute("failures"), Some("1"), "{xml}");
+    assert_eq!(suite.attribute("errors"), Some("1"), "{xml}");
+    let case = |name: &str| {
+        suite
+            .children()
+            .find(|n| n.attribute("name") == Some(name))
+            .unwrap()
+    };
+    let failure = case("a.png")
+        .children()
+        .find(|n| n.has_tag_name("failure"))
+        .expect("a.png fails");
+    assert!(
+        failure.attribute("message").unwrap().contains("FLIP mean"),
+        "{xml}"
+    );
+    assert!(failure.text().unwrap().contains("a.png"), "{xml}");
+    let error = case("b.png")
+        .children()
+        .find(|n| n.has_tag_name("error"))
+        .expect("b.png cannot be compared");
+    assert!(
+        error.attribute("message").unwrap().contains("cannot"),
+        "{xml}"
+    );
+}
