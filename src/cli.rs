@@ -178,8 +178,10 @@ pub enum Command {
         /// max_flip (without either, any change fails).
         #[arg(long)]
         max_flip: Option<f32>,
-        /// Copy the new images that changed (and the new ones) over the base,
-        /// once the report has been looked at; exits 0.
+        /// Make the base match the new run, once the report has been looked
+        /// at: copy the new images that changed (and the new ones) over it,
+        /// and drop those the new run no longer has; exits 0. A run with
+        /// failed captures is refused (exit 1).
         #[arg(long)]
         bless: bool,
         /// Write a contact sheet of the new run's images, worst first, here.

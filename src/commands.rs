@@ -177,14 +177,40 @@ pub fn diff(
         mirage::say!("contact sheet: {}", path.display());
     }
     if bless {
-        let n = diff::bless(&result, &new_side, base)?;
-        mirage::say!("blessed {n} image(s) into {}", base.display());
+        let blessed = diff::bless(&result, &new_side, base)?;
+        say_blessed(&blessed, base);
         return Ok(());
     }
     if result.failed() {
         return Err(Error::Threshold("the diff failed (see above)".into()));
     }
     Ok(())
+}
+
+/// What `--bless` did to `base`, in words.
+fn say_blessed(blessed: &diff::Blessed, base: &Path) {
+    mirage::say!(
+        "blessed {} image(s) into {}",
+        blessed.copied,
+        base.display()
+    );
+    if !blessed.removed.is_empty() {
+        mirage::say!(
+            "removed {} image(s) the new run no longer has from {} and its index: {}",
+            blessed.removed.len(),
+            base.display(),
+            blessed.removed.join(", ")
+        );
+    }
+    if !blessed.left.is_empty() {
+        // Nothing lists a directory's loose PNGs, so none is removed.
+        mirage::tell!(
+            "warning: {} image(s) the new run no longer has stay in {}, which has no index.json: {}",
+            blessed.left.len(),
+            base.display(),
+            blessed.left.join(", ")
+        );
+    }
 }
 
 /// `mirage accuracy`: the table of every scene × technique against the

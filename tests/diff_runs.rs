@@ -188,3 +188,72 @@ fn junit_tells_failures_from_errors() {
         "{xml}"
     );
 }
+
+/// Every file under `dir`, name and bytes, by name.
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// A bless makes the base match the new run: images the new run no longer
+/// has leave the base's index and directory (it blessed nothing, and the
+/// next diff failed again). Files the index does not list are left alone.
+#[test]
+fn bless_drops_what_the_new_run_no_longer_has() {
+    let ws = tempfile::tempdir().unwrap();
+    let names = seven();
+    let all: Vec<(&str, u8)> = names.iter().map(|n| (n.as_str(), 100)).collect();
+    let base = run(&ws.path().join("base"), &all, &[]);
+    std::fs::write(base.join("notes.png"), b"not listed").unwrap();
+    run(&ws.path().join("new"), &all[2..], &[]);
+    let o = mirage(ws.path(), &["diff", "base", "new", "--bless"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(stdout(&o).contains("blessed 0 image(s)"), "{}", text(&o));
+    assert!(
+        stdout(&o).contains("removed 2 image(s) the new run no longer has"),
+        "{}",
+        text(&o)
+    );
+    let index = Index::load(&base.join("index.json")).unwrap();
+    let listed: Vec<&str> = index.captures.iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(listed, &names[2..], "the index lists the new run's images");
+    for gone in &names[..2] {
+        assert!(!base.join(gone).exists(), "{gone} removed");
+    }
+    assert!(base.join("notes.png").exists(), "an unlisted file is kept");
+    let again = mirage(ws.path(), &["diff", "base", "new"]);
+    assert_eq!(again.status.code(), Some(0), "{}", text(&again));
+}
+
+/// A run with failed captures is not blessed: exit 1, naming them, and the
+/// base byte for byte as it was (it exited 0 having blessed nothing).
+#[test]
+fn a_run_with_failed_captures_is_not_blessed() {
+    let ws = tempfile::tempdir().unwrap();
+    base_and_failed_run(ws.path());
+    let before = files(&ws.path().join("base"));
+    let o = mirage(ws.path(), &["diff", "base", "failrun", "--bless"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("5 failed capture(s)"), "{err}");
+    assert!(
+        err.contains("img2.png") && err.contains("img6.png"),
+        "{err}"
+    );
+    assert!(err.contains("nothing was blessed"), "{err}");
+    assert_eq!(
+        files(&ws.path().join("base")),
+        before,
+        "the base is untouched"
+    );
+}

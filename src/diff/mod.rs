@@ -397,15 +397,46 @@ pub fn check_bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// What a [`bless`] did to the base.
+#[derive(Debug, Clone, Default)]
+pub struct Blessed {
+    /// Images copied from the new run (changed or new).
+    pub copied: usize,
+    /// Images the new run no longer has, dropped from the base's index and
+    /// removed from its directory.
+    pub removed: Vec<String>,
+    /// Images the new run no longer has that stay in a base without an
+    /// index (nothing lists them, so nothing says they are the base's).
+    pub left: Vec<String>,
+}
+
+/// Refuses to bless a new run whose index lists failed captures: its
+/// images are not the set's, and a bless step must not hide a GPU failure
+/// (the failed images would be dropped from the base, and the next diff
+/// would pass).
+fn check_no_failures(diff: &Diff) -> Result<()> {
+    if diff.failures.is_empty() {
+        return Ok(());
+    }
+    let names: Vec<&str> = diff.failures.iter().map(|(n, _)| n.as_str()).collect();
+    Err(Error::Threshold(format!(
+        "not blessing a run with {} failed capture(s) ({}); nothing was blessed, the base is as it was",
+        names.len(),
+        names.join(", ")
+    )))
+}
+
 /// Call [`check_bless`] first (`mirage diff` does, before it writes its
-/// reports): this only copies.
+/// reports): this refuses a run with failed captures, then only copies.
 ///
-/// Copies the new image over the base for every pair that changed and every
-/// extra image, into `base_dir`, and updates its index when it has one.
+/// Makes the base `base_dir` match the new run: copies the new image over
+/// the base for every pair that changed and every extra image, and updates
+/// its index when it has one; images missing from the new run are dropped
+/// from that index and their files removed (only files the index lists).
 /// Every file is written whole first; only when all were (a full disk fails
 /// one) are they renamed into place, so a failed bless changes nothing.
-/// Returns how many were copied.
-pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<usize> {
+pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<Blessed> {
+    check_no_failures(diff)?;
     let names = to_bless(diff);
     let index_file = index_path(base_dir);
     let mut index = if index_file.is_file() {
@@ -425,10 +456,44 @@ pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<usize> {
             index.captures.push(entry.clone());
         }
     }
-    if let Some(mut index) = index {
+    let mut blessed = Blessed {
+        copied: names.len(),
+        ..Blessed::default()
+    };
+    if let Some(index) = index.as_mut() {
+        blessed.removed = drop_missing(index, diff);
+        // The new run has none (a bless with failures is refused).
+        index.failures.clear();
         index.captures.sort_by(|a, b| a.name.cmp(&b.name));
         staged.push(index.stage(&index_file).map_err(nothing)?);
+    } else {
+        blessed.left = diff.missing.clone();
     }
+    commit_all(staged)?;
+    // Only once the index no longer lists them: a removal that fails
+    // leaves a file nothing counts, not an index naming a missing file.
+    for name in &blessed.removed {
+        remove_image(&base_dir.join(name))?;
+    }
+    Ok(blessed)
+}
+
+/// Drops from `index` the entries of the images `diff` found missing from
+/// the new run; returns their names.
+fn drop_missing(index: &mut Index, diff: &Diff) -> Vec<String> {
+    let mut removed = Vec::new();
+    index.captures.retain(|e| {
+        let gone = diff.missing.contains(&e.name);
+        if gone {
+            removed.push(e.name.clone());
+        }
+        !gone
+    });
+    removed
+}
+
+/// Renames every staged file into place, in order.
+fn commit_all(staged: Vec<crate::output::Staged>) -> Result<()> {
     let total = staged.len();
     for (done, file) in staged.into_iter().enumerate() {
         // A rename needs no room; failing here is rare, and said exactly.
@@ -438,5 +503,20 @@ pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<usize> {
             ))
         })?;
     }
-    Ok(names.len())
+    Ok(())
+}
+
+/// Removes an image the base's index no longer lists; one already gone is
+/// no error.
+fn remove_image(path: &Path) -> Result<()> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(
+                e.kind(),
+                format!("{e}; the base's index no longer lists it, so it does not count"),
+            ),
+        }),
+        _ => Ok(()),
+    }
 }
