@@ -8,7 +8,7 @@ use mirage::capture::{self, CaptureOptions};
 use mirage::diff::{self, Diff, Side};
 use mirage::gpu::validation::validation_requested_by_env;
 use mirage::gpu::{Context, ContextOptions};
-use mirage::output::{check_png_path, write_png};
+use mirage::output::check_png_path;
 use mirage::scene::{ReflectTechnique, RefractTechnique};
 use mirage::Error;
 
@@ -60,7 +60,7 @@ pub fn capture(
             .iter()
             .map(|e| (e.name.clone(), output.join(&e.name)))
             .collect();
-        write_png(&diff::sheet::sheet_of(&files)?, path)?;
+        diff::sheet::write(&diff::sheet::sheet_of(&files)?, path)?;
         mirage::say!("contact sheet: {}", path.display());
     }
     if report.failures.is_empty() {
@@ -173,7 +173,7 @@ pub fn diff(
             .iter()
             .map(|r| (r.name.clone(), r.new.clone()))
             .collect();
-        write_png(&diff::sheet::sheet_of(&files)?, path)?;
+        diff::sheet::write(&diff::sheet::sheet_of(&files)?, path)?;
         mirage::say!("contact sheet: {}", path.display());
     }
     if bless {

@@ -257,3 +257,38 @@ fn a_run_with_failed_captures_is_not_blessed() {
         "the base is untouched"
     );
 }
+
+/// A contact sheet an earlier diff left in a directory without an index is
+/// not one of its images, whatever it is called now, and a bless does not
+/// copy it into the base (it was `EXTRA sheet.png` unless the same
+/// `--sheet` was given again). Sheets carry a `mirage:output` text chunk.
+#[test]
+fn an_earlier_sheet_is_not_an_image_of_the_run() {
+    let ws = tempfile::tempdir().unwrap();
+    for (dir, shade) in [("pa", 0), ("pb", 9)] {
+        std::fs::create_dir(ws.path().join(dir)).unwrap();
+        png(&ws.path().join(dir).join("x.png"), (8, 8), shade);
+    }
+    let first = mirage(ws.path(), &["diff", "pa", "pb", "--sheet", "pb/sheet.png"]);
+    assert_eq!(first.status.code(), Some(1), "{}", text(&first));
+    let sheet = ws.path().join("pb/sheet.png");
+    let chunks = mirage::capture::png_text::read(&std::fs::read(&sheet).unwrap()).unwrap();
+    assert!(
+        chunks
+            .iter()
+            .any(|(k, v)| k == "mirage:output" && v == "contact sheet"),
+        "{chunks:?}"
+    );
+    std::fs::copy(&sheet, ws.path().join("pb/renamed.png")).unwrap();
+    let again = mirage(ws.path(), &["diff", "pa", "pb"]);
+    assert_eq!(again.status.code(), Some(1), "{}", text(&again));
+    assert!(!stdout(&again).contains("EXTRA"), "{}", text(&again));
+    assert!(stdout(&again).contains("1 compared"), "{}", text(&again));
+    let bless = mirage(ws.path(), &["diff", "pa", "pb", "--bless"]);
+    assert_eq!(bless.status.code(), Some(0), "{}", text(&bless));
+    let names: Vec<String> = files(&ws.path().join("pa"))
+        .into_iter()
+        .map(|f| f.0)
+        .collect();
+    assert_eq!(names, ["x.png"], "only the image is blessed");
+}

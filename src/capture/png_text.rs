@@ -41,6 +41,21 @@ pub fn read(bytes: &[u8]) -> Result<Vec<(String, String)>> {
         .collect())
 }
 
+/// The value of text chunk `keyword` of the PNG file at `path`, if it is a
+/// PNG that has one. Only the chunks before the image data are read (where
+/// [`encode`] puts them), not the whole file.
+pub fn value_in_file(path: &std::path::Path, keyword: &str) -> Option<String> {
+    let file = std::fs::File::open(path).ok()?;
+    let reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .ok()?;
+    let info = reader.info();
+    info.uncompressed_latin1_text
+        .iter()
+        .find(|t| t.keyword == keyword)
+        .map(|t| t.text.clone())
+}
+
 /// `tEXt` is Latin-1: anything else becomes `?`.
 fn latin1(s: &str) -> String {
     s.chars()

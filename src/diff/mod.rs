@@ -103,7 +103,12 @@ impl Side {
                     for entry in entries.flatten() {
                         let p = entry.path();
                         let name = entry.file_name().to_string_lossy().into_owned();
-                        if p.is_file() && name.to_ascii_lowercase().ends_with(".png") {
+                        // An earlier diff's sheet, whatever its name, is not
+                        // one of the run's images.
+                        if p.is_file()
+                            && name.to_ascii_lowercase().ends_with(".png")
+                            && !sheet::is_own_output(&p)
+                        {
                             add(&mut side, (arg, path), name, (p, None))?;
                         }
                     }

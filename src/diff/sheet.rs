@@ -1,6 +1,8 @@
 //! Contact sheets: a labelled grid of thumbnails of a capture run, for a
 //! quick look (`mirage diff ... --sheet`, `mirage capture ... --sheet`).
 
+use std::path::Path;
+
 use image::{Rgb, RgbImage};
 
 /// Thumbnail width in pixels; heights follow each image's aspect.
@@ -63,6 +65,28 @@ pub fn sheet_of(files: &[(String, std::path::PathBuf)]) -> crate::Result<RgbImag
         })
         .collect::<crate::Result<Vec<_>>>()?;
     Ok(contact_sheet(&images))
+}
+
+/// The `tEXt` keyword that marks a PNG as one of mirage's own outputs (a
+/// contact sheet), not a capture: a directory without an index, listed
+/// for its images, leaves such files out, whatever name they were given.
+pub const OUTPUT_KEYWORD: &str = "mirage:output";
+
+/// Writes `sheet` to `path` (whole or not at all), marked with
+/// [`OUTPUT_KEYWORD`].
+pub fn write(sheet: &RgbImage, path: &Path) -> crate::Result<()> {
+    let text = [
+        ("Software", format!("mirage {}", env!("CARGO_PKG_VERSION"))),
+        (OUTPUT_KEYWORD, "contact sheet".to_string()),
+    ];
+    let bytes = crate::capture::png_text::encode(sheet, &text)?;
+    crate::output::write_atomically(path, &bytes)
+}
+
+/// Whether the PNG at `path` is one of mirage's own outputs (a sheet),
+/// by its [`OUTPUT_KEYWORD`] chunk.
+pub fn is_own_output(path: &Path) -> bool {
+    crate::capture::png_text::value_in_file(path, OUTPUT_KEYWORD).is_some()
 }
 
 /// `s` cut to `max` characters by dropping its middle.
