@@ -292,3 +292,44 @@ fn an_earlier_sheet_is_not_an_image_of_the_run() {
         .collect();
     assert_eq!(names, ["x.png"], "only the image is blessed");
 }
+
+/// Pairs that cannot be compared (sizes differ, a truncated PNG) have a
+/// count of their own, not "changed" and "over threshold", and a size
+/// mismatch names both files and says which is the base.
+#[test]
+fn pairs_that_cannot_be_compared_are_counted_apart() {
+    let ws = tempfile::tempdir().unwrap();
+    let base = run(
+        &ws.path().join("base"),
+        &[("a.png", 10), ("b.png", 10), ("c.png", 10)],
+        &[],
+    );
+    png(&base.join("a.png"), (80, 45), 10);
+    let new = run(
+        &ws.path().join("new"),
+        &[("a.png", 10), ("b.png", 10), ("c.png", 200)],
+        &[],
+    );
+    png(&new.join("a.png"), (160, 90), 10);
+    std::fs::write(new.join("b.png"), b"\x89PNG\r\n\x1a\n truncated").unwrap();
+    let o = mirage(ws.path(), &["diff", "base", "new", "--report", "r.html"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("3 compared, 1 changed, 1 over threshold, 2 cannot be compared"),
+        "{out}"
+    );
+    assert!(
+        out.contains("the base's base/a.png is 80x45 but the new run's new/a.png is 160x90"),
+        "{out}"
+    );
+    assert!(
+        out.contains("the new run's new/b.png: cannot decode"),
+        "{out}"
+    );
+    let html = std::fs::read_to_string(ws.path().join("r.html")).unwrap();
+    assert!(
+        html.contains("<td>cannot be compared</td><td>2</td>"),
+        "{html}"
+    );
+}

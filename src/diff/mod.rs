@@ -172,14 +172,27 @@ pub struct Row {
 }
 
 impl Row {
-    /// Whether this pair fails the diff.
+    /// Whether this pair fails the diff: over its threshold, or it could
+    /// not be compared.
     pub fn failed(&self) -> bool {
-        self.error.is_some() || self.flip_mean > self.threshold
+        self.incomparable() || self.over_threshold()
     }
 
-    /// Whether the images differ at all.
+    /// Whether the pair could not be compared (sizes differ, a file that
+    /// cannot be read): neither changed nor over its threshold, for nothing
+    /// was measured.
+    pub fn incomparable(&self) -> bool {
+        self.error.is_some()
+    }
+
+    /// Whether the pair was compared and its FLIP mean is over the allowed.
+    pub fn over_threshold(&self) -> bool {
+        !self.incomparable() && self.flip_mean > self.threshold
+    }
+
+    /// Whether the pair was compared and its images differ at all.
     pub fn changed(&self) -> bool {
-        self.error.is_some() || self.max_delta > 0
+        !self.incomparable() && self.max_delta > 0
     }
 }
 
@@ -232,7 +245,7 @@ impl Diff {
                 heatmap: None,
             };
             if let Err(e) = measure(&mut row) {
-                row.error = Some(e.to_string());
+                row.error = Some(e);
             }
             diff.rows.push(row);
         }
@@ -295,12 +308,13 @@ impl Diff {
         for (n, e) in &self.failures {
             s += &format!("FAILED {n}: {e}\n");
         }
-        let failing = self.rows.iter().filter(|r| r.failed()).count();
+        let count = |f: fn(&Row) -> bool| self.rows.iter().filter(|r| f(r)).count();
         s += &format!(
-            "{} compared, {} changed, {} over threshold, {} missing, {} extra, {} failed captures\n",
+            "{} compared, {} changed, {} over threshold, {} cannot be compared, {} missing, {} extra, {} failed captures\n",
             self.rows.len(),
-            self.rows.iter().filter(|r| r.changed()).count(),
-            failing,
+            count(Row::changed),
+            count(Row::over_threshold),
+            count(Row::incomparable),
             self.missing.len(),
             self.extra.len(),
             self.failures.len()
@@ -309,20 +323,36 @@ impl Diff {
     }
 }
 
-/// Fills in `row`'s figures from its two files.
-fn measure(row: &mut Row) -> Result<()> {
-    let load = |p: &Path| -> Result<RgbImage> {
-        let bytes = crate::output::read_bounded(p, MAX_PNG_BYTES)?;
+/// Fills in `row`'s figures from its two files; else says why the pair
+/// cannot be compared, naming the file at fault and its side.
+fn measure(row: &mut Row) -> std::result::Result<(), String> {
+    let load = |side: &str, p: &Path| -> std::result::Result<RgbImage, String> {
+        let bytes =
+            crate::output::read_bounded(p, MAX_PNG_BYTES).map_err(|e| format!("{side} {e}"))?;
         image::load_from_memory(&bytes)
             .map(|i| i.to_rgb8())
-            .map_err(|e| Error::input(p, "image", format!("cannot decode: {e}")))
+            .map_err(|e| format!("{side} {}: cannot decode: {e}", p.display()))
     };
-    let (a, b) = (load(&row.base)?, load(&row.new)?);
+    let (a, b) = (
+        load("the base's", &row.base)?,
+        load("the new run's", &row.new)?,
+    );
+    if a.dimensions() != b.dimensions() {
+        return Err(format!(
+            "the base's {} is {}x{} but the new run's {} is {}x{}",
+            row.base.display(),
+            a.width(),
+            a.height(),
+            row.new.display(),
+            b.width(),
+            b.height()
+        ));
+    }
     let crate::compare::Analysis {
         metrics: m,
         mut values,
         heatmap,
-    } = crate::compare::analyse(&a, &b)?;
+    } = crate::compare::analyse(&a, &b).map_err(|e| e.to_string())?;
     row.flip_mean = m.flip_mean;
     row.max_delta = m.max_delta;
     row.over = m.over;
@@ -363,11 +393,13 @@ fn changes(base: Option<&Entry>, new: Option<&Entry>) -> Vec<String> {
     out
 }
 
-/// The images [`bless`] would copy: those that changed and the extra ones.
+/// The images [`bless`] would copy: those that changed, those that could
+/// not be compared (a new size, a base image that cannot be read), and the
+/// extra ones.
 fn to_bless(diff: &Diff) -> Vec<&String> {
     diff.rows
         .iter()
-        .filter(|r| r.changed())
+        .filter(|r| r.changed() || r.incomparable())
         .map(|r| &r.name)
         .chain(&diff.extra)
         .collect()
@@ -378,6 +410,13 @@ fn to_bless(diff: &Diff) -> Vec<&String> {
 /// would call it new again), or one that is not a PNG.
 pub fn check_bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<()> {
     let indexed = index_path(base_dir).is_file();
+    // The images the diff decoded: every other one is decoded here.
+    let decoded: std::collections::BTreeSet<&String> = diff
+        .rows
+        .iter()
+        .filter(|r| !r.incomparable())
+        .map(|r| &r.name)
+        .collect();
     for name in to_bless(diff) {
         let (from, entry) = &new.images[name];
         if indexed && entry.is_none() {
@@ -387,8 +426,7 @@ pub fn check_bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<()> {
                 from.display()
             )));
         }
-        if entry.is_none() {
-            // An image listed by an index was decoded by the diff already.
+        if !decoded.contains(&name) {
             let bytes = crate::output::read_bounded(from, MAX_PNG_BYTES)?;
             image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).map_err(|e| {
                 Error::input(

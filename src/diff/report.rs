@@ -61,10 +61,11 @@ img { image-rendering: pixelated; max-width: 640px; }
 pub fn html(diff: &Diff) -> Result<String> {
     let mut body = String::new();
     body += &format!(
-        "<h1>mirage diff</h1>\n<table class=\"sum\"><tr><td>compared</td><td>{}</td></tr><tr><td>changed</td><td>{}</td></tr><tr><td>over threshold</td><td>{}</td></tr><tr><td>missing</td><td>{}</td></tr><tr><td>extra</td><td>{}</td></tr><tr><td>failed captures</td><td>{}</td></tr></table>\n",
+        "<h1>mirage diff</h1>\n<table class=\"sum\"><tr><td>compared</td><td>{}</td></tr><tr><td>changed</td><td>{}</td></tr><tr><td>over threshold</td><td>{}</td></tr><tr><td>cannot be compared</td><td>{}</td></tr><tr><td>missing</td><td>{}</td></tr><tr><td>extra</td><td>{}</td></tr><tr><td>failed captures</td><td>{}</td></tr></table>\n",
         diff.rows.len(),
         diff.rows.iter().filter(|r| r.changed()).count(),
-        diff.rows.iter().filter(|r| r.failed()).count(),
+        diff.rows.iter().filter(|r| r.over_threshold()).count(),
+        diff.rows.iter().filter(|r| r.incomparable()).count(),
         diff.missing.len(),
         diff.extra.len(),
         diff.failures.len()
