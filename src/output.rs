@@ -84,6 +84,14 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
 /// links): output is renamed into place, which would replace a device,
 /// FIFO or socket (as root, `/dev/null` itself) with a regular file.
 pub fn check_replaceable(path: &Path) -> Result<()> {
+    // The kernel follows every link, /proc's too: `/dev/stdout` leads to
+    // `/proc/self/fd/1`, which on a pipe names `pipe:[N]`, no path that
+    // `through_links` could follow (it failed after all the work).
+    if let Ok(m) = std::fs::metadata(path) {
+        if !m.is_file() {
+            return Err(not_a_file(path, m.file_type()));
+        }
+    }
     match std::fs::symlink_metadata(through_links(path)) {
         Ok(m) if m.file_type().is_symlink() => Err(Error::Usage(format!(
             "{}: its symbolic links go round in a loop (or more than 40 deep)",
@@ -95,6 +103,26 @@ pub fn check_replaceable(path: &Path) -> Result<()> {
         ))),
         _ => Ok(()),
     }
+}
+
+/// The error for an output `path` that is of type `kind`, not a file.
+fn not_a_file(path: &Path, kind: std::fs::FileType) -> Error {
+    use std::os::unix::fs::FileTypeExt;
+    let what = if kind.is_dir() {
+        "a directory"
+    } else if kind.is_fifo() {
+        "a pipe (a FIFO, or a standard output piped to a command)"
+    } else if kind.is_char_device() {
+        "a terminal or other device"
+    } else if kind.is_socket() {
+        "a socket"
+    } else {
+        "a device"
+    };
+    Error::Usage(format!(
+        "{}: is not a regular file but {what}; mirage writes only regular files (name a file)",
+        path.display()
+    ))
 }
 
 /// Where `path` leads through its symbolic links (the file a link names,

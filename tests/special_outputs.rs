@@ -273,3 +273,45 @@ fn an_output_name_near_the_length_limit_is_written() {
     );
     assert!(dir.path().join(&name).is_file());
 }
+
+/// `/dev/stdout` on a pipe leads to `pipe:[N]`, not a path: `diff --junit
+/// /dev/stdout | tail` compared everything, then failed ("No such file or
+/// directory", exit 1). It, a heatmap and `render -o` through a link to it,
+/// are refused before any work, exit 2. (`output()` pipes standard output.)
+#[test]
+fn an_output_onto_a_piped_stdout_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    for (run, image) in [("base", "light_point"), ("new", "light_directional")] {
+        std::fs::create_dir(dir.path().join(run)).unwrap();
+        std::fs::copy(golden(image), dir.path().join(run).join("x.png")).unwrap();
+    }
+    std::os::unix::fs::symlink("/dev/stdout", dir.path().join("out.png")).unwrap();
+    let scene = format!(
+        "{}/tests/scenes/light_point.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let a = golden("light_point");
+    for args in [
+        &["diff", "base", "new", "--junit", "/dev/stdout"][..],
+        &["diff", "base", "new", "--report", "/proc/self/fd/1"][..],
+        &["compare", &a, &a, "--heatmap", "out.png"][..],
+        &["render", &scene, "-o", "out.png"][..],
+    ] {
+        let out = mirage()
+            .current_dir(dir.path())
+            .args(args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("is not a regular file but a pipe"),
+            "{args:?}: {stderr}"
+        );
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            !stdout.contains("FLIP"),
+            "{args:?}: compared nothing: {stdout}"
+        );
+    }
+}
