@@ -117,6 +117,12 @@ pub fn diff(
         make_parent(path)?;
         mirage::output::check_output_path(path)?;
     }
+    let flagged: Vec<(&str, &Path)> =
+        [("--report", report), ("--junit", junit), ("--sheet", sheet)]
+            .into_iter()
+            .filter_map(|(flag, path)| Some((flag, path?)))
+            .collect();
+    mirage::output::check_distinct_outputs(&flagged)?;
     if bless && !base.is_dir() {
         return Err(Error::Usage(format!(
             "--bless copies into the base directory; {} is not one",

@@ -70,6 +70,38 @@ pub fn check_not_input(path: &Path, what: &str, inputs: &[&Path]) -> Result<()> 
     }
 }
 
+/// Refuses two outputs of one command, (flag, path), that name one file
+/// (`./x` and `x`, a `..` path, a link): the second written would silently
+/// replace the first. Their directories must exist (checked first).
+pub fn check_distinct_outputs(outputs: &[(&str, &Path)]) -> Result<()> {
+    for (i, (flag_a, a)) in outputs.iter().enumerate() {
+        for (flag_b, b) in &outputs[i + 1..] {
+            let same_place = matches!((resolved(a), resolved(b)), (Some(x), Some(y)) if x == y);
+            if same_place || same_file(a, b) {
+                return Err(Error::Usage(format!(
+                    "{flag_a} {} and {flag_b} {} name the same file: one would overwrite the other; give each its own",
+                    a.display(),
+                    b.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Where output `path` goes, as one absolute name: its directory (through
+/// links and `..`) resolved, and the file name the last link names. None
+/// when that directory does not exist.
+fn resolved(path: &Path) -> Option<std::path::PathBuf> {
+    let target = through_links(path);
+    let name = target.file_name()?;
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    Some(std::fs::canonicalize(dir).ok()?.join(name))
+}
+
 /// Whether `a` and `b` name one existing file (through links, `..` or
 /// hard links).
 pub fn same_file(a: &Path, b: &Path) -> bool {

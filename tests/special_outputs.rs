@@ -315,3 +315,51 @@ fn an_output_onto_a_piped_stdout_is_refused_before_any_work() {
         );
     }
 }
+
+/// Two outputs of one diff naming one file, by any spelling, are refused
+/// before any work, naming both flags (one silently replaced the other).
+#[test]
+fn two_outputs_naming_one_file_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for (run, image) in [("base", "light_point"), ("new", "light_directional")] {
+        std::fs::create_dir(dir.path().join(run)).unwrap();
+        std::fs::copy(golden(image), dir.path().join(run).join("x.png")).unwrap();
+    }
+    std::fs::create_dir(dir.path().join("rep")).unwrap();
+    std::os::unix::fs::symlink("rep/s.png", dir.path().join("link.png")).unwrap();
+    for (args, flags) in [
+        (
+            &["--report", "rep/x.png", "--junit", "rep/x.png"][..],
+            ["--report", "--junit"],
+        ),
+        (
+            &["--report", "./r.html", "--junit", "r.html"][..],
+            ["--report", "--junit"],
+        ),
+        (
+            &["--junit", "rep/../s.png", "--sheet", "s.png"][..],
+            ["--junit", "--sheet"],
+        ),
+        (
+            &["--report", "link.png", "--sheet", "rep/s.png"][..],
+            ["--report", "--sheet"],
+        ),
+    ] {
+        let out = mirage()
+            .current_dir(dir.path())
+            .args(["diff", "base", "new"])
+            .args(args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains("name the same file"), "{args:?}: {stderr}");
+        for flag in flags {
+            assert!(stderr.contains(flag), "{args:?} names {flag}: {stderr}");
+        }
+        assert!(out.stdout.is_empty(), "{args:?}: compared nothing");
+    }
+    let left: Vec<_> = std::fs::read_dir(dir.path().join("rep")).unwrap().collect();
+    assert!(left.is_empty(), "nothing written: {left:?}");
+    assert!(!dir.path().join("r.html").exists() && !dir.path().join("s.png").exists());
+}
