@@ -208,6 +208,12 @@ fn say_blessed(blessed: &diff::Blessed, base: &Path) {
             blessed.removed.join(", ")
         );
     }
+    if blessed.wrote_index {
+        mirage::say!(
+            "wrote {}, the new run's index (the base had none)",
+            mirage::capture::index_path(base).display()
+        );
+    }
     if !blessed.left.is_empty() {
         // Nothing lists a directory's loose PNGs, so none is removed.
         mirage::tell!(

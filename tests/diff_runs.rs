@@ -333,3 +333,24 @@ fn pairs_that_cannot_be_compared_are_counted_apart() {
         "{html}"
     );
 }
+
+/// A bless into a base without an index (an empty folder) gives it the new
+/// run's index: it copied the PNGs and wrote none, so the base lost its
+/// thresholds and metadata.
+#[test]
+fn a_bless_into_a_base_without_an_index_writes_one() {
+    let ws = tempfile::tempdir().unwrap();
+    let new = run(&ws.path().join("new"), &[("a.png", 10), ("b.png", 20)], &[]);
+    let mut index = Index::load(&new.join("index.json")).unwrap();
+    index.captures[0].max_flip = Some(0.25);
+    index.save(&new.join("index.json")).unwrap();
+    std::fs::create_dir(ws.path().join("fresh")).unwrap();
+    let o = mirage(ws.path(), &["diff", "fresh", "new", "--bless"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(stdout(&o).contains("blessed 2 image(s)"), "{}", text(&o));
+    let written = Index::load(&ws.path().join("fresh/index.json")).expect("an index");
+    assert_eq!(written.captures, index.captures, "the new run's entries");
+    assert_eq!(written.set, "set.toml");
+    let again = mirage(ws.path(), &["diff", "fresh", "new"]);
+    assert_eq!(again.status.code(), Some(0), "{}", text(&again));
+}

@@ -28,6 +28,8 @@ pub struct Side {
     pub failures: Vec<(String, String)>,
     /// The index files read.
     pub indexes: Vec<PathBuf>,
+    /// The capture set the first index read came from.
+    pub set: Option<String>,
 }
 
 impl Side {
@@ -77,6 +79,7 @@ impl Side {
                     let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
                     let index = Index::load(&file)?;
                     side.indexes.push(file.clone());
+                    side.set.get_or_insert(index.set);
                     for e in index.captures {
                         if !plain_name(&e.name) {
                             return Err(Error::input(
@@ -409,7 +412,8 @@ fn to_bless(diff: &Diff) -> Vec<&String> {
 /// index could not list (the new run has no index, and every later diff
 /// would call it new again), or one that is not a PNG.
 pub fn check_bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<()> {
-    let indexed = index_path(base_dir).is_file();
+    // A base without an index is given the new run's (see `base_index`).
+    let indexed = index_path(base_dir).is_file() || !new.indexes.is_empty();
     // The images the diff decoded: every other one is decoded here.
     let decoded: std::collections::BTreeSet<&String> = diff
         .rows
@@ -451,6 +455,26 @@ pub struct Blessed {
     /// Images the new run no longer has that stay in a base without an
     /// index (nothing lists them, so nothing says they are the base's).
     pub left: Vec<String>,
+    /// Whether the base had no index and was given one (the new run's).
+    pub wrote_index: bool,
+}
+
+/// The index the blessed base is to have: its own, or where it has none
+/// and the new run has one, the new run's entries (else the base would
+/// lose their thresholds and metadata); None for two runs without one.
+fn base_index(index_file: &Path, new: &Side) -> Result<Option<Index>> {
+    if index_file.is_file() {
+        return Index::load(index_file).map(Some);
+    }
+    if new.indexes.is_empty() {
+        return Ok(None);
+    }
+    Ok(Some(Index {
+        set: new.set.clone().unwrap_or_default(),
+        shard: None,
+        captures: new.images.values().filter_map(|(_, e)| e.clone()).collect(),
+        failures: Vec::new(),
+    }))
 }
 
 /// Refuses to bless a new run whose index lists failed captures: its
@@ -482,11 +506,8 @@ pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<Blessed> {
     check_no_failures(diff)?;
     let names = to_bless(diff);
     let index_file = index_path(base_dir);
-    let mut index = if index_file.is_file() {
-        Some(Index::load(&index_file)?)
-    } else {
-        None
-    };
+    let wrote_index = !index_file.is_file();
+    let mut index = base_index(&index_file, new)?;
     let nothing = |e: Error| e.noting("nothing was blessed, the base is as it was");
     let mut staged = Vec::with_capacity(names.len() + 1);
     for name in &names {
@@ -501,6 +522,7 @@ pub fn bless(diff: &Diff, new: &Side, base_dir: &Path) -> Result<Blessed> {
     }
     let mut blessed = Blessed {
         copied: names.len(),
+        wrote_index: wrote_index && index.is_some(),
         ..Blessed::default()
     };
     if let Some(index) = index.as_mut() {
