@@ -188,7 +188,12 @@ pub fn diff(
         return Ok(());
     }
     if result.failed() {
-        return Err(Error::Threshold("the diff failed (see above)".into()));
+        // The image lines went to standard output, this to standard error:
+        // it must stand on its own.
+        let (failing, total) = result.failing_of_total();
+        return Err(Error::Threshold(format!(
+            "{failing} of {total} images failed the diff"
+        )));
     }
     Ok(())
 }

@@ -693,8 +693,8 @@ fn diff_and_capture_never_replace_their_own_files() {
     );
     assert_eq!(before(&base.join("index.json")), index_bytes);
     assert_eq!(before(&new.join(image)), image_bytes);
-    // The same image in two shards of one side.
-    refused(&["diff", b, n, n], "is in both");
+    // One shard given twice.
+    refused(&["diff", b, n, n], "the same run, given twice");
     // Two empty runs.
     let (e1, e2) = (ws.path().join("e1"), ws.path().join("e2"));
     std::fs::create_dir(&e1).unwrap();
@@ -818,4 +818,34 @@ fn a_diff_rerun_ignores_its_own_earlier_sheet() {
     let again = mirage(&args);
     assert_eq!(again.status.code(), first.status.code(), "{}", text(&again));
     assert!(!text(&again).contains("sheet.png is"), "{}", text(&again));
+}
+
+/// A capture directory whose index.json cannot be read is rendered again
+/// whole, as before, but with one warning naming the file (it re-rendered
+/// everything silently).
+#[test]
+fn a_corrupt_index_is_named_once_and_everything_rerendered() {
+    if gpu().is_none() {
+        return;
+    }
+    let ws = workspace();
+    std::fs::write(
+        ws.path().join("set.toml"),
+        "[[scene]]\nfile = \"two_mirrors.toml\"\nsizes = [\"32x18\"]\n",
+    )
+    .unwrap();
+    std::fs::create_dir(ws.path().join("a")).unwrap();
+    std::fs::write(ws.path().join("a/index.json"), "{ not json").unwrap();
+    let out = capture(ws.path(), "a", &[]);
+    assert!(out.status.success(), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let warned: Vec<&str> = err.lines().filter(|l| l.contains("index.json")).collect();
+    assert_eq!(warned.len(), 1, "{err}");
+    assert!(warned[0].contains("rendered again"), "{err}");
+    assert!(
+        text(&out).contains("1 rendered, 0 up to date"),
+        "{}",
+        text(&out)
+    );
+    mirage::capture::index::Index::load(&ws.path().join("a/index.json")).expect("rewritten");
 }

@@ -354,3 +354,43 @@ fn a_bless_into_a_base_without_an_index_writes_one() {
     let again = mirage(ws.path(), &["diff", "fresh", "new"]);
     assert_eq!(again.status.code(), Some(0), "{}", text(&again));
 }
+
+/// Messages that stand on their own: the last line (on standard error,
+/// apart from the image lines) counts what failed instead of pointing
+/// "above"; a run that does not exist says so; one shard given twice is
+/// named as such (it was "x is in both out/s1 and out/s1").
+#[test]
+fn diff_messages_say_what_is_wrong() {
+    let ws = tempfile::tempdir().unwrap();
+    run(
+        &ws.path().join("base"),
+        &[("a.png", 10), ("b.png", 10), ("c.png", 10)],
+        &[],
+    );
+    run(&ws.path().join("new"), &[("a.png", 10), ("b.png", 99)], &[]);
+    let o = mirage(ws.path(), &["diff", "base", "new"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim(), "error: 2 of 3 images failed the diff");
+
+    let o = mirage(ws.path(), &["diff", "nosuch", "new"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("nosuch: does not exist"), "{}", text(&o));
+
+    // Two shards that both hold an image are still told apart from that.
+    run(&ws.path().join("new2"), &[("a.png", 10)], &[]);
+    let o = mirage(ws.path(), &["diff", "base", "new", "new2"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("a.png is in both"), "{}", text(&o));
+    for twice in [&["new", "new"][..], &["new", "./new/index.json"][..]] {
+        let mut args = vec!["diff", "base"];
+        args.extend(twice);
+        let o = mirage(ws.path(), &args);
+        assert_eq!(o.status.code(), Some(2), "{twice:?}: {}", text(&o));
+        assert!(
+            text(&o).contains("the same run, given twice"),
+            "{twice:?}: {}",
+            text(&o)
+        );
+    }
+}

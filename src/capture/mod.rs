@@ -108,7 +108,14 @@ pub fn run_plan(ctx: &Arc<Context>, options: &CaptureOptions, plan: Plan) -> Res
             .into_iter()
             .map(|e| (e.name.clone(), e))
             .collect(),
-        Err(_) => HashMap::new(), // none yet, or unreadable: render everything
+        Err(e) => {
+            // None yet: render everything. One that cannot be read is said
+            // once, else a corrupt index re-renders the set silently.
+            if index_file.exists() {
+                log::warn!("{e}; every capture is rendered again, and the index rewritten");
+            }
+            HashMap::new()
+        }
     };
     let driver = ctx.driver().to_string();
     let total: usize = plan.iter().map(|p| p.2.len()).sum();

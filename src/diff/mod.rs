@@ -63,11 +63,14 @@ impl Side {
             Ok(())
         };
         for (arg, path) in paths.iter().enumerate() {
+            check_not_given_twice(paths, arg)?;
             let index = if path.is_dir() {
                 let i = index_path(path);
                 i.is_file().then_some(i)
             } else if path.is_file() {
                 Some(path.clone())
+            } else if std::fs::symlink_metadata(path).is_err() {
+                return Err(Error::Usage(format!("{}: does not exist", path.display())));
             } else {
                 return Err(Error::Usage(format!(
                     "{}: neither a capture directory nor an index.json",
@@ -137,6 +140,29 @@ impl Side {
             .map(|(p, _)| p.as_path())
             .chain(self.indexes.iter().map(PathBuf::as_path))
             .collect()
+    }
+}
+
+/// Refuses run `paths[arg]` when an earlier argument names the same run
+/// (the directory, or it and its index.json): each of its images would be
+/// said to be in two shards.
+fn check_not_given_twice(paths: &[PathBuf], arg: usize) -> Result<()> {
+    // What is read of a run: its index, or the directory it lists.
+    let read = |p: &Path| match index_path(p) {
+        i if p.is_dir() && i.is_file() => i,
+        _ => p.to_path_buf(),
+    };
+    let this = read(&paths[arg]);
+    match paths[..arg]
+        .iter()
+        .find(|p| crate::output::same_file(&read(p), &this))
+    {
+        Some(earlier) => Err(Error::Usage(format!(
+            "{} and {} are the same run, given twice; name each shard once",
+            earlier.display(),
+            paths[arg].display()
+        ))),
+        None => Ok(()),
     }
 }
 
@@ -275,6 +301,14 @@ impl Diff {
             || !self.missing.is_empty()
             || !self.extra.is_empty()
             || !self.failures.is_empty()
+    }
+
+    /// How many images fail the diff, and how many it covers (each image
+    /// once: compared, missing, new or failed to capture).
+    pub fn failing_of_total(&self) -> (usize, usize) {
+        let failing = self.rows.iter().filter(|r| r.failed()).count();
+        let rest = self.missing.len() + self.extra.len() + self.failures.len();
+        (failing + rest, self.rows.len() + rest)
     }
 
     /// A plain-text summary, worst first.
