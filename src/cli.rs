@@ -23,6 +23,20 @@ pub struct Cli {
     pub verbose: u8,
 }
 
+/// `mirage capture --help`'s exit statuses (CI steps branch on them).
+const CAPTURE_EXIT: &str = "Exit status:
+  0  every capture was rendered or up to date
+  1  a capture failed (listed, and in index.json; the others are written), or a runtime error
+  2  bad usage or a bad capture set, refused before anything renders or is written";
+
+/// `mirage diff --help`'s exit statuses.
+const DIFF_EXIT: &str = "Exit status:
+  0  every image is within its threshold (or --bless made the base the new run)
+  1  an image is over its threshold, cannot be compared, is missing or new, or a capture
+     failed (a bless of such a run is refused); or a runtime error
+  2  bad usage or input (a run that does not exist, an output onto an input), refused
+     before anything is compared or written";
+
 #[derive(Subcommand)]
 pub enum Command {
     /// Render a scene file to a PNG with the rasterizer.
@@ -133,6 +147,7 @@ pub enum Command {
     /// sizes × camera paths, docs/capture.md) into a directory, with an
     /// index.json and metadata in each PNG. A rerun renders only what changed.
     /// Exits 1 when a capture failed (the others are still written).
+    #[command(after_help = CAPTURE_EXIT)]
     Capture {
         /// The capture-set file (TOML).
         set: PathBuf,
@@ -161,6 +176,7 @@ pub enum Command {
     /// Compare two capture runs image by image (paired by name): FLIP mean and
     /// percentiles, largest channel difference, share over 2, 8 and 32 steps.
     /// Exits 1 when an image is over its threshold, missing, new, or failed.
+    #[command(after_help = DIFF_EXIT)]
     Diff {
         /// The baseline: a capture directory or its index.json.
         base: PathBuf,

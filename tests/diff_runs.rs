@@ -394,3 +394,22 @@ fn diff_messages_say_what_is_wrong() {
         );
     }
 }
+
+/// `--help` of `diff` and `capture` says what each exit status means (CI
+/// steps branch on them).
+#[test]
+fn help_gives_the_exit_statuses() {
+    let ws = tempfile::tempdir().unwrap();
+    for command in ["diff", "capture"] {
+        let o = mirage(ws.path(), &[command, "--help"]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let help = stdout(&o);
+        let statuses = help
+            .split("Exit status:")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{help}"));
+        for code in ["0  ", "1  ", "2  "] {
+            assert!(statuses.contains(code), "{command}: {help}");
+        }
+    }
+}
