@@ -129,10 +129,7 @@ pub fn check_replaceable(path: &Path) -> Result<()> {
             "{}: its symbolic links go round in a loop (or more than 40 deep)",
             path.display()
         ))),
-        Ok(m) if !m.is_file() => Err(Error::Usage(format!(
-            "{}: is not a regular file (a directory, device, FIFO or socket); mirage writes only regular files",
-            path.display()
-        ))),
+        Ok(m) if !m.is_file() => Err(not_a_file(path, m.file_type())),
         _ => Ok(()),
     }
 }
