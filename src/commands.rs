@@ -53,6 +53,13 @@ pub fn capture(
         report.failures.len(),
         report.index.display()
     );
+    if !report.removed.is_empty() {
+        mirage::say!(
+            "removed {} image(s) of the earlier run that this one no longer makes: {}",
+            report.removed.len(),
+            report.removed.join(", ")
+        );
+    }
     if let Some(path) = sheet {
         let index = mirage::capture::index::Index::load(&report.index)?;
         let files: Vec<(String, PathBuf)> = index

@@ -849,3 +849,48 @@ fn a_corrupt_index_is_named_once_and_everything_rerendered() {
     );
     mirage::capture::index::Index::load(&ws.path().join("a/index.json")).expect("rewritten");
 }
+
+/// A run into a directory replaces the run before it: the images that one
+/// made and this one does not (a scene taken out of the set, another
+/// shard) are removed and named, so that a directory uploaded or diffed
+/// without its index holds the set as it is. What the old index did not
+/// list, or a listed image changed since, is the user's and stays.
+#[test]
+fn a_rerun_removes_the_images_the_set_no_longer_makes() {
+    if gpu().is_none() {
+        return;
+    }
+    let ws = workspace();
+    let first = capture(ws.path(), "out", &[]);
+    assert!(first.status.success(), "{}", text(&first));
+    let out = ws.path().join("out");
+    let names = |dir: &Path| -> Vec<String> { pngs(dir).into_iter().map(|(n, _)| n).collect() };
+    let before = names(&out);
+    let two_mirrors: Vec<&String> = before
+        .iter()
+        .filter(|n| n.starts_with("two_mirrors"))
+        .collect();
+    assert_eq!(two_mirrors.len(), 3, "{before:?}");
+    // The user's own file, and one of the run's changed by hand.
+    std::fs::write(out.join("notes.png"), b"mine").unwrap();
+    std::fs::write(out.join(two_mirrors[0]), b"edited").unwrap();
+    let set = std::fs::read_to_string(ws.path().join("set.toml")).unwrap();
+    let cut = set.find("[[scene]]\nfile = \"two_mirrors.toml\"").unwrap();
+    std::fs::write(ws.path().join("set.toml"), &set[..cut]).unwrap();
+    let second = capture(ws.path(), "out", &[]);
+    assert!(second.status.success(), "{}", text(&second));
+    assert!(
+        text(&second).contains("removed 2 image(s) of the earlier run"),
+        "{}",
+        text(&second)
+    );
+    let mut kept: Vec<String> = before
+        .iter()
+        .filter(|n| !n.starts_with("two_mirrors"))
+        .cloned()
+        .collect();
+    kept.push(two_mirrors[0].clone());
+    kept.push("notes.png".into());
+    kept.sort();
+    assert_eq!(names(&out), kept);
+}

@@ -90,3 +90,11 @@ impl Index {
         crate::output::stage_bytes(path, text.as_bytes())
     }
 }
+
+/// A file name without a directory part: an index cannot point outside its
+/// own directory, which `diff --bless` writes into and `capture` removes
+/// stale images from.
+pub fn plain_name(name: &str) -> bool {
+    let mut parts = Path::new(name).components();
+    matches!(parts.next(), Some(std::path::Component::Normal(_))) && parts.next().is_none()
+}

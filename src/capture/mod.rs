@@ -55,6 +55,9 @@ pub struct CaptureReport {
     pub up_to_date: usize,
     /// Captures that failed: name (or scene file) and why.
     pub failures: Vec<Failure>,
+    /// Images of the run this one replaced that it no longer makes (a
+    /// scene or camera taken out of the set, another shard), removed.
+    pub removed: Vec<String>,
     /// The index written.
     pub index: PathBuf,
 }
@@ -247,9 +250,40 @@ pub fn run_plan(ctx: &Arc<Context>, options: &CaptureOptions, plan: Plan) -> Res
             }
         )));
     }
+    report.removed = remove_stale(out, &previous, &index);
     report.failures = failures;
     report.index = index_file;
     Ok(report)
+}
+
+/// Removes the images the index before this run listed and this one does
+/// not (neither made nor failed), once the new index no longer names them:
+/// else a directory uploaded or diffed without its index holds images of
+/// a set that no longer makes them. Only a file that is still what the old
+/// index recorded (its hash) is removed; anything else in the directory
+/// is the user's. Returns the names removed.
+fn remove_stale(out: &Path, previous: &HashMap<String, Entry>, index: &Index) -> Vec<String> {
+    let now: std::collections::HashSet<&str> = index
+        .captures
+        .iter()
+        .map(|e| e.name.as_str())
+        .chain(index.failures.iter().map(|f| f.name.as_str()))
+        .collect();
+    let mut removed: Vec<String> = previous
+        .values()
+        .filter(|e| !now.contains(e.name.as_str()) && index::plain_name(&e.name))
+        .filter(|e| file_hash(&out.join(&e.name)).as_deref() == Some(e.hash.as_str()))
+        .filter(|e| match std::fs::remove_file(out.join(&e.name)) {
+            Ok(()) => true,
+            Err(err) => {
+                log::warn!("could not remove {}: {err}", out.join(&e.name).display());
+                false
+            }
+        })
+        .map(|e| e.name.clone())
+        .collect();
+    removed.sort();
+    removed
 }
 
 /// The index's name for shard `K/N`, none for the whole set.

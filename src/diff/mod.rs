@@ -84,7 +84,7 @@ impl Side {
                     side.indexes.push(file.clone());
                     side.set.get_or_insert(index.set);
                     for e in index.captures {
-                        if !plain_name(&e.name) {
+                        if !crate::capture::index::plain_name(&e.name) {
                             return Err(Error::input(
                                 &file,
                                 "captures.name",
@@ -164,13 +164,6 @@ fn check_not_given_twice(paths: &[PathBuf], arg: usize) -> Result<()> {
         ))),
         None => Ok(()),
     }
-}
-
-/// A file name without a directory part (an index cannot point outside
-/// its own directory, which `--bless` writes into).
-fn plain_name(name: &str) -> bool {
-    let mut parts = Path::new(name).components();
-    matches!(parts.next(), Some(std::path::Component::Normal(_))) && parts.next().is_none()
 }
 
 /// How one pair of images differs.
