@@ -53,6 +53,16 @@ pub fn capture(
         report.failures.len(),
         report.index.display()
     );
+    if validate && report.up_to_date > 0 {
+        // Validation watches what this run renders; kept images are not
+        // rendered again, so a CI step over a cached directory says so.
+        mirage::tell!(
+            "note: --validate checked the {} image(s) rendered; the {} up to date were kept, not rendered (remove {} to validate them too)",
+            report.rendered,
+            report.up_to_date,
+            report.index.display()
+        );
+    }
     if !report.removed.is_empty() {
         mirage::say!(
             "removed {} image(s) of the earlier run that this one no longer makes: {}",

@@ -854,7 +854,8 @@ fn a_corrupt_index_is_named_once_and_everything_rerendered() {
 /// made and this one does not (a scene taken out of the set, another
 /// shard) are removed and named, so that a directory uploaded or diffed
 /// without its index holds the set as it is. What the old index did not
-/// list, or a listed image changed since, is the user's and stays.
+/// list, or a listed image changed since, is the user's and stays. A
+/// `--validate` run that kept images says it did not validate them.
 #[test]
 fn a_rerun_removes_the_images_the_set_no_longer_makes() {
     if gpu().is_none() {
@@ -893,4 +894,13 @@ fn a_rerun_removes_the_images_the_set_no_longer_makes() {
     kept.push("notes.png".into());
     kept.sort();
     assert_eq!(names(&out), kept);
+    // Nothing to render: --validate says it validated none of the images.
+    let third = capture(ws.path(), "out", &["--validate"]);
+    assert!(third.status.success(), "{}", text(&third));
+    assert!(
+        text(&third)
+            .contains("--validate checked the 0 image(s) rendered; the 4 up to date were kept"),
+        "{}",
+        text(&third)
+    );
 }
