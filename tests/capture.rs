@@ -437,6 +437,13 @@ fn bad_capture_sets_are_refused_with_their_key() {
             format!("[[scene]]\nfile = \"{SCENES}\"\n"),
             "is not a regular file",
         ),
+        (
+            "one frame along two keyframes",
+            format!(
+                "[[scene]]\nfile = \"{floor}\"\ncameras = [{{ frames = 1, keyframes = [{{ eye = [0, 1, 5], target = [0, 0, 0] }}, {{ eye = [1, 1, 5], target = [0, 0, 0] }}] }}]\n"
+            ),
+            "shows only the first of its 2 keyframes",
+        ),
     ];
     for (what, set, key) in cases {
         let path = dir.path().join("set.toml");

@@ -368,6 +368,14 @@ fn camera_path(v: &toml::Value) -> std::result::Result<CameraPath, String> {
                     if keys.len() < 2 && n > 1 {
                         return Err("a path of several frames needs at least two keyframes".into());
                     }
+                    if keys.len() > 1 && n == 1 {
+                        // Its one frame would be the first keyframe: the
+                        // others would be dropped without a word.
+                        return Err(format!(
+                            "`frames = 1` shows only the first of its {} keyframes: give `frames` of at least 2 (the path from the first to the last), or one keyframe",
+                            keys.len()
+                        ));
+                    }
                     if keys.is_empty() {
                         return Err("`keyframes` is empty".into());
                     }
