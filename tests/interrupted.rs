@@ -191,7 +191,7 @@ fn a_signal_during_a_capture_leaves_whole_images_only() {
 
 /// A capture stopped part way saves the index of the images it finished,
 /// so that a rerun renders only the rest (it left no index, and a rerun
-/// rendered everything again).
+/// rendered everything again), and says so (it ended without a word).
 #[test]
 fn an_interrupted_capture_keeps_what_it_finished() {
     let dir = tempfile::tempdir().unwrap();
@@ -234,6 +234,15 @@ fn an_interrupted_capture_keeps_what_it_finished() {
         .map(|c| c["name"].as_str().unwrap().to_string())
         .collect();
     listed.sort();
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert!(
+        stderr.contains(&format!(
+            "interrupted: the {} finished image(s) are kept in",
+            listed.len()
+        )),
+        "says what it kept: {stderr}"
+    );
     // The index is what was finished when the signal came; an image the
     // encoder finished while it was being saved is whole but unlisted, and
     // is rendered again.

@@ -137,13 +137,21 @@ pub fn run_plan(ctx: &Arc<Context>, options: &CaptureOptions, plan: Plan) -> Res
                 return; // nothing a rerun could keep
             }
             captures.sort_by(|a, b| a.name.cmp(&b.name));
+            let kept = captures.len();
             let index = Index {
                 set: set_name,
                 shard,
                 captures,
                 failures: Vec::new(),
             };
-            let _ = index.save(&index_file);
+            // Said, since the run ends without its summary.
+            match index.save(&index_file) {
+                Ok(()) => crate::tell!(
+                    "interrupted: the {kept} finished image(s) are kept in {}; a rerun renders the rest",
+                    index_file.display()
+                ),
+                Err(e) => crate::tell!("interrupted, and the index of the finished images was not written: {e}"),
+            }
         })));
     }
     let mut sink = Sink::new(work, failures);
