@@ -77,7 +77,7 @@ pub fn capture(
             .iter()
             .map(|e| (e.name.clone(), output.join(&e.name)))
             .collect();
-        diff::sheet::write(&diff::sheet::sheet_of(&files)?, path)?;
+        diff::sheet::write(&diff::sheet::sheet_of(&files), path)?;
         mirage::say!("contact sheet: {}", path.display());
     }
     if report.failures.is_empty() {
@@ -191,12 +191,7 @@ pub fn diff(
         mirage::say!("junit: {}", path.display());
     }
     if let Some(path) = sheet {
-        let files: Vec<(String, PathBuf)> = result
-            .rows
-            .iter()
-            .map(|r| (r.name.clone(), r.new.clone()))
-            .collect();
-        diff::sheet::write(&diff::sheet::sheet_of(&files)?, path)?;
+        diff::sheet::write(&diff::sheet::diff_sheet(&result, &new_side), path)?;
         mirage::say!("contact sheet: {}", path.display());
     }
     if bless {

@@ -413,3 +413,60 @@ fn help_gives_the_exit_statuses() {
         }
     }
 }
+
+/// The diff's contact sheet shows every image the diff covers, the failing
+/// ones framed in red: a changed pair, a failed capture, a missing and a
+/// new image each get a cell, an unchanged pair one without a frame (the
+/// sheet held the compared pairs only, without a verdict, and an image
+/// that could not be decoded failed the whole sheet).
+#[test]
+fn the_diff_sheet_shows_every_verdict() {
+    let ws = tempfile::tempdir().unwrap();
+    let base = run(
+        &ws.path().join("base"),
+        &[
+            ("same.png", 100),
+            ("changed.png", 100),
+            ("gone.png", 100),
+            ("broken.png", 100),
+            ("lost.png", 100),
+        ],
+        &[],
+    );
+    let new = run(
+        &ws.path().join("new"),
+        &[
+            ("same.png", 100),
+            ("changed.png", 200),
+            ("added.png", 50),
+            ("broken.png", 100),
+        ],
+        &["lost.png"],
+    );
+    std::fs::write(new.join("broken.png"), b"not a png").unwrap();
+    let sheet = ws.path().join("sheet.png");
+    let out = mirage(
+        ws.path(),
+        &[
+            "diff",
+            base.to_str().unwrap(),
+            new.to_str().unwrap(),
+            "--sheet",
+            sheet.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let sheet = image::open(&sheet).unwrap().to_rgb8();
+    // Four columns of 252-wide cells; six images: two rows.
+    let (cw, rows) = (252, 2);
+    assert_eq!(sheet.width(), 4 * cw);
+    let ch = sheet.height() / rows;
+    let framed = |k: u32| {
+        let (x, y) = ((k % 4) * cw + 3, (k / 4) * ch + 3);
+        *sheet.get_pixel(x, y) == image::Rgb([210, 30, 30])
+    };
+    // Worst first: broken (cannot be compared), changed; then same; then the
+    // failed capture, the missing image and the new one.
+    let verdicts: Vec<bool> = (0..6).map(framed).collect();
+    assert_eq!(verdicts, [true, true, false, true, true, true], "frames");
+}

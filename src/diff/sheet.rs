@@ -9,43 +9,76 @@ use image::{Rgb, RgbImage};
 const THUMB: u32 = 240;
 /// Columns of the grid.
 const COLUMNS: u32 = 4;
-/// Space around each cell, and under it for the label.
+/// Space around each cell, and under it for the label: the name on two
+/// lines, the note on a third.
 const PAD: u32 = 6;
-const LABEL: u32 = 2 * 9 + 4;
+const LABEL: u32 = 3 * 9 + 6;
+/// The frame around a failing cell.
+const FAILED: Rgb<u8> = Rgb([210, 30, 30]);
 
-/// A grid of `images` (name, image) in the given order, each labelled with
-/// its name under it (two lines of at most 40 characters; longer names are
-/// cut in the middle).
-pub fn contact_sheet(images: &[(String, RgbImage)]) -> RgbImage {
-    let thumbs: Vec<(String, RgbImage)> = images
+/// One cell of a contact sheet.
+pub struct Tile {
+    /// The image's name (its file name).
+    pub name: String,
+    /// A line under the name (the diff's verdict); empty for none.
+    pub note: String,
+    /// Whether the cell is framed in red (it fails the diff).
+    pub failed: bool,
+    /// The image; None draws a grey placeholder (missing, failed, unreadable).
+    pub image: Option<RgbImage>,
+}
+
+impl Tile {
+    /// A cell of `image` with no note.
+    pub fn plain(name: &str, image: RgbImage) -> Tile {
+        Tile {
+            name: name.to_string(),
+            note: String::new(),
+            failed: false,
+            image: Some(image),
+        }
+    }
+}
+
+/// A grid of `tiles` in the given order, each labelled under it with its
+/// name (two lines of at most 40 characters; longer names are cut in the
+/// middle) and its note, a failing one framed in red.
+pub fn contact_sheet(tiles: &[Tile]) -> RgbImage {
+    let thumb = |i: &RgbImage| {
+        let h = ((u64::from(i.height()) * u64::from(THUMB)) / u64::from(i.width().max(1))).max(1)
+            as u32;
+        image::imageops::thumbnail(i, THUMB, h.min(4 * THUMB))
+    };
+    let thumbs: Vec<RgbImage> = tiles
         .iter()
-        .map(|(n, i)| {
-            let h = ((u64::from(i.height()) * u64::from(THUMB)) / u64::from(i.width().max(1)))
-                .max(1) as u32;
-            (
-                n.clone(),
-                image::imageops::thumbnail(i, THUMB, h.min(4 * THUMB)),
-            )
+        .map(|t| match &t.image {
+            Some(i) => thumb(i),
+            None => placeholder(THUMB, THUMB * 9 / 16),
         })
         .collect();
-    let cell_h = thumbs.iter().map(|(_, t)| t.height()).max().unwrap_or(1) + LABEL;
+    let cell_h = thumbs.iter().map(RgbImage::height).max().unwrap_or(1) + LABEL;
     let columns = COLUMNS.min(thumbs.len().max(1) as u32);
     let rows = (thumbs.len() as u32).div_ceil(columns).max(1);
     let (cw, ch) = (THUMB + 2 * PAD, cell_h + 2 * PAD);
     let mut sheet = RgbImage::from_pixel(columns * cw, rows * ch, Rgb([245, 245, 245]));
-    for (k, (name, thumb)) in thumbs.iter().enumerate() {
+    for (k, (tile, thumb)) in tiles.iter().zip(&thumbs).enumerate() {
         let (x0, y0) = (
             (k as u32 % columns) * cw + PAD,
             (k as u32 / columns) * ch + PAD,
         );
+        if tile.failed {
+            frame(&mut sheet, x0, y0, thumb.width(), thumb.height());
+        }
         image::imageops::replace(&mut sheet, thumb, i64::from(x0), i64::from(y0));
-        let label = shorten(name.trim_end_matches(".png"), 80);
+        let label = shorten(tile.name.trim_end_matches(".png"), 80);
         let (a, b) = label.split_at(label.char_indices().nth(40).map_or(label.len(), |(i, _)| i));
-        for (line, text) in [a, b].iter().enumerate() {
+        let note = shorten(&tile.note, 40);
+        for (line, text) in [a, b, note.as_str()].iter().enumerate() {
             draw_text(
                 &mut sheet,
                 x0,
-                y0 + thumb.height() + 3 + 9 * line as u32,
+                // Clear of a failing cell's frame.
+                y0 + thumb.height() + PAD - 1 + 9 * line as u32,
                 text,
             );
         }
@@ -53,18 +86,99 @@ pub fn contact_sheet(images: &[(String, RgbImage)]) -> RgbImage {
     sheet
 }
 
-/// The contact sheet of the PNG files `files` (name, path), in that order.
-pub fn sheet_of(files: &[(String, std::path::PathBuf)]) -> crate::Result<RgbImage> {
-    let images = files
+/// A `w` × `h` cell for an image there is none of: light grey, crossed.
+fn placeholder(w: u32, h: u32) -> RgbImage {
+    let mut cell = RgbImage::from_pixel(w, h, Rgb([225, 225, 225]));
+    for x in 0..w {
+        let y = (u64::from(x) * u64::from(h) / u64::from(w)) as u32;
+        for y in [y, h - 1 - y.min(h - 1)] {
+            cell.put_pixel(x, y.min(h - 1), Rgb([150, 150, 150]));
+        }
+    }
+    cell
+}
+
+/// A red frame, `PAD - 2` wide, around the `w` × `h` cell at (x0, y0).
+fn frame(sheet: &mut RgbImage, x0: u32, y0: u32, w: u32, h: u32) {
+    let b = PAD - 2;
+    for y in y0.saturating_sub(b)..(y0 + h + b).min(sheet.height()) {
+        for x in x0.saturating_sub(b)..(x0 + w + b).min(sheet.width()) {
+            sheet.put_pixel(x, y, FAILED);
+        }
+    }
+}
+
+/// The image at `path`, or None when it cannot be read or decoded (its
+/// cell then says so instead of the sheet failing).
+fn read_image(path: &Path) -> Option<RgbImage> {
+    let bytes = crate::output::read_bounded(path, super::MAX_PNG_BYTES).ok()?;
+    image::load_from_memory(&bytes).ok().map(|i| i.to_rgb8())
+}
+
+/// The contact sheet of the PNG files `files` (name, path), in that order
+/// (a capture run's); one that cannot be read is a placeholder, framed.
+pub fn sheet_of(files: &[(String, std::path::PathBuf)]) -> RgbImage {
+    let tiles: Vec<Tile> = files
         .iter()
-        .map(|(name, path)| {
-            let bytes = crate::output::read_bounded(path, super::MAX_PNG_BYTES)?;
-            let image = image::load_from_memory(&bytes)
-                .map_err(|e| crate::Error::input(path, "image", format!("cannot decode: {e}")))?;
-            Ok((name.clone(), image.to_rgb8()))
+        .map(|(name, path)| match read_image(path) {
+            Some(image) => Tile::plain(name, image),
+            None => Tile {
+                name: name.clone(),
+                note: "cannot be read".into(),
+                failed: true,
+                image: None,
+            },
         })
-        .collect::<crate::Result<Vec<_>>>()?;
-    Ok(contact_sheet(&images))
+        .collect();
+    contact_sheet(&tiles)
+}
+
+/// The contact sheet of a diff: every image it covers, worst first, with
+/// its verdict (FLIP against the allowed, or why it was not compared) and
+/// the failing ones framed: pairs, then failed captures, images missing
+/// from the new run and new ones (the images are the new run's, from
+/// `new`; missing and failed ones are placeholders).
+pub fn diff_sheet(diff: &super::Diff, new: &super::Side) -> RgbImage {
+    let mut tiles: Vec<Tile> = diff
+        .rows
+        .iter()
+        .map(|r| Tile {
+            name: r.name.clone(),
+            note: if r.incomparable() {
+                "fail - cannot be compared".into()
+            } else {
+                format!(
+                    "{} flip {:.4} max {:.4}",
+                    if r.failed() { "fail" } else { "ok" },
+                    r.flip_mean,
+                    r.threshold
+                )
+            },
+            failed: r.failed(),
+            image: read_image(&r.new),
+        })
+        .collect();
+    let placeholder = |name: &String, note: &str| Tile {
+        name: name.clone(),
+        note: note.into(),
+        failed: true,
+        image: None,
+    };
+    tiles.extend(
+        diff.failures
+            .iter()
+            .map(|(n, _)| placeholder(n, "fail - capture failed")),
+    );
+    tiles.extend(
+        diff.missing
+            .iter()
+            .map(|n| placeholder(n, "fail - missing from the new run")),
+    );
+    tiles.extend(diff.extra.iter().map(|n| Tile {
+        image: new.images.get(n).and_then(|(p, _)| read_image(p)),
+        ..placeholder(n, "fail - only in the new run")
+    }));
+    contact_sheet(&tiles)
 }
 
 /// The `tEXt` keyword that marks a PNG as one of mirage's own outputs (a
@@ -177,16 +291,10 @@ mod tests {
     fn a_sheet_holds_every_thumbnail_and_its_label() {
         let red = RgbImage::from_pixel(320, 180, Rgb([200, 0, 0]));
         let blue = RgbImage::from_pixel(160, 90, Rgb([0, 0, 200]));
-        let images: Vec<(String, RgbImage)> = (0..5)
+        let images: Vec<Tile> = (0..5)
             .map(|i| {
-                (
-                    format!("scene-{i}.png"),
-                    if i % 2 == 0 {
-                        red.clone()
-                    } else {
-                        blue.clone()
-                    },
-                )
+                let image = if i % 2 == 0 { &red } else { &blue };
+                Tile::plain(&format!("scene-{i}.png"), image.clone())
             })
             .collect();
         let sheet = contact_sheet(&images);
