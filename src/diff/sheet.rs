@@ -71,7 +71,7 @@ pub fn contact_sheet(tiles: &[Tile]) -> RgbImage {
         }
         image::imageops::replace(&mut sheet, thumb, i64::from(x0), i64::from(y0));
         let label = shorten(tile.name.trim_end_matches(".png"), 80);
-        let (a, b) = label.split_at(label.char_indices().nth(40).map_or(label.len(), |(i, _)| i));
+        let (a, b) = label.split_at(line_break(&label, 40));
         let note = shorten(&tile.note, 40);
         for (line, text) in [a, b, note.as_str()].iter().enumerate() {
             draw_text(
@@ -84,6 +84,21 @@ pub fn contact_sheet(tiles: &[Tile]) -> RgbImage {
         }
     }
     sheet
+}
+
+/// Where to break `label` into two lines of at most `width` characters:
+/// after the last `-` or `_` that leaves a first line of at least half
+/// the width (names are words joined so), else at `width`.
+fn line_break(label: &str, width: usize) -> usize {
+    let Some((cut, _)) = label.char_indices().nth(width) else {
+        return label.len();
+    };
+    label[..cut]
+        .char_indices()
+        .filter(|&(i, c)| (c == '-' || c == '_') && label[..i].chars().count() >= width / 2)
+        .map(|(i, c)| i + c.len_utf8())
+        .last()
+        .unwrap_or(cut)
 }
 
 /// A `w` × `h` cell for an image there is none of: light grey, crossed.
@@ -316,6 +331,19 @@ mod tests {
         assert!(dark(PAD, PAD + 135));
         let last = 3 * (THUMB + 2 * PAD) + PAD;
         assert!(!dark(last, (135 + LABEL + 2 * PAD) + PAD + 135));
+    }
+
+    #[test]
+    fn labels_break_after_a_separator() {
+        let name = "chrome_sphere-reflect-explosion-960x540-b1-orbit8-000";
+        let (a, b) = name.split_at(line_break(name, 40));
+        assert_eq!(
+            (a, b),
+            ("chrome_sphere-reflect-explosion-960x540-", "b1-orbit8-000")
+        );
+        assert_eq!(line_break("short", 40), 5);
+        let solid = "a".repeat(50);
+        assert_eq!(line_break(&solid, 40), 40);
     }
 
     #[test]
