@@ -97,7 +97,7 @@ fn line_break(label: &str, width: usize) -> usize {
         .char_indices()
         .filter(|&(i, c)| (c == '-' || c == '_') && label[..i].chars().count() >= width / 2)
         .map(|(i, c)| i + c.len_utf8())
-        .last()
+        .next_back()
         .unwrap_or(cut)
 }
 
