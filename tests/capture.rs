@@ -600,6 +600,12 @@ fn one_failing_capture_does_not_lose_the_others() {
         text(&out)
     );
     assert!(text(&out).contains("broken.toml"), "{}", text(&out));
+    assert_eq!(
+        text(&out).matches("broken.toml").count(),
+        1,
+        "the file is named once: {}",
+        text(&out)
+    );
     assert_eq!(pngs(&ws.path().join("a")).len(), 7);
     let index = mirage::capture::index::Index::load(&ws.path().join("a/index.json")).unwrap();
     assert_eq!(index.captures.len(), 7);

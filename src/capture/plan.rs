@@ -46,10 +46,17 @@ pub fn plan(options: &CaptureOptions) -> Result<Plan> {
                 check_cameras(&set.source, spec, &scene, &all)?;
                 loaded.push((i, scene, all));
             }
-            Err(e) => failures.push(Failure {
-                name: spec.file.display().to_string(),
-                error: e.to_string(),
-            }),
+            Err(e) => {
+                // The failure is named by the scene file; its message need
+                // not say the file again ("failed: s.toml: s.toml: ...").
+                let name = spec.file.display().to_string();
+                let error = e.to_string();
+                let error = match error.strip_prefix(&format!("{name}: ")) {
+                    Some(rest) => rest.to_string(),
+                    None => error,
+                };
+                failures.push(Failure { name, error });
+            }
         }
     }
     check_names(&set, &loaded)?;
