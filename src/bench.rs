@@ -33,6 +33,9 @@ pub struct Row {
     pub record: Duration,
     /// Median GPU milliseconds of each of [`PASSES`], where timestamps work.
     pub passes: Option<Vec<f64>>,
+    /// The main pass's triangles drawn and fragments shaded in the last
+    /// frame, where the device counts them (pipeline statistics).
+    pub counts: Option<[u64; 2]>,
     /// The bounce count the row was rendered with.
     pub bounces: u32,
     /// The reference tracer's time for the same image (`--vs-reference`).
@@ -271,6 +274,7 @@ fn time(renderer: &mut Renderer, name: &str, bench: &Options) -> Result<Row> {
         paths: renderer.last_frame_stats().paths.clone(),
         record: median(timed.iter().map(|t| t.record).collect()),
         passes,
+        counts: timed.last().and_then(|t| t.counts),
         bounces: renderer.bounces(),
         reference: None,
         read_back: bench
@@ -359,11 +363,12 @@ impl Report {
 
     /// The table of `--passes`: CPU recording time and each pass's GPU time.
     fn fmt_passes(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "\nmedian per pass, ms (CPU recording; GPU timestamps)")?;
+        writeln!(f, "\nmedian per pass, ms (CPU recording; GPU timestamps); the main pass's triangles and fragments")?;
         write!(f, "{:<16}{:>12}", "", "record")?;
         for pass in PASSES {
             write!(f, "{pass:>20}")?;
         }
+        write!(f, "{:>12}{:>12}", "triangles", "fragments")?;
         writeln!(f)?;
         for r in &self.rows {
             write!(f, "{:<16}{:>12.3}", r.name, r.record.as_secs_f64() * 1e3)?;
@@ -374,6 +379,9 @@ impl Report {
                     }
                 }
                 None => write!(f, "{:>20}", "no timestamps")?,
+            }
+            if let Some([triangles, fragments]) = r.counts {
+                write!(f, "{triangles:>12}{fragments:>12}")?;
             }
             writeln!(f)?;
         }

@@ -114,8 +114,9 @@ pub enum Command {
         /// Frames timed per technique (at least 30).
         #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(30..=100000))]
         frames: u32,
-        /// Also print each pass's GPU time (timestamps) and the CPU time spent
-        /// recording a frame.
+        /// Also print each pass's GPU time (timestamps), the CPU time spent
+        /// recording a frame and, where the device counts them, the main
+        /// pass's triangles and fragments.
         #[arg(long)]
         passes: bool,
         /// Also time the reference ray tracer on the same image (same scene,

@@ -178,6 +178,57 @@ fn bench_prints_a_table_with_ratios_to_off() {
         3,
         "{stdout}"
     );
+    // --passes: per-pass times, and on lavapipe (which has pipeline
+    // statistics) the main pass's triangles and fragments, more of both
+    // with each mirror level.
+    let passes = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args([
+            "bench",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/facing_mirrors.toml"),
+            "--size",
+            "64x36",
+            "--bounces",
+            "0-2",
+            "--passes",
+        ])
+        .env("MIRAGE_VALIDATION", "1")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&passes.stdout);
+    assert_eq!(
+        passes.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&passes.stderr)
+    );
+    assert!(
+        !String::from_utf8_lossy(&passes.stderr).contains("validation"),
+        "{}",
+        String::from_utf8_lossy(&passes.stderr)
+    );
+    let table = stdout
+        .split("triangles and fragments")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no --passes table in:\n{stdout}"));
+    let counts: Vec<(u64, u64)> = table
+        .lines()
+        .filter(|l| l.starts_with("bounces "))
+        .filter_map(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            Some((w.get(w.len() - 2)?.parse().ok()?, w.last()?.parse().ok()?))
+        })
+        .collect();
+    assert_eq!(
+        counts.len(),
+        3,
+        "a row per bounce count with counts:\n{stdout}"
+    );
+    assert!(
+        counts
+            .windows(2)
+            .all(|w| w[1].0 > w[0].0 && w[1].1 > w[0].1),
+        "{counts:?}"
+    );
     let few = Command::new(env!("CARGO_BIN_EXE_mirage"))
         .args(["bench", scene, "--frames", "5"])
         .output()

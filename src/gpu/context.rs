@@ -62,6 +62,8 @@ pub struct Context {
     /// Set when submitted work did not finish in time (see [`Context::is_stuck`]).
     stuck: std::sync::atomic::AtomicBool,
     multiview_feature: bool,
+    /// `pipelineStatisticsQuery` is enabled.
+    pipeline_statistics: bool,
     /// Every pipeline is built through it; saved to `cache_file` on drop.
     pipeline_cache: vk::PipelineCache,
     cache_file: Option<std::path::PathBuf>,
@@ -214,6 +216,7 @@ impl Context {
             driver,
             stuck: std::sync::atomic::AtomicBool::new(false),
             multiview_feature: created.multiview,
+            pipeline_statistics: created.pipeline_statistics,
             multiview_trusted,
             multiview,
             pipeline_cache,
@@ -292,6 +295,11 @@ impl Context {
     /// be tested on devices that have multiview.
     pub fn has_multiview(&self) -> bool {
         self.multiview
+    }
+
+    /// Whether pipeline-statistics queries are enabled on the device.
+    pub fn pipeline_statistics(&self) -> bool {
+        self.pipeline_statistics
     }
 
     /// Whether the `multiview` feature is enabled on the device, whatever

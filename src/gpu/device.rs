@@ -187,6 +187,9 @@ pub(super) struct CreatedDevice {
     pub(super) multiview: bool,
     /// The driver offers multiview but is known to render it wrongly.
     pub(super) multiview_misrenders: bool,
+    /// `pipelineStatisticsQuery` is on (`mirage bench --passes` counts
+    /// the main pass's fragments and triangles).
+    pub(super) pipeline_statistics: bool,
 }
 
 pub(super) fn create_device(
@@ -213,8 +216,10 @@ pub(super) fn create_device(
     let queues = [vk::DeviceQueueCreateInfo::default()
         .queue_family_index(family)
         .queue_priorities(&priorities)];
+    let pipeline_statistics = supported.pipeline_statistics_query == vk::TRUE;
     let features = vk::PhysicalDeviceFeatures::default()
         .shader_clip_distance(true)
+        .pipeline_statistics_query(pipeline_statistics)
         .shader_sampled_image_array_dynamic_indexing(
             supported.shader_sampled_image_array_dynamic_indexing == vk::TRUE,
         );
@@ -242,6 +247,7 @@ pub(super) fn create_device(
         device,
         multiview,
         multiview_misrenders: multiview && multiview_misrenders(instance, physical),
+        pipeline_statistics,
     })
 }
 

@@ -1,4 +1,4 @@
-//! Timestamp query pools, RAII.
+//! Timestamp and pipeline-statistics query pools, RAII.
 
 use std::sync::Arc;
 
@@ -7,7 +7,8 @@ use ash::vk;
 use super::Context;
 use crate::error::{Error, Result, VkContext};
 
-/// A pool of `count` timestamp queries on the graphics queue.
+/// A pool of `count` timestamp queries on the graphics queue, or of one
+/// pipeline-statistics query ([`QueryPool::draw_counts`]).
 pub struct QueryPool {
     ctx: Arc<Context>,
     pool: vk::QueryPool,
@@ -43,6 +44,72 @@ impl QueryPool {
             count,
             nanos_per_tick: f64::from(ctx.limits().timestamp_period),
         }))
+    }
+
+    /// One pipeline-statistics query counting the triangles drawn (input
+    /// assembly) and the fragments shaded, in that order (the order of
+    /// their flag bits); `None` where the device has no such queries.
+    pub fn draw_counts(ctx: &Arc<Context>) -> Result<Option<QueryPool>> {
+        if !ctx.pipeline_statistics() {
+            return Ok(None);
+        }
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::PIPELINE_STATISTICS)
+            .pipeline_statistics(
+                vk::QueryPipelineStatisticFlags::INPUT_ASSEMBLY_PRIMITIVES
+                    | vk::QueryPipelineStatisticFlags::FRAGMENT_SHADER_INVOCATIONS,
+            )
+            .query_count(1);
+        // SAFETY: valid create info; destroyed in Drop.
+        let pool = super::fault::create()
+            .and_then(|()| unsafe { ctx.device().create_query_pool(&info, None) })
+            .ctx("creating a query pool")?;
+        Ok(Some(QueryPool {
+            ctx: ctx.clone(),
+            pool,
+            count: 1,
+            nanos_per_tick: 0.0,
+        }))
+    }
+
+    /// Begins query 0 (of a [`QueryPool::draw_counts`] pool, reset, outside
+    /// a rendering scope).
+    pub fn begin(&self, cmd: vk::CommandBuffer) {
+        // SAFETY: cmd is recording; the query exists and was reset.
+        unsafe {
+            self.ctx
+                .device()
+                .cmd_begin_query(cmd, self.pool, 0, vk::QueryControlFlags::empty())
+        };
+    }
+
+    /// Ends query 0, begun by [`QueryPool::begin`] in this command buffer.
+    pub fn end(&self, cmd: vk::CommandBuffer) {
+        // SAFETY: cmd is recording, and the query is active in it.
+        unsafe { self.ctx.device().cmd_end_query(cmd, self.pool, 0) };
+    }
+
+    /// The two counts of a [`QueryPool::draw_counts`] pool, once the
+    /// commands that wrote them have completed; `None` while not available.
+    pub fn read_counts(&self) -> Result<Option<[u64; 2]>> {
+        let mut counts = [[0u64; 2]; 1];
+        // SAFETY: one query's two 64-bit results are copied into `counts`.
+        let result = unsafe {
+            self.ctx.device().get_query_pool_results(
+                self.pool,
+                0,
+                &mut counts,
+                vk::QueryResultFlags::TYPE_64,
+            )
+        };
+        match result {
+            Ok(()) => Ok(Some(counts[0])),
+            Err(vk::Result::NOT_READY) => Ok(None),
+            Err(result) => Err(Error::Vulkan {
+                context: "reading pipeline statistics",
+                result,
+            }),
+        }
     }
 
     /// Records the reset of every query (outside any rendering scope, before

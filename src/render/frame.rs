@@ -117,6 +117,9 @@ impl Renderer {
         if let Some(t) = timer {
             t.end_of(cmd, 1);
         }
+        if let Some(t) = timer {
+            t.count_from(cmd);
+        }
         // 2. The main pass: far depth, stencil 0, colour only where drawn.
         attachments_writable(device, cmd, [&targets.hdr, &targets.output, &targets.depth]);
         // Its depth is kept: the encode pass reads where something was drawn.
@@ -141,6 +144,7 @@ impl Renderer {
         // SAFETY: rendering began in begin_rendering.
         unsafe { device.cmd_end_rendering(cmd) };
         if let Some(t) = timer {
+            t.count_to(cmd);
             t.end_of(cmd, 2);
         }
         // 6. Linear HDR to exact 8-bit sRGB where something was drawn (the

@@ -102,6 +102,9 @@ pub struct FrameTime {
     /// GPU milliseconds of each pass of [`timing::PASSES`], where the queue
     /// has timestamps.
     pub passes: Option<Vec<f64>>,
+    /// The main pass's triangles drawn and fragments shaded, where the
+    /// device counts them (pipeline statistics).
+    pub counts: Option<[u64; 2]>,
 }
 
 /// Renders one scene, headless, as often as asked.

@@ -59,6 +59,17 @@ impl Renderer {
             .and_then(|t| t.read())
     }
 
+    /// The main pass's (triangles, fragments) of the frame last finished
+    /// in `slot`, where the device counts them.
+    pub fn pass_counts(&self, slot: usize) -> Option<[u64; 2]> {
+        let targets = self.slots.get(slot)?.targets.as_ref()?;
+        targets
+            .timer
+            .as_ref()
+            .filter(|_| targets.timed.get())
+            .and_then(|t| t.read_counts())
+    }
+
     /// How many frames may be in flight at once (each gets its own targets).
     /// Call only while no frame is in flight.
     pub fn set_frames_in_flight(&mut self, frames: usize) {

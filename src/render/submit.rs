@@ -92,6 +92,7 @@ impl Renderer {
             wall,
             record: f.record,
             passes: self.pass_times(slot),
+            counts: self.pass_counts(slot),
         })
     }
 

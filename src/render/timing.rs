@@ -20,22 +20,51 @@ pub const PASSES: [&str; 5] = [
     "copy back",
 ];
 
-/// A timestamp query pool: one stamp before the frame and one after each pass.
+/// A timestamp query pool: one stamp before the frame and one after each
+/// pass; and where the device has them, the main pass's draw counts.
 pub struct PassTimer {
     pool: QueryPool,
+    counts: Option<QueryPool>,
 }
 
 impl PassTimer {
     /// `None` when the queue cannot write timestamps.
     pub fn new(ctx: &Arc<Context>) -> Result<Option<PassTimer>> {
-        let pool = QueryPool::timestamps(ctx, PASSES.len() as u32 + 1)?;
-        Ok(pool.map(|pool| PassTimer { pool }))
+        let Some(pool) = QueryPool::timestamps(ctx, PASSES.len() as u32 + 1)? else {
+            return Ok(None);
+        };
+        let counts = QueryPool::draw_counts(ctx)?;
+        Ok(Some(PassTimer { pool, counts }))
     }
 
-    /// Resets the pool and stamps the start (outside any rendering scope).
+    /// Resets the pools and stamps the start (outside any rendering scope).
     pub fn start(&self, cmd: vk::CommandBuffer) {
         self.pool.reset(cmd);
+        if let Some(counts) = &self.counts {
+            counts.reset(cmd);
+        }
         self.stamp(cmd, 0);
+    }
+
+    /// Starts counting the main pass's triangles and fragments (before its
+    /// rendering scope begins).
+    pub fn count_from(&self, cmd: vk::CommandBuffer) {
+        if let Some(counts) = &self.counts {
+            counts.begin(cmd);
+        }
+    }
+
+    /// Stops counting (after the main pass's rendering scope ends).
+    pub fn count_to(&self, cmd: vk::CommandBuffer) {
+        if let Some(counts) = &self.counts {
+            counts.end(cmd);
+        }
+    }
+
+    /// The main pass's (triangles, fragments) of the last completed frame,
+    /// where the device counts them.
+    pub fn read_counts(&self) -> Option<[u64; 2]> {
+        self.counts.as_ref()?.read_counts().ok().flatten()
     }
 
     /// Stamps the end of pass `pass` (0-based).
