@@ -129,17 +129,15 @@ impl View {
     pub(super) fn follow_truth(&mut self, scene: &Scene, extent: vk::Extent2D) -> Result<()> {
         self.truth.poll();
         let size = (extent.width, extent.height);
-        if self.truth.mode != Mode::RealTime {
-            let key = self.truth_key(size);
-            let base = self.shared_scene(scene);
-            self.truth.want(key, &base);
-            if self.truth.needs_frame() {
-                // Once per key, when the full-size reference is in: the
-                // frame as `mirage render` makes it, to compare with.
-                self.idle()?;
-                let frame = self.renderer.render()?;
-                self.truth.compare_with(frame);
-            }
+        let wanted = (self.truth.mode != Mode::RealTime)
+            .then(|| (self.truth_key(size), self.shared_scene(scene)));
+        self.truth.follow(wanted);
+        if self.truth.needs_frame() {
+            // Once per key, when the full-size reference is in: the frame as
+            // `mirage render` makes it, to compare with.
+            self.idle()?;
+            let frame = self.renderer.render()?;
+            self.truth.compare_with(frame);
         }
         // Worked out only while a gallery is open: no cost per frame otherwise.
         let inputs = self

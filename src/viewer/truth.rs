@@ -196,15 +196,7 @@ impl Truth {
     /// key cancels the trace in progress and starts another.
     pub fn want(&mut self, key: Key, base: &Arc<Scene>) {
         if self.mode == Mode::RealTime {
-            // Nothing to trace; what was traced or on screen goes.
-            if self.key.is_some() || self.reference.is_some() || self.heat.is_some() {
-                self.generation.fetch_add(1, Ordering::SeqCst);
-                self.key = None;
-                self.reference = None;
-                self.heat = None;
-                self.heat_asked = false;
-                self.changed = true;
-            }
+            self.release();
             return;
         }
         if self.key.as_ref() == Some(&key) {
@@ -221,6 +213,32 @@ impl Truth {
             key,
             base: base.clone(),
         });
+    }
+
+    /// What the viewer calls every frame, with what it wants traced where
+    /// the mode traces (`None` in real-time mode, where nothing is worked
+    /// out for it): [`Truth::release`] in real-time mode, else
+    /// [`Truth::want`]. Switched back to real time, the overlay stayed on
+    /// screen: the viewer asked nothing then, so nothing was released.
+    pub fn follow(&mut self, wanted: Option<(Key, Arc<Scene>)>) {
+        match wanted {
+            _ if self.mode == Mode::RealTime => self.release(),
+            Some((key, base)) => self.want(key, &base),
+            None => {}
+        }
+    }
+
+    /// Drops what was traced or is on screen (real-time mode): a later
+    /// `take_changed` says so, and the window shows the live frame again.
+    pub fn release(&mut self) {
+        if self.key.is_some() || self.reference.is_some() || self.heat.is_some() {
+            self.generation.fetch_add(1, Ordering::SeqCst);
+            self.key = None;
+            self.reference = None;
+            self.heat = None;
+            self.heat_asked = false;
+            self.changed = true;
+        }
     }
 
     /// Forgets the key, so the next [`Truth::want`] traces again (a
@@ -500,7 +518,9 @@ mod tests {
         assert_eq!(truth.stats.finished.load(Ordering::SeqCst), 1);
         truth.take_changed();
         truth.mode = Mode::RealTime;
-        truth.want(key, &scene);
+        // As the viewer does each frame (it asked nothing in real-time mode,
+        // and the last overlay stayed on screen).
+        truth.follow(None);
         assert!(truth.take_changed(), "the overlay would stay on screen");
         assert!(truth.overlay().is_none() && truth.reference.is_none());
     }
