@@ -327,7 +327,7 @@ fn bad_flags_are_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/facing_mirrors.toml");
     let set = concat!(env!("CARGO_MANIFEST_DIR"), "/captures/smoke.toml");
-    let cases: [(&[&str], &str); 15] = [
+    let cases: [(&[&str], &str); 16] = [
         // Checked before the display is looked for (CI has none).
         (&["view", "nothere.toml"], "nothere.toml"),
         (&["view", "--frames", "0"], "--frames"),
@@ -348,6 +348,8 @@ fn bad_flags_are_refused_before_any_work() {
         (&["view", "--seconds", "0"], "--seconds"),
         (&["view", "--orbit", "NaN"], "--orbit"),
         (&["view", "--size", "0x0"], "--size"),
+        // winit panicked opening an X11 window of a side over 65535.
+        (&["view", "--size", "70000x10"], "--size 70000x10"),
         (&["render", scene, "--size", "0x10"], "--size"),
         (&["bench", scene, "--bounces", "0-4294967295"], "--bounces"),
         (&["bench", scene, "--bounces", "0-200"], "bounces"),

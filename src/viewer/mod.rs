@@ -185,13 +185,34 @@ impl ApplicationHandler for App {
                 | WindowEvent::MouseInput { .. }
                 | WindowEvent::MouseWheel { .. }
         );
+        if let WindowEvent::MouseInput {
+            state: ElementState::Released,
+            ..
+        } = event
+        {
+            // A release ends a drag whoever gets it: egui's hover lags a
+            // frame, so a press can orbit and its release go to the panel,
+            // and the camera kept turning with the bare mouse.
+            view.input.orbiting = false;
+            view.input.looking = false;
+            view.input.dragging = false;
+        }
         if consumed && input_event {
             return; // egui used it
         }
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             // Remade at the next frame, once the GPU is done with the old one.
-            WindowEvent::Resized(_) => view.stale = true,
+            WindowEvent::Resized(size) => {
+                view.stale = true;
+                view.size = size;
+            }
+            WindowEvent::Occluded(hidden) => view.occluded = hidden,
+            // Destroyed from outside (not closed): nothing is left to draw in.
+            WindowEvent::Destroyed => {
+                self.view = None;
+                event_loop.exit();
+            }
             WindowEvent::RedrawRequested => {
                 if let Err(e) = view.redraw(&self.options, &self.scene) {
                     self.result = Err(e);
@@ -221,7 +242,7 @@ impl ApplicationHandler for App {
             }
             WindowEvent::MouseInput { state, button, .. } => {
                 let down = state == ElementState::Pressed;
-                let width = f64::from(view.window.inner_size().width.max(1));
+                let width = f64::from(view.size.width.max(1));
                 let near_divider = view.input.cursor.is_some_and(|(x, _)| {
                     view.truth.mode == truth::Mode::Split
                         && (x - f64::from(view.truth.divider) * width).abs() <= 6.0
@@ -252,7 +273,7 @@ impl ApplicationHandler for App {
                 if let Some((x, y)) = view.input.cursor {
                     let (dx, dy) = ((position.x - x) as f32, (position.y - y) as f32);
                     if view.input.dragging {
-                        let width = f64::from(view.window.inner_size().width.max(1));
+                        let width = f64::from(view.size.width.max(1));
                         view.truth.divider = (position.x / width).clamp(0.0, 1.0) as f32;
                     } else if view.input.orbiting {
                         view.controls.orbit(dx, dy);
@@ -278,9 +299,9 @@ impl ApplicationHandler for App {
             return;
         };
         view.reload_if_changed(&mut self.scene);
-        let size = view.window.inner_size();
-        if size.width == 0 || size.height == 0 {
-            // Minimised: nothing to draw until the window comes back.
+        let size = view.size;
+        if size.width == 0 || size.height == 0 || view.occluded {
+            // Minimised or hidden: nothing to draw until the window is back.
             event_loop.set_control_flow(ControlFlow::WaitUntil(
                 Instant::now() + Duration::from_millis(100),
             ));
@@ -322,6 +343,7 @@ impl App {
             validation,
             device: None,
             window: Some(handles),
+            pipeline_statistics: false,
         })?;
         let mut renderer = Renderer::with_context(ctx.clone(), &self.scene)?;
         renderer.set_frames_in_flight(FRAMES_IN_FLIGHT);
@@ -358,6 +380,8 @@ impl App {
             slot: 0,
             swapchain: None,
             stale: false,
+            size: window.inner_size(),
+            occluded: false,
             swapchains: 0,
             renderer,
             ctx,

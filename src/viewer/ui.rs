@@ -121,6 +121,12 @@ impl Ui {
 
     /// Feeds a window event to egui; true when egui used it (the camera should not).
     pub fn on_event(&mut self, window: &Window, event: &winit::event::WindowEvent) -> bool {
+        // Tab is the viewer's (show / hide the panel), unless a text field is
+        // being typed in: egui takes every Tab to move its keyboard focus,
+        // and with its focus on a widget the shortcut keys went to it.
+        if is_tab(event) && !self.state.egui_ctx().text_edit_focused() {
+            return false;
+        }
         self.state.on_window_event(window, event).consumed
     }
 
@@ -441,4 +447,14 @@ fn panel(
         ui.separator();
         ui.small("drag: orbit · right-drag: look · WASD QE: fly · wheel: zoom\nR: reset · C: print camera · F12: screenshot · T: truth · [ ]: split\nK: keyframe · G: gallery of the object under the cursor · Tab: panel · Esc: quit");
     });
+}
+
+/// Whether `event` is the Tab key, pressed or released.
+fn is_tab(event: &winit::event::WindowEvent) -> bool {
+    use winit::keyboard::{KeyCode, PhysicalKey};
+    matches!(
+        event,
+        winit::event::WindowEvent::KeyboardInput { event, .. }
+            if event.physical_key == PhysicalKey::Code(KeyCode::Tab)
+    )
 }

@@ -38,6 +38,12 @@ pub(super) struct View {
     pub(super) swapchain: Option<Swapchain>,
     /// The swapchain no longer fits the window.
     pub(super) stale: bool,
+    /// The window's inner size, as its last `Resized` said: asking the
+    /// window each frame panics inside winit once it was destroyed from
+    /// outside (X11's GetGeometry fails).
+    pub(super) size: winit::dpi::PhysicalSize<u32>,
+    /// Hidden (minimised, unmapped, covered): nothing is drawn.
+    pub(super) occluded: bool,
     /// Swapchains made so far.
     pub(super) swapchains: u32,
     pub(super) renderer: Renderer,
@@ -89,7 +95,7 @@ impl Drop for View {
 
 impl View {
     pub(super) fn redraw(&mut self, options: &ViewerOptions, scene: &Scene) -> Result<()> {
-        let size = self.window.inner_size();
+        let size = self.size;
         if size.width == 0 || size.height == 0 {
             return Ok(());
         }
