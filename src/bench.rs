@@ -369,6 +369,7 @@ impl Report {
             write!(f, "{pass:>20}")?;
         }
         write!(f, "{:>12}{:>12}", "triangles", "fragments")?;
+        let counted = self.rows.iter().any(|r| r.counts.is_some());
         writeln!(f)?;
         for r in &self.rows {
             write!(f, "{:<16}{:>12.3}", r.name, r.record.as_secs_f64() * 1e3)?;
@@ -380,10 +381,20 @@ impl Report {
                 }
                 None => write!(f, "{:>20}", "no timestamps")?,
             }
-            if let Some([triangles, fragments]) = r.counts {
-                write!(f, "{triangles:>12}{fragments:>12}")?;
+            match r.counts {
+                Some([triangles, fragments]) => write!(f, "{triangles:>12}{fragments:>12}")?,
+                None if counted => write!(f, "{:>12}{:>12}", "-", "-")?,
+                None => {}
             }
             writeln!(f)?;
+        }
+        if counted && self.rows.iter().any(|r| r.counts.is_none()) {
+            // Lavapipe of Mesa 22 crashes drawing `interpolated` views while
+            // a statistics query is active (Context::statistics_crash_interpolated).
+            writeln!(
+                f,
+                "-: not counted (this driver crashes counting such frames)"
+            )?;
         }
         Ok(())
     }

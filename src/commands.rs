@@ -44,6 +44,7 @@ pub fn capture(
         validation: validate || validation_requested_by_env(),
         device: None,
         window: None,
+        pipeline_statistics: false,
     })?;
     let report = capture::run_plan(&ctx, &options, plan)?;
     mirage::say!(
@@ -307,6 +308,7 @@ pub fn accuracy(
         validation: validation_requested_by_env(),
         device: None,
         window: None,
+        pipeline_statistics: false,
     })?;
     let (mut rows, mut digests, mut left_out) = (Vec::new(), Vec::new(), Vec::new());
     for (path, name, scene) in loaded {

@@ -69,6 +69,7 @@ pub fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
         validation: job.validate || validation_requested_by_env(),
         device: None,
         window: None,
+        pipeline_statistics: false,
     })?;
     let counts = ctx.validation();
     // Both branches drop the renderer and the context before they return, so
@@ -240,6 +241,10 @@ pub fn bench(
     options: mirage::bench::Options,
 ) -> Result<(), Error> {
     let mut scene = load_scene(Some(scene_path), size, None)?;
+    let render = RenderOptions {
+        draw_counts: options.passes,
+        ..RenderOptions::default()
+    };
     match bounces {
         Some(BounceList(list)) => {
             // Refuse a count the renderer would refuse before any GPU work, with
@@ -250,13 +255,10 @@ pub fn bench(
             }
             mirage::put!(
                 "{}",
-                mirage::bench::sweep_bounces(&scene, &RenderOptions::default(), &list, options)?
+                mirage::bench::sweep_bounces(&scene, &render, &list, options)?
             )
         }
-        None => mirage::put!(
-            "{}",
-            mirage::bench::run(&scene, &RenderOptions::default(), options)?
-        ),
+        None => mirage::put!("{}", mirage::bench::run(&scene, &render, options)?),
     }
     Ok(())
 }

@@ -240,6 +240,56 @@ fn bench_prints_a_table_with_ratios_to_off() {
     );
 }
 
+/// `bench --passes` counts with pipeline statistics, which lavapipe of
+/// Mesa 22 cannot do over `interpolated` views (it crashed with a
+/// segmentation fault, and so did every render, capture and viewer frame of
+/// that technique while the counts were always on): such rows are marked not
+/// counted, the others keep their counts.
+#[test]
+fn bench_passes_on_curved_reflectors_counts_what_the_driver_can() {
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args([
+            "bench",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/chrome_sphere.toml"),
+            "--size",
+            "32x18",
+            "--passes",
+        ])
+        .env("MIRAGE_VALIDATION", "1")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
+    assert!(!stderr.contains("validation"), "{stderr}");
+    let table = stdout
+        .split("triangles and fragments")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no --passes table in:\n{stdout}"));
+    let row = |name: &str| {
+        table
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("no {name} row in:\n{stdout}"))
+            .split_whitespace()
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
+    // facets draws a virtual triangle per real one and view: counted.
+    let facets = row("facets");
+    let triangles: u64 = facets[facets.len() - 2].parse().expect("facets counted");
+    assert!(triangles > 0, "{stdout}");
+    let interpolated = row("interpolated");
+    if interpolated.last().map(String::as_str) == Some("-") {
+        assert!(stdout.contains("-: not counted"), "{stdout}");
+    } else {
+        let n: u64 = interpolated[interpolated.len() - 2]
+            .parse()
+            .expect("a count");
+        assert!(n > 0, "{stdout}");
+    }
+}
+
 #[test]
 fn a_bounces_flag_over_the_stencil_limit_is_refused_naming_the_flag() {
     // Two planar mirrors: the one bounce rule allows at most 63. Refused while

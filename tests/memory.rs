@@ -58,6 +58,7 @@ fn unvalidated_gpu() -> Option<std::sync::Arc<mirage::gpu::Context>> {
             validation: false,
             device: None,
             window: None,
+            pipeline_statistics: false,
         })
         .unwrap(),
     )

@@ -10,7 +10,7 @@ use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 
 use super::device::{
     create_device, create_instance, device_name, driver_description, pick_depth_format,
-    pick_device, pick_hdr_format,
+    pick_device, pick_hdr_format, statistics_crash_interpolated,
 };
 use super::pipeline_cache;
 use super::validation::{messenger_info, ValidationCounts};
@@ -31,6 +31,12 @@ pub struct ContextOptions {
     /// Present to this window: creates its surface and enables swapchains. The
     /// window must outlive the context.
     pub window: Option<(RawDisplayHandle, RawWindowHandle)>,
+    /// Enable `pipelineStatisticsQuery` where the device offers it, so that
+    /// frames count the main pass's triangles and fragments (`mirage bench
+    /// --passes`). Off by default: nothing else needs it, and lavapipe of
+    /// Mesa 22 crashes drawing some scenes while a statistics query is
+    /// active ([`Context::statistics_crash_interpolated`]).
+    pub pipeline_statistics: bool,
 }
 
 /// A window surface and the loader for its queries.
@@ -64,6 +70,7 @@ pub struct Context {
     multiview_feature: bool,
     /// `pipelineStatisticsQuery` is enabled.
     pipeline_statistics: bool,
+    statistics_crash_interpolated: bool,
     /// Every pipeline is built through it; saved to `cache_file` on drop.
     pipeline_cache: vk::PipelineCache,
     cache_file: Option<std::path::PathBuf>,
@@ -145,8 +152,16 @@ impl Context {
                 )));
             }
         }
-        let created = create_device(&instance, physical, queue_family, partial.surface.is_some())?;
+        let created = create_device(
+            &instance,
+            physical,
+            queue_family,
+            partial.surface.is_some(),
+            options.pipeline_statistics,
+        )?;
         let device = created.device;
+        let statistics_crash_interpolated =
+            created.pipeline_statistics && statistics_crash_interpolated(&instance, physical);
         let multiview_trusted = created.multiview && !created.multiview_misrenders;
         if created.multiview_misrenders {
             log::info!(
@@ -217,6 +232,7 @@ impl Context {
             stuck: std::sync::atomic::AtomicBool::new(false),
             multiview_feature: created.multiview,
             pipeline_statistics: created.pipeline_statistics,
+            statistics_crash_interpolated,
             multiview_trusted,
             multiview,
             pipeline_cache,
@@ -300,6 +316,16 @@ impl Context {
     /// Whether pipeline-statistics queries are enabled on the device.
     pub fn pipeline_statistics(&self) -> bool {
         self.pipeline_statistics
+    }
+
+    /// Whether a pipeline-statistics query must not be active while
+    /// `interpolated` curved views are drawn: lavapipe of Mesa 22 (seen with
+    /// 22.3.6) crashes in its rasterizer threads there (a segmentation
+    /// fault in `mirage render --reflect interpolated` on chrome_sphere
+    /// with any statistic counted; `facets` and `explosion` are unharmed).
+    /// Such frames are not counted.
+    pub fn statistics_crash_interpolated(&self) -> bool {
+        self.statistics_crash_interpolated
     }
 
     /// Whether the `multiview` feature is enabled on the device, whatever

@@ -197,6 +197,7 @@ pub(super) fn create_device(
     physical: vk::PhysicalDevice,
     family: u32,
     swapchain: bool,
+    statistics: bool,
 ) -> Result<CreatedDevice> {
     // SAFETY: plain query.
     let supported = unsafe { instance.get_physical_device_features(physical) };
@@ -216,7 +217,7 @@ pub(super) fn create_device(
     let queues = [vk::DeviceQueueCreateInfo::default()
         .queue_family_index(family)
         .queue_priorities(&priorities)];
-    let pipeline_statistics = supported.pipeline_statistics_query == vk::TRUE;
+    let pipeline_statistics = statistics && supported.pipeline_statistics_query == vk::TRUE;
     let features = vk::PhysicalDeviceFeatures::default()
         .shader_clip_distance(true)
         .pipeline_statistics_query(pipeline_statistics)
@@ -251,19 +252,34 @@ pub(super) fn create_device(
     })
 }
 
+/// Whether a pipeline-statistics query active over `interpolated` curved
+/// views crashes the driver ([`super::Context::statistics_crash_interpolated`]).
+pub(super) fn statistics_crash_interpolated(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+) -> bool {
+    mesa_llvmpipe_major(instance, physical).is_some_and(|major| major <= 22)
+}
+
+/// The Mesa major version of an llvmpipe (lavapipe) device; `None` for
+/// any other driver.
+fn mesa_llvmpipe_major(instance: &ash::Instance, physical: vk::PhysicalDevice) -> Option<u32> {
+    let mut driver = vk::PhysicalDeviceDriverProperties::default();
+    let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+    // SAFETY: plain query into a chain that lives until it returns (core in 1.2).
+    unsafe { instance.get_physical_device_properties2(physical, &mut props) };
+    // Mesa encodes its own version as VK_MAKE_VERSION(major, minor, patch).
+    let major = vk::api_version_major(props.properties.driver_version);
+    (driver.driver_id == vk::DriverId::MESA_LLVMPIPE).then_some(major)
+}
+
 /// Whether the driver is known to misrender multiview although it offers
 /// the feature. Lavapipe of Mesa 22 (seen with 22.3.6) draws only view 0:
 /// the other layers of the attachment keep their clear colour, and
 /// fragment shaders read `gl_ViewIndex` as 0. Later Mesa versions are
 /// trusted until shown otherwise (tests/gpu_targets.rs checks it).
 pub(super) fn multiview_misrenders(instance: &ash::Instance, physical: vk::PhysicalDevice) -> bool {
-    let mut driver = vk::PhysicalDeviceDriverProperties::default();
-    let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
-    // SAFETY: plain query into a chain that lives until it returns (core in 1.2).
-    unsafe { instance.get_physical_device_properties2(physical, &mut props) };
-    // Mesa encodes its own version as VK_MAKE_VERSION(major, minor, patch).
-    let mesa_major = vk::api_version_major(props.properties.driver_version);
-    driver.driver_id == vk::DriverId::MESA_LLVMPIPE && mesa_major <= 22
+    mesa_llvmpipe_major(instance, physical).is_some_and(|major| major <= 22)
 }
 
 pub(super) fn pick_depth_format(

@@ -160,6 +160,7 @@ mod tests {
             validation: true,
             device: None,
             window: None,
+            pipeline_statistics: false,
         };
         let Some(ctx) = crate::gpu::context::test_context(&options) else {
             return;

@@ -17,6 +17,7 @@ use super::screen::drawn_rect;
 use super::targets::FrameTargets;
 use super::techniques::interreflection::draw_region;
 use super::techniques::{decide_roles, Frame, FrameStats, Technique};
+use super::view::VertexProgram;
 use super::Renderer;
 use crate::gpu::commands::{transition, Transition};
 use crate::gpu::rendering::{self, AttachmentSet, ColorAttachment, ColorLoad, DepthAttachment};
@@ -118,7 +119,14 @@ impl Renderer {
             t.end_of(cmd, 1);
         }
         if let Some(t) = timer {
-            t.count_from(cmd);
+            let interpolated = tree
+                .views
+                .iter()
+                .any(|v| v.program == VertexProgram::CurvedInterpolated);
+            t.count_from(
+                cmd,
+                interpolated && self.ctx.statistics_crash_interpolated(),
+            );
         }
         // 2. The main pass: far depth, stencil 0, colour only where drawn.
         attachments_writable(device, cmd, [&targets.hdr, &targets.output, &targets.depth]);

@@ -67,6 +67,10 @@ pub struct RenderOptions {
     pub validation: bool,
     /// Device index or name substring (else `MIRAGE_DEVICE`, else a discrete GPU).
     pub device: Option<String>,
+    /// Count the main pass's triangles and fragments in each frame
+    /// ([`FrameTime::counts`], `mirage bench --passes`), where the device
+    /// has pipeline statistics.
+    pub draw_counts: bool,
 }
 
 /// The two corrections every virtual scene needs, switchable to show that each
@@ -165,6 +169,7 @@ impl Renderer {
             validation: options.validation || validation_requested_by_env(),
             device: options.device.clone(),
             window: None,
+            pipeline_statistics: options.draw_counts,
         })?;
         Renderer::with_context(ctx, scene)
     }

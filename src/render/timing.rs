@@ -1,6 +1,7 @@
 //! GPU timestamps around the passes of a frame, for the viewer's overlay and
 //! `mirage bench --passes`.
 
+use std::cell::Cell;
 use std::sync::Arc;
 
 use ash::vk;
@@ -25,6 +26,8 @@ pub const PASSES: [&str; 5] = [
 pub struct PassTimer {
     pool: QueryPool,
     counts: Option<QueryPool>,
+    /// Whether the frame last recorded counted (see [`PassTimer::count_from`]).
+    counted: Cell<bool>,
 }
 
 impl PassTimer {
@@ -34,7 +37,11 @@ impl PassTimer {
             return Ok(None);
         };
         let counts = QueryPool::draw_counts(ctx)?;
-        Ok(Some(PassTimer { pool, counts }))
+        Ok(Some(PassTimer {
+            pool,
+            counts,
+            counted: Cell::new(false),
+        }))
     }
 
     /// Resets the pools and stamps the start (outside any rendering scope).
@@ -47,23 +54,30 @@ impl PassTimer {
     }
 
     /// Starts counting the main pass's triangles and fragments (before its
-    /// rendering scope begins).
-    pub fn count_from(&self, cmd: vk::CommandBuffer) {
-        if let Some(counts) = &self.counts {
+    /// rendering scope begins), unless `unsafe_here`: the frame draws what
+    /// the driver cannot count without crashing
+    /// ([`Context::statistics_crash_interpolated`]); such a frame has no counts.
+    pub fn count_from(&self, cmd: vk::CommandBuffer, unsafe_here: bool) {
+        self.counted.set(false);
+        if let Some(counts) = self.counts.as_ref().filter(|_| !unsafe_here) {
             counts.begin(cmd);
+            self.counted.set(true);
         }
     }
 
     /// Stops counting (after the main pass's rendering scope ends).
     pub fn count_to(&self, cmd: vk::CommandBuffer) {
-        if let Some(counts) = &self.counts {
+        if let Some(counts) = self.counts.as_ref().filter(|_| self.counted.get()) {
             counts.end(cmd);
         }
     }
 
     /// The main pass's (triangles, fragments) of the last completed frame,
-    /// where the device counts them.
+    /// where the device counted them.
     pub fn read_counts(&self) -> Option<[u64; 2]> {
+        if !self.counted.get() {
+            return None;
+        }
         self.counts.as_ref()?.read_counts().ok().flatten()
     }
 

@@ -49,6 +49,7 @@ pub fn gpu() -> Option<Arc<Context>> {
         validation: true,
         device: None,
         window: None,
+        pipeline_statistics: false,
     }) {
         Ok(ctx) => Some(ctx),
         Err(Error::NoVulkan(why)) if std::env::var_os("CI").is_none() => {
