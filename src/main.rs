@@ -23,7 +23,9 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => return ExitCode::from(usage(e)),
     };
+    // `--version -v` asks for the device, not for logs: it prints two lines.
     let level = match cli.verbose {
+        _ if cli.version => "warn",
         0 => "warn",
         1 => "info",
         _ => "debug",

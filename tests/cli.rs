@@ -45,6 +45,28 @@ fn no_arguments_renders_the_showcase_from_any_directory() {
     );
 }
 
+/// `--version -v` prints the version and the Vulkan driver, nothing else:
+/// -v there asks for the driver, not for log lines (it printed the
+/// context's INFO logs on stderr).
+#[test]
+fn version_verbose_names_the_driver_without_logging() {
+    let out = Command::new(env!("CARGO_BIN_EXE_mirage"))
+        .args(["--version", "-v"])
+        .output()
+        .unwrap();
+    if no_vulkan_here(&out) {
+        return;
+    }
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 2, "{stdout}");
+    assert!(lines[0].starts_with("mirage "), "{stdout}");
+    assert!(lines[1].starts_with("Vulkan: "), "{stdout}");
+    assert!(stderr.is_empty(), "nothing on stderr: {stderr}");
+}
+
 #[test]
 fn render_writes_the_named_output_at_the_requested_size() {
     let dir = tempfile::tempdir().unwrap();
