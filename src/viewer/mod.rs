@@ -350,6 +350,15 @@ impl App {
         let gallery = match &self.options.gallery {
             None => None,
             Some(name) => {
+                // What a wrong name could have been: the objects that have one.
+                let choices: Vec<String> = (0..self.scene.objects.len())
+                    .filter(|&i| !gallery::techniques(&renderer, i).is_empty())
+                    .map(|i| format!("'{}'", self.scene.objects[i].name))
+                    .collect();
+                let choices = match choices.is_empty() {
+                    true => "no object of this scene has one".to_string(),
+                    false => format!("objects with a gallery: {}", choices.join(", ")),
+                };
                 let object = self
                     .scene
                     .objects
@@ -357,12 +366,13 @@ impl App {
                     .position(|o| o.name == *name)
                     .ok_or_else(|| {
                         Error::Usage(format!(
-                            "--gallery {name}: the scene has no object of that name"
+                            "--gallery {name}: the scene has no object of that name ({choices})"
                         ))
                     })?;
                 if gallery::techniques(&renderer, object).is_empty() {
                     return Err(Error::Usage(format!(
-                        "--gallery {name}: no reflection or refraction technique applies to it"
+                        "--gallery {name}: no reflection or refraction technique applies to it \
+                         ({choices})"
                     )));
                 }
                 Some(gallery::Gallery::new(object))

@@ -279,7 +279,15 @@ fn panel(
     changes: &mut Vec<Change>,
 ) {
     let frame_ms = status.frame_ms;
-    egui::Window::new("mirage").default_pos([8.0, 8.0]).resizable(false).show(c, |ui| {
+    // Scrolls where the window is shorter than the panel (it ran off the
+    // bottom, out of reach, in a small window).
+    let max_height = (c.content_rect().height() - 32.0).max(64.0);
+    egui::Window::new("mirage")
+        .default_pos([8.0, 8.0])
+        .resizable(false)
+        .vscroll(true)
+        .max_height(max_height)
+        .show(c, |ui| {
         if let Some(e) = status.error {
             ui.colored_label(egui::Color32::from_rgb(255, 90, 80), format!("scene not reloaded: {e}"));
             ui.separator();
