@@ -187,6 +187,15 @@ fn junit_tells_failures_from_errors() {
         error.attribute("message").unwrap().contains("cannot"),
         "{xml}"
     );
+    // Seconds, as dashboards read them: each case's comparison and their sum.
+    let seconds = |n: roxmltree::Node| -> f64 {
+        n.attribute("time")
+            .and_then(|t| t.parse().ok())
+            .unwrap_or_else(|| panic!("a time attribute: {xml}"))
+    };
+    let (a, b) = (seconds(case("a.png")), seconds(case("b.png")));
+    assert!(a > 0.0 && b >= 0.0, "{xml}");
+    assert!((seconds(suite) - (a + b)).abs() < 0.002, "{xml}");
 }
 
 /// Every file under `dir`, name and bytes, by name.

@@ -20,24 +20,26 @@ pub fn junit(diff: &Diff) -> String {
     let cases = outcomes(diff);
     let failures = cases
         .iter()
-        .filter(|(_, o)| matches!(o, Outcome::Failure(..)))
+        .filter(|(_, o, _)| matches!(o, Outcome::Failure(..)))
         .count();
     let errors = cases
         .iter()
-        .filter(|(_, o)| matches!(o, Outcome::Error(..)))
+        .filter(|(_, o, _)| matches!(o, Outcome::Error(..)))
         .count();
     let mut body = String::new();
-    for (name, outcome) in &cases {
-        body += &testcase(name, outcome);
+    for (name, outcome, seconds) in &cases {
+        body += &testcase(name, outcome, *seconds);
     }
+    let time: f64 = cases.iter().map(|c| c.2).sum();
     format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"mirage diff\" tests=\"{}\" failures=\"{failures}\" errors=\"{errors}\">\n{body}</testsuite>\n",
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"mirage diff\" tests=\"{}\" failures=\"{failures}\" errors=\"{errors}\" time=\"{time:.3}\">\n{body}</testsuite>\n",
         cases.len()
     )
 }
 
-/// One outcome per image, in the order of the summary.
-fn outcomes(diff: &Diff) -> Vec<(&str, Outcome)> {
+/// One outcome per image, in the order of the summary, with the seconds
+/// its comparison took (0 for an image that was not compared).
+fn outcomes(diff: &Diff) -> Vec<(&str, Outcome, f64)> {
     let mut cases = Vec::new();
     for r in &diff.rows {
         let paths = format!("base: {}\nnew: {}", r.base.display(), r.new.display());
@@ -52,7 +54,7 @@ fn outcomes(diff: &Diff) -> Vec<(&str, Outcome)> {
             ),
             None => Outcome::Passed,
         };
-        cases.push((r.name.as_str(), outcome));
+        cases.push((r.name.as_str(), outcome, r.seconds));
     }
     for m in &diff.missing {
         cases.push((
@@ -61,6 +63,7 @@ fn outcomes(diff: &Diff) -> Vec<(&str, Outcome)> {
                 "missing from the new run".into(),
                 "in the base, not in the new run".into(),
             ),
+            0.0,
         ));
     }
     for e in &diff.extra {
@@ -70,21 +73,23 @@ fn outcomes(diff: &Diff) -> Vec<(&str, Outcome)> {
                 "not in the base: bless it to keep it".into(),
                 "in the new run, not in the base".into(),
             ),
+            0.0,
         ));
     }
     for (n, e) in &diff.failures {
         cases.push((
             n.as_str(),
             Outcome::Error("the capture failed".into(), e.clone()),
+            0.0,
         ));
     }
     cases
 }
 
 /// The `<testcase>` element of image `name`.
-fn testcase(name: &str, outcome: &Outcome) -> String {
+fn testcase(name: &str, outcome: &Outcome, seconds: f64) -> String {
     let open = format!(
-        "  <testcase classname=\"mirage.diff\" name=\"{}\"",
+        "  <testcase classname=\"mirage.diff\" name=\"{}\" time=\"{seconds:.3}\"",
         escape(name)
     );
     let (tag, message, body) = match outcome {

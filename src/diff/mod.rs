@@ -191,6 +191,8 @@ pub struct Row {
     pub error: Option<String>,
     /// The FLIP heatmap, when the pair was compared.
     pub heatmap: Option<RgbImage>,
+    /// Seconds spent reading and comparing the pair (JUnit's `time`).
+    pub seconds: f64,
 }
 
 impl Row {
@@ -265,10 +267,13 @@ impl Diff {
                 changes: changes(base_entry.as_ref(), new_entry.as_ref()),
                 error: None,
                 heatmap: None,
+                seconds: 0.0,
             };
+            let start = std::time::Instant::now();
             if let Err(e) = measure(&mut row) {
                 row.error = Some(e);
             }
+            row.seconds = start.elapsed().as_secs_f64();
             diff.rows.push(row);
         }
         diff.extra = new
