@@ -56,6 +56,23 @@ pub struct Options {
     /// Also time frames read back to the host, one at a time and two in
     /// flight ([`ReadBack`]).
     pub in_flight: bool,
+    /// Show which row is being timed on stderr (a terminal's): a bench of
+    /// every technique of a large scene runs for minutes.
+    pub progress: bool,
+}
+
+/// A progress bar of `len` steps named `name` on stderr, or a hidden one.
+fn progress(bench: &Options, name: &str, len: usize) -> indicatif::ProgressBar {
+    if !bench.progress {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("bench {msg:<16} {bar:30} {pos}/{len} {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(name.to_string());
+    bar
 }
 
 /// Mean time per frame of frames read back to the host as `mirage capture`
@@ -205,7 +222,9 @@ fn finish(scene: &Scene, device: String, mut rows: Vec<Row>, bench: Options) -> 
             let time = match known {
                 Some(t) => t,
                 None => {
+                    let bar = progress(&bench, &format!("reference (bounces {})", row.bounces), 1);
                     let t = time_reference(scene, row.bounces)?;
+                    bar.finish_and_clear();
                     timed.push((row.bounces, t));
                     t
                 }
@@ -247,13 +266,21 @@ fn median<T: Copy + Default + PartialOrd>(mut values: Vec<T>) -> T {
 
 fn time(renderer: &mut Renderer, name: &str, bench: &Options) -> Result<Row> {
     let frames = bench.frames;
+    let bar = progress(bench, name, WARM_UP + frames.max(1));
     let first = renderer.time_frame()?.wall;
+    bar.inc(1);
     for _ in 1..WARM_UP {
         renderer.time_frame()?;
+        bar.inc(1);
     }
     let timed = (0..frames.max(1))
-        .map(|_| renderer.time_frame())
+        .map(|_| {
+            let t = renderer.time_frame();
+            bar.inc(1);
+            t
+        })
         .collect::<Result<Vec<_>>>()?;
+    bar.finish_and_clear();
     let walls: Vec<Duration> = timed.iter().map(|t| t.wall).collect();
     let min = walls.iter().copied().min().unwrap_or_default();
     // Each pass's median on its own, where every frame has timestamps.

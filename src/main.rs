@@ -61,6 +61,7 @@ fn main() -> ExitCode {
                 passes,
                 vs_reference,
                 in_flight,
+                progress: run::progress_bar(),
             },
         ),
         Some(Command::Reference {
