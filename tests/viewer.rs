@@ -180,6 +180,52 @@ fn resizing_while_running_keeps_rendering_cleanly() {
     }
 }
 
+/// A scripted run covered by another window goes on drawing: X11 reports a
+/// window wholly under another as occluded, and the viewer, which pauses
+/// there, waited for ever with `--frames` (nothing ever uncovered it).
+#[test]
+fn a_scripted_run_under_another_window_still_finishes() {
+    let Some(x) = Xvfb::start() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/two_mirrors.toml");
+    let spawn = |frames: &str| {
+        Command::new(env!("CARGO_BIN_EXE_mirage"))
+            .args(["view", scene, "--size", "320x180", "--frames", frames])
+            .current_dir(dir.path())
+            .env("DISPLAY", &x.display)
+            .env_remove("WAYLAND_DISPLAY")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let mut under = spawn("600");
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    // Mapped later at the same place and size (no window manager): on top,
+    // while the first is still drawing (600 frames take it seconds).
+    let mut over = spawn("1000000");
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = under.try_wait().unwrap() {
+            break Some(status);
+        }
+        if start.elapsed() > std::time::Duration::from_secs(60) {
+            break None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    let _ = over.kill();
+    let _ = over.wait();
+    let Some(status) = status else {
+        let _ = under.kill();
+        let _ = under.wait();
+        panic!("the covered viewer did not finish its 600 frames in 60 s");
+    };
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut under.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert!(status.success(), "{stderr}");
+}
+
 #[test]
 fn without_a_display_it_says_so_and_suggests_render() {
     let out = Command::new(env!("CARGO_BIN_EXE_mirage"))

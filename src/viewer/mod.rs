@@ -207,7 +207,11 @@ impl ApplicationHandler for App {
                 view.stale = true;
                 view.size = size;
             }
-            WindowEvent::Occluded(hidden) => view.occluded = hidden,
+            // A scripted run (--frames) draws on: it would wait for ever
+            // behind another window (X11 says fully obscured).
+            WindowEvent::Occluded(hidden) => {
+                view.occluded = hidden && self.options.frames.is_none();
+            }
             // Destroyed from outside (not closed): nothing is left to draw in.
             WindowEvent::Destroyed => {
                 self.view = None;
