@@ -316,3 +316,36 @@ fn refractor_technique_and_ior_change_between_frames() {
     }
     assert_eq!(counts.total(), 0, "validation messages");
 }
+
+/// Total internal reflection counts no bounce (the scene format): an eye
+/// under a water plane without Fresnel sees, beyond Snell's window, the
+/// mirrored ray with the `transmittance` weight, at every `bounces` — at 0
+/// too. The rasterizer drew that term as the reflection, which uses a bounce:
+/// nothing there at bounces = 0 (FLIP 0.40 exact, 0.43 virtual-eye, 61 % of
+/// the pixels off) and the mirror in it one level short at 1 (0.28, 0.30).
+/// The bottom 20 rows are left out: they see the mirror wall directly, and
+/// in it the water from below, which a refractor seen through another
+/// portal draws with a constant weight and no total internal reflection
+/// (docs/refraction.md).
+#[test]
+fn total_internal_reflection_uses_no_bounce() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/pool_under_no_fresnel.toml");
+    let mut scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let top = |image: &RgbImage| image::imageops::crop_imm(image, 0, 0, 320, 160).to_image();
+    for bounces in [0, 1, 2] {
+        scene.set_bounces(bounces).unwrap();
+        let reference = top(&mirage::reference::render(&scene, false));
+        for (technique, bound) in [
+            (RefractTechnique::Exact, 0.01),
+            (RefractTechnique::VirtualEye, 0.03),
+        ] {
+            let Some(image) = render(&scene, technique, true) else {
+                return;
+            };
+            let m = compare(&reference, &top(&image)).unwrap();
+            eprintln!("pool_under_no_fresnel bounces {bounces} {technique}: {m}");
+            assert!(m.flip_mean <= bound, "bounces {bounces}, {technique}: {m}");
+        }
+    }
+}

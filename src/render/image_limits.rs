@@ -126,7 +126,16 @@ impl Renderer {
                     depth: 8,
                 }),
                 (Kind::Refract(_), PortalTransform::Refract { .. }) => {
-                    for what in ["refracted scene", "reflected scene"] {
+                    let internal = self
+                        .portals
+                        .iter()
+                        .any(|q| q.internal && q.piece == p.piece);
+                    let images = [
+                        "refracted scene",
+                        "reflected scene",
+                        "internally reflected scene",
+                    ];
+                    for what in &images[..2 + usize::from(internal)] {
                         out.push(Planned {
                             object: p.object,
                             // Frame-sized: only the size makes them smaller.

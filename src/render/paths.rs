@@ -369,6 +369,7 @@ mod tests {
             technique: Kind::Reflect(ReflectTechnique::Stencil),
             two_sided: false,
             camera_only: false,
+            internal: false,
             bounds: (lo, hi),
             resolution: None,
         }

@@ -72,6 +72,13 @@ pub struct Portal {
     /// reflection, which needs a per-pixel Fresnel weight that only its
     /// technique's own pass applies.
     pub camera_only: bool,
+    /// A refractor's total internal reflection: the mirror image its
+    /// refracted term shows beyond the critical angle, seen from inside the
+    /// medium. A reflection that counts no bounce (the scene format: a
+    /// refracted term redirected by total internal reflection does not
+    /// count), so it is drawn even at `bounces` = 0; only for refractors
+    /// without Fresnel (with it, the refracted term is 0 there).
+    pub internal: bool,
     /// World-space bounds of its triangles, for culling.
     pub bounds: (Vec3, Vec3),
     /// `reflect.resolution`: the size of an offscreen image, where one is used.
@@ -98,10 +105,11 @@ impl Portal {
     /// Whether its virtual scene is a reflection (and so counts against
     /// `render.bounces`); refractions do not count.
     pub fn reflects(&self) -> bool {
-        matches!(
-            self.transform,
-            PortalTransform::Reflect { .. } | PortalTransform::Curved(_)
-        )
+        !self.internal
+            && matches!(
+                self.transform,
+                PortalTransform::Reflect { .. } | PortalTransform::Curved(_)
+            )
     }
 
     /// The plane's normal on the side of `eye`.
@@ -217,7 +225,13 @@ impl Portal {
             return in_view(view.clip_from_world, self.bounds);
         }
         let (point, normal) = self.plane();
-        let facing = self.two_sided || (view.eye - point).dot(normal) > 0.0;
+        let side = (view.eye - point).dot(normal);
+        // Total internal reflection happens only inside the medium.
+        let facing = match (self.internal, self.two_sided) {
+            (true, _) => side < 0.0,
+            (false, true) => true,
+            (false, false) => side > 0.0,
+        };
         facing && in_view(view.clip_from_world, self.bounds)
     }
 
@@ -250,6 +264,7 @@ pub fn planar_mirrors(scene: &Scene) -> Vec<Portal> {
                 technique: Kind::Reflect(reflect.technique),
                 two_sided: false,
                 camera_only: false,
+                internal: false,
                 bounds: o.mesh.bounds(),
                 resolution: reflect.resolution,
             })
@@ -258,7 +273,8 @@ pub fn planar_mirrors(scene: &Scene) -> Vec<Portal> {
 }
 
 /// Every planar refractor of `scene` as two whole-object portals on the
-/// same piece: its refraction, and its surface reflection.
+/// same piece: its refraction, and its surface reflection; and without
+/// Fresnel a third, its total internal reflection ([`Portal::internal`]).
 pub fn planar_refractors(scene: &Scene) -> Vec<Portal> {
     let mut out = Vec::new();
     for (object, o) in scene.objects.iter().enumerate() {
@@ -283,6 +299,7 @@ pub fn planar_refractors(scene: &Scene) -> Vec<Portal> {
             technique: Kind::Refract(refract.technique),
             two_sided: true,
             camera_only: false,
+            internal: false,
             bounds: o.mesh.bounds(),
             resolution: refract.resolution,
         };
@@ -293,6 +310,14 @@ pub fn planar_refractors(scene: &Scene) -> Vec<Portal> {
             camera_only: true,
             ..portal
         });
+        if !material.fresnel {
+            out.push(Portal {
+                transform: PortalTransform::Reflect { point, normal },
+                camera_only: true,
+                internal: true,
+                ..portal
+            });
+        }
     }
     out
 }
@@ -338,6 +363,7 @@ pub fn triangle_mirror(
         technique: Kind::Reflect(technique),
         two_sided: false,
         camera_only: false,
+        internal: false,
         bounds: part.bounds(),
         resolution: None,
     })

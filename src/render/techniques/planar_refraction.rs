@@ -20,6 +20,13 @@
 //! `fresnel = true`; beyond the critical angle (an eye under water) the
 //! refracted term follows the mirrored ray — Snell's window.
 //!
+//! Without Fresnel, an eye inside the medium needs a third image: what its
+//! refracted term shows beyond the critical angle is the mirrored ray, and
+//! that redirection counts no bounce (the scene format), so it cannot be
+//! the reflected image, which uses one (and is not drawn at `bounces` = 0).
+//! The refractor's internal-reflection portal ([`Portal::internal`]) is
+//! drawn there into an image of its own, with every bounce still left.
+//!
 //! Seen through another portal (a mirror that shows the water), a
 //! refractor is drawn by the stencil recursion with a constant weight,
 //! `transmittance`, and without its surface reflection.
@@ -48,7 +55,8 @@ use crate::scene::RefractTechnique;
 /// The planar refraction techniques (`virtual-eye` and `exact`) and the
 /// refractor surface's pipeline.
 pub struct PlanarRefraction {
-    /// Set 2: binding 0 the refracted image, binding 1 the reflected one.
+    /// Set 2: binding 0 the refracted image, binding 1 the reflected one,
+    /// binding 2 the internally reflected one.
     images_layout: SetLayout,
     /// Set 0 scene data, set 1 the view, set 2 the images.
     layout: PipelineLayout,
@@ -66,12 +74,17 @@ struct RefractorTarget {
     refraction: usize,
     /// Its reflection portal's index.
     reflection: usize,
+    /// Its total internal reflection portal's index, where it has one
+    /// (no Fresnel).
+    internal: Option<usize>,
     refracted: ViewImage,
     reflected: ViewImage,
-    /// Set 2 reading both images.
-    both: DescriptorSet,
-    /// Set 2 reading the refracted image twice (no reflection this frame).
-    alone: DescriptorSet,
+    /// The internally reflected scene, where there is an internal portal.
+    internally: Option<ViewImage>,
+    /// Set 2 for each case, `[reflected drawn][internal drawn]`: an image
+    /// not drawn this frame is replaced by the refracted one (the shader
+    /// does not read it).
+    sets: [[DescriptorSet; 2]; 2],
 }
 
 struct RefractorTargets(Vec<RefractorTarget>);
@@ -92,7 +105,7 @@ impl PlanarRefraction {
         layouts: &Layouts,
     ) -> Result<PlanarRefraction> {
         let sampled = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1);
-        let images_layout = SetLayout::new(ctx, &[sampled, sampled])?;
+        let images_layout = SetLayout::new(ctx, &[sampled, sampled, sampled])?;
         let layout = PipelineLayout::new(
             ctx,
             &[&resources.set_layout, layouts.view_set, &images_layout],
@@ -122,15 +135,11 @@ impl PlanarRefraction {
         })
     }
 
-    fn set(
-        &self,
-        ctx: &Arc<Context>,
-        first: &ViewImage,
-        second: &ViewImage,
-    ) -> Result<DescriptorSet> {
+    fn set(&self, ctx: &Arc<Context>, images: [&ViewImage; 3]) -> Result<DescriptorSet> {
         let set = DescriptorSet::new(ctx, &self.images_layout)?;
-        set.write_textures(0, self.sampler.handle(), &[first.color.view()]);
-        set.write_textures(1, self.sampler.handle(), &[second.color.view()]);
+        for (binding, image) in images.into_iter().enumerate() {
+            set.write_textures(binding as u32, self.sampler.handle(), &[image.color.view()]);
+        }
         Ok(set)
     }
 }
@@ -147,7 +156,8 @@ impl Technique for PlanarRefraction {
         Role::Custom
     }
 
-    /// Two frame-sized images per refractor: refracted and reflected.
+    /// Two frame-sized images per refractor, refracted and reflected, and
+    /// a third where it has an internal-reflection portal.
     fn targets(
         &self,
         ctx: &Arc<Context>,
@@ -161,24 +171,41 @@ impl Technique for PlanarRefraction {
             if !matches!(p.transform, PortalTransform::Refract { .. }) {
                 continue;
             }
-            let Some(&(reflection, _)) = portals
-                .iter()
-                .find(|(i, q)| *i != refraction && q.piece == p.piece)
-            else {
+            let sibling = |internal: bool| {
+                portals
+                    .iter()
+                    .find(|(i, q)| *i != refraction && q.piece == p.piece && q.internal == internal)
+                    .map(|&(i, _)| i)
+            };
+            let Some(reflection) = sibling(false) else {
                 continue;
             };
+            let internal = sibling(true);
             let refracted = ViewImage::new(ctx, "refracted scene", w, h)?;
             let reflected = ViewImage::new(ctx, "reflected scene", w, h)?;
-            let both = self.set(ctx, &refracted, &reflected)?;
-            let alone = self.set(ctx, &refracted, &refracted)?;
+            let internally = internal
+                .map(|_| ViewImage::new(ctx, "internally reflected scene", w, h))
+                .transpose()?;
+            let inner = internally.as_ref().unwrap_or(&refracted);
+            let sets = [
+                [
+                    self.set(ctx, [&refracted, &refracted, &refracted])?,
+                    self.set(ctx, [&refracted, &refracted, inner])?,
+                ],
+                [
+                    self.set(ctx, [&refracted, &reflected, &refracted])?,
+                    self.set(ctx, [&refracted, &reflected, inner])?,
+                ],
+            ];
             targets.push(RefractorTarget {
                 piece: p.piece,
                 refraction,
                 reflection,
+                internal,
                 refracted,
                 reflected,
-                both,
-                alone,
+                internally,
+                sets,
             });
         }
         Ok(Some(Box::new(RefractorTargets(targets))))
@@ -194,6 +221,9 @@ impl Technique for PlanarRefraction {
                 t.refracted.record(frame, node);
             } else if node.portal == Some(t.reflection) {
                 t.reflected.record(frame, node);
+            } else if let Some(image) = t.internally.as_ref().filter(|_| node.portal == t.internal)
+            {
+                image.record(frame, node);
             }
         }
     }
@@ -211,19 +241,19 @@ impl Technique for PlanarRefraction {
         else {
             return;
         };
-        let reflected = frame
-            .camera
-            .children
-            .iter()
-            .any(|c| c.portal == Some(t.reflection));
-        let set = if reflected { &t.both } else { &t.alone };
+        let drawn = |portal: Option<usize>| {
+            portal.is_some() && frame.camera.children.iter().any(|c| c.portal == portal)
+        };
+        let reflected = drawn(Some(t.reflection));
+        let internal = drawn(t.internal);
+        let set = &t.sets[usize::from(reflected)][usize::from(internal)];
         let rec = &frame.rec;
         let camera = frame.camera;
         rec.state(camera.view.front_face, Depth::OPAQUE, Stencil::OFF);
         rec.cull(vk::CullModeFlags::NONE); // an interface is seen from either side
         rec.bind(&self.surface, &self.layout);
         set.bind_graphics(rec.cmd, self.layout.handle(), 2, &[]);
-        let extra = [u32::from(reflected), ior.to_bits(), 0];
+        let extra = [u32::from(reflected), ior.to_bits(), u32::from(internal)];
         rec.draw_with(&self.layout, t.piece, camera, extra);
     }
 }
