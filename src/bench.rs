@@ -417,10 +417,12 @@ impl Report {
         }
         if counted && self.rows.iter().any(|r| r.counts.is_none()) {
             // Lavapipe of Mesa 22 crashes drawing `interpolated` views while
-            // a statistics query is active (Context::statistics_crash_interpolated).
+            // a statistics query is active (Context::statistics_crash_interpolated);
+            // a count the driver had not made available ends the same way.
             writeln!(
                 f,
-                "-: not counted (this driver crashes counting such frames)"
+                "-: not counted (this driver cannot count such frames: lavapipe of Mesa 22 \
+                 crashes counting interpolated views)"
             )?;
         }
         Ok(())

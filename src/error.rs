@@ -47,6 +47,10 @@ pub enum Error {
     /// A measured difference is over the bound the user set.
     #[error("{0}")]
     Threshold(String),
+    /// A run ended before it did what it was asked (a scripted viewer's
+    /// window closed before its last frame).
+    #[error("{0}")]
+    Unfinished(String),
     /// Reading or writing a file failed.
     #[error("{}: {source}", path.display())]
     Io {

@@ -280,6 +280,9 @@ fn bench_passes_on_curved_reflectors_counts_what_the_driver_can() {
         .env("MIRAGE_VALIDATION", "1")
         .output()
         .unwrap();
+    if no_vulkan_here(&out) {
+        return;
+    }
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
@@ -297,9 +300,14 @@ fn bench_passes_on_curved_reflectors_counts_what_the_driver_can() {
             .map(str::to_string)
             .collect::<Vec<_>>()
     };
-    // facets draws a virtual triangle per real one and view: counted.
+    // A device without pipeline statistics prints no counts at all.
     let facets = row("facets");
-    let triangles: u64 = facets[facets.len() - 2].parse().expect("facets counted");
+    let Ok(triangles) = facets[facets.len() - 2].parse::<u64>() else {
+        assert!(!stdout.contains("-: not counted"), "{stdout}");
+        eprintln!("no pipeline statistics on this device: nothing counted");
+        return;
+    };
+    // facets draws a virtual triangle per real one and view: counted.
     assert!(triangles > 0, "{stdout}");
     let interpolated = row("interpolated");
     if interpolated.last().map(String::as_str) == Some("-") {

@@ -53,8 +53,8 @@ void main() {
         mirrored = R * F;
     } else {
         through = tir ? vec3(0.0) : T;
-        // Without the internal image (too deep a path tree) the reflected
-        // one stands in, as before it existed.
+        // The internal image exists wherever TIR can happen (the eye in
+        // the medium); should it be missing, the reflected one stands in.
         inside = tir && internal ? T : vec3(0.0);
         mirrored = R + (tir && !internal ? T : vec3(0.0));
     }

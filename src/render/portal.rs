@@ -19,8 +19,9 @@ use crate::scene::{ReflectTechnique, RefractTechnique, Scene};
 pub enum Kind {
     /// A reflector's technique (`reflect.technique`).
     Reflect(ReflectTechnique),
-    /// A refractor's technique (`refract.technique`); both portals of a
-    /// planar refractor (its refraction and its surface reflection) carry it.
+    /// A refractor's technique (`refract.technique`); every portal of a
+    /// planar refractor (its refraction, its surface reflection and its
+    /// total internal reflection) carries it.
     Refract(RefractTechnique),
 }
 

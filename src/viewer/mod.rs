@@ -187,33 +187,46 @@ impl ApplicationHandler for App {
         );
         if let WindowEvent::MouseInput {
             state: ElementState::Released,
+            button,
             ..
         } = event
         {
-            // A release ends a drag whoever gets it: egui's hover lags a
-            // frame, so a press can orbit and its release go to the panel,
-            // and the camera kept turning with the bare mouse.
-            view.input.orbiting = false;
-            view.input.looking = false;
-            view.input.dragging = false;
+            // A release ends its button's drag whoever gets it: egui's
+            // hover lags a frame, so a press can orbit and its release go to
+            // the panel, and the camera kept turning with the bare mouse.
+            match button {
+                MouseButton::Left => {
+                    view.input.orbiting = false;
+                    view.input.dragging = false;
+                }
+                MouseButton::Right => view.input.looking = false,
+                _ => {}
+            }
         }
         if consumed && input_event {
             return; // egui used it
         }
+        let scripted = self.options.frames.is_some() || self.options.seconds.is_some();
         match event {
-            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::CloseRequested => {
+                if scripted {
+                    self.result = Err(unfinished(&self.options, view.frames));
+                }
+                event_loop.exit();
+            }
             // Remade at the next frame, once the GPU is done with the old one.
             WindowEvent::Resized(size) => {
                 view.stale = true;
                 view.size = size;
             }
-            // A scripted run (--frames) draws on: it would wait for ever
-            // behind another window (X11 says fully obscured).
-            WindowEvent::Occluded(hidden) => {
-                view.occluded = hidden && self.options.frames.is_none();
-            }
+            // A scripted run (--frames, --seconds) draws on: it would wait
+            // for ever behind another window (X11 says fully obscured).
+            WindowEvent::Occluded(hidden) => view.occluded = hidden && !scripted,
             // Destroyed from outside (not closed): nothing is left to draw in.
             WindowEvent::Destroyed => {
+                if scripted {
+                    self.result = Err(unfinished(&self.options, view.frames));
+                }
                 self.view = None;
                 event_loop.exit();
             }
@@ -416,4 +429,19 @@ impl App {
             window,
         })
     }
+}
+
+/// The error of a scripted run whose window went before its end: its
+/// screenshot and keyframes were not written, and a zero exit would say
+/// they were.
+fn unfinished(options: &ViewerOptions, frames: u32) -> Error {
+    let asked = match (options.frames, options.seconds) {
+        (Some(n), _) => format!("{n} frames"),
+        (None, Some(s)) => format!("{s} s"),
+        (None, None) => "its end".into(),
+    };
+    Error::Unfinished(format!(
+        "the window was closed after {frames} frame(s), before the scripted run's {asked}: \
+         nothing was written"
+    ))
 }
