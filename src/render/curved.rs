@@ -115,7 +115,7 @@ pub fn curved_portals(scene: &Scene, pieces: &mut Vec<Piece>) -> Vec<Portal> {
                 technique: Kind::Reflect(reflect.technique),
                 two_sided: false,
                 camera_only: false,
-                internal: false,
+                internal: None,
                 bounds,
                 resolution: reflect.resolution,
             });

@@ -129,7 +129,7 @@ impl Renderer {
                     let internal = self
                         .portals
                         .iter()
-                        .any(|q| q.internal && q.piece == p.piece);
+                        .any(|q| q.internal.is_some() && q.piece == p.piece);
                     let images = [
                         "refracted scene",
                         "reflected scene",

@@ -369,7 +369,7 @@ mod tests {
             technique: Kind::Reflect(ReflectTechnique::Stencil),
             two_sided: false,
             camera_only: false,
-            internal: false,
+            internal: None,
             bounds: (lo, hi),
             resolution: None,
         }

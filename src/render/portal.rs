@@ -74,12 +74,14 @@ pub struct Portal {
     /// technique's own pass applies.
     pub camera_only: bool,
     /// A refractor's total internal reflection: the mirror image its
-    /// refracted term shows beyond the critical angle, seen from inside the
-    /// medium. A reflection that counts no bounce (the scene format: a
+    /// refracted term shows beyond the critical angle, seen from the denser
+    /// side (inside a medium of `ior` > 1). A reflection that counts no bounce (the scene format: a
     /// refracted term redirected by total internal reflection does not
     /// count), so it is drawn even at `bounces` = 0; only for refractors
-    /// without Fresnel (with it, the refracted term is 0 there).
-    pub internal: bool,
+    /// without Fresnel (with it, the refracted term is 0 there). `Some`
+    /// holds the medium's index of refraction, which decides where total
+    /// internal reflection can happen.
+    pub internal: Option<f32>,
     /// World-space bounds of its triangles, for culling.
     pub bounds: (Vec3, Vec3),
     /// `reflect.resolution`: the size of an offscreen image, where one is used.
@@ -106,7 +108,7 @@ impl Portal {
     /// Whether its virtual scene is a reflection (and so counts against
     /// `render.bounces`); refractions do not count.
     pub fn reflects(&self) -> bool {
-        !self.internal
+        self.internal.is_none()
             && matches!(
                 self.transform,
                 PortalTransform::Reflect { .. } | PortalTransform::Curved(_)
@@ -227,13 +229,33 @@ impl Portal {
         }
         let (point, normal) = self.plane();
         let side = (view.eye - point).dot(normal);
-        // Total internal reflection happens only inside the medium.
         let facing = match (self.internal, self.two_sided) {
-            (true, _) => side < 0.0,
-            (false, true) => true,
-            (false, false) => side > 0.0,
+            // From the denser side only: the medium's for ior > 1, the
+            // air's for ior < 1 (none at 1).
+            (Some(ior), _) => {
+                let denser = (ior > 1.0 && side < 0.0) || (ior < 1.0 && side > 0.0);
+                denser && self.past_critical(view.eye, ior)
+            }
+            (None, true) => true,
+            (None, false) => side > 0.0,
         };
         facing && in_view(view.clip_from_world, self.bounds)
+    }
+
+    /// Whether an eye on the denser side sees some of the portal beyond the
+    /// critical angle, where total internal reflection happens. Incidence
+    /// grows with the distance from the eye's foot on the plane, so the
+    /// corners of the bounds, brought onto the plane, are the farthest the
+    /// portal reaches.
+    fn past_critical(&self, eye: Vec3, ior: f32) -> bool {
+        let (point, normal) = self.plane();
+        let onto_plane = |p: Vec3| p - (p - point).dot(normal) * normal;
+        let foot = onto_plane(eye);
+        let height = (eye - foot).length();
+        let critical = ior.min(1.0 / ior).asin();
+        corners(self.bounds)
+            .iter()
+            .any(|c| (onto_plane(*c) - foot).length().atan2(height) > critical)
     }
 
     /// Whether part of the portal lies on the kept side of a clip plane.
@@ -265,7 +287,7 @@ pub fn planar_mirrors(scene: &Scene) -> Vec<Portal> {
                 technique: Kind::Reflect(reflect.technique),
                 two_sided: false,
                 camera_only: false,
-                internal: false,
+                internal: None,
                 bounds: o.mesh.bounds(),
                 resolution: reflect.resolution,
             })
@@ -300,7 +322,7 @@ pub fn planar_refractors(scene: &Scene) -> Vec<Portal> {
             technique: Kind::Refract(refract.technique),
             two_sided: true,
             camera_only: false,
-            internal: false,
+            internal: None,
             bounds: o.mesh.bounds(),
             resolution: refract.resolution,
         };
@@ -315,7 +337,7 @@ pub fn planar_refractors(scene: &Scene) -> Vec<Portal> {
             out.push(Portal {
                 transform: PortalTransform::Reflect { point, normal },
                 camera_only: true,
-                internal: true,
+                internal: Some(material.ior),
                 ..portal
             });
         }
@@ -364,7 +386,7 @@ pub fn triangle_mirror(
         technique: Kind::Reflect(technique),
         two_sided: false,
         camera_only: false,
-        internal: false,
+        internal: None,
         bounds: part.bounds(),
         resolution: None,
     })
@@ -432,4 +454,58 @@ pub fn in_view(clip_from_world: Mat4, bounds: (Vec3, Vec3)) -> bool {
         || outside(&|c| c.y > c.w)
         || outside(&|c| c.z < 0.0)
         || outside(&|c| c.z > c.w))
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::scene::Camera;
+
+    /// The total internal reflection portal of a water plane at y = 0 of
+    /// half-width `half`, ior 1.33.
+    fn internal(half: f32) -> Portal {
+        Portal {
+            object: 0,
+            piece: 0,
+            transform: PortalTransform::Reflect {
+                point: Vec3::ZERO,
+                normal: Vec3::Y,
+            },
+            weight: Vec3::ONE,
+            technique: Kind::Refract(RefractTechnique::Exact),
+            two_sided: true,
+            camera_only: true,
+            internal: Some(1.33),
+            bounds: (Vec3::new(-half, 0.0, -half), Vec3::new(half, 0.0, half)),
+            resolution: None,
+        }
+    }
+
+    fn looking_up_from(y: f32) -> View {
+        let camera = Camera {
+            eye: Vec3::new(0.0, y, 0.0),
+            target: Vec3::new(0.0, 0.0, -0.01),
+            up: Vec3::Z,
+            fov_y: 120.0,
+            near: 0.01,
+            far: 100.0,
+        };
+        View::camera(&camera, 1.0)
+    }
+
+    /// Drawn only where total internal reflection can be seen: from the
+    /// water, and where some of the plane lies past the critical angle
+    /// (48.8° for 1.33: a plane 1 m under the surface sees past it beyond
+    /// 1.14 m from its foot).
+    #[test]
+    fn internal_reflection_only_from_the_water_past_the_critical_angle() {
+        let under = looking_up_from(-1.0);
+        assert!(internal(4.0).visible(&under));
+        assert!(!internal(0.5).visible(&under), "all of it inside Snell's window");
+        assert!(!internal(4.0).visible(&looking_up_from(1.0)), "from the air");
+        // It counts no bounce.
+        assert!(!internal(4.0).reflects());
+    }
 }

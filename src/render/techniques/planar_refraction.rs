@@ -174,7 +174,9 @@ impl Technique for PlanarRefraction {
             let sibling = |internal: bool| {
                 portals
                     .iter()
-                    .find(|(i, q)| *i != refraction && q.piece == p.piece && q.internal == internal)
+                    .find(|(i, q)| {
+                        *i != refraction && q.piece == p.piece && q.internal.is_some() == internal
+                    })
                     .map(|&(i, _)| i)
             };
             let Some(reflection) = sibling(false) else {
