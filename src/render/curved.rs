@@ -25,7 +25,7 @@ fn curved_objects(scene: &Scene) -> impl Iterator<Item = (usize, &Object)> {
         .filter(|(_, o)| o.reflect.is_some_and(|r| !r.technique.is_planar()))
 }
 
-/// Every curved reflector's triangles ([`curved_objects`] order).
+/// Every curved reflector's triangles (in the order of the scene's curved reflectors).
 pub fn curved_triangles(scene: &Scene) -> Vec<(usize, Vec<Triangle>)> {
     curved_objects(scene)
         .map(|(object, o)| {

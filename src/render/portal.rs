@@ -503,8 +503,14 @@ mod tests {
     fn internal_reflection_only_from_the_water_past_the_critical_angle() {
         let under = looking_up_from(-1.0);
         assert!(internal(4.0).visible(&under));
-        assert!(!internal(0.5).visible(&under), "all of it inside Snell's window");
-        assert!(!internal(4.0).visible(&looking_up_from(1.0)), "from the air");
+        assert!(
+            !internal(0.5).visible(&under),
+            "all of it inside Snell's window"
+        );
+        assert!(
+            !internal(4.0).visible(&looking_up_from(1.0)),
+            "from the air"
+        );
         // It counts no bounce.
         assert!(!internal(4.0).reflects());
     }

@@ -48,7 +48,7 @@ impl Renderer {
         self.corrections = corrections;
     }
 
-    /// GPU milliseconds of each pass of [`timing::PASSES`] in the last frame
+    /// GPU milliseconds of each pass of [`super::timing::PASSES`] in the last frame
     /// recorded in `slot` (call only once that frame's work has finished).
     pub fn pass_times(&self, slot: usize) -> Option<Vec<f64>> {
         let targets = self.slots.get(slot)?.targets.as_ref()?;

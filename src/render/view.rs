@@ -3,7 +3,7 @@
 //! planar mirror and `virtual-eye` refraction. Per-vertex programs (exact
 //! planar refraction) move each vertex non-linearly: they are vertex-shader
 //! variants chosen by [`VertexProgram`], reading the same
-//! [`VIEW`](super::layouts::VIEW) block with their parameters in `params`.
+//! [`super::layouts::VIEW`] block with their parameters in `params`.
 
 use ash::vk;
 use glam::{Mat4, Vec3, Vec4};

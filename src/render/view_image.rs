@@ -45,7 +45,7 @@ impl ViewImage {
     /// the stencil recursion) into the image, cleared to the background
     /// first, and leaves the colour ready for sampling. Outside a rendering
     /// scope. `node` is one the camera sees: only the part of the image its
-    /// portal's surface can read ([`read_rect`]) is drawn, and where that is
+    /// portal's surface can read (`read_rect`) is drawn, and where that is
     /// small only that part cleared; the rest keeps what it held.
     pub fn record(&self, frame: &Frame, node: &PathNode) {
         let extent = self.color.desc().extent;
