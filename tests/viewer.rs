@@ -226,9 +226,10 @@ fn a_scripted_run_under_another_window_still_finishes() {
     assert!(status.success(), "{stderr}");
 }
 
-/// A scripted run whose window is destroyed from outside before its last
-/// frame fails (exit 1) and says nothing was written: it ended with exit 0
-/// and no screenshot. `xdotool` (which `.ci/run` installs) destroys it.
+/// A scripted run whose window goes before its last frame — destroyed from
+/// outside, or quit with Esc — fails (exit 1) and says nothing was written:
+/// it ended with exit 0 and no screenshot. `xdotool` (which `.ci/run`
+/// installs) does both.
 #[test]
 fn a_scripted_run_whose_window_goes_early_fails() {
     let Some(x) = Xvfb::start() else { return };
@@ -243,47 +244,57 @@ fn a_scripted_run_whose_window_goes_early_fails() {
         eprintln!("SKIPPED (no xdotool: {e}; under CI this fails)");
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/two_mirrors.toml");
-    let mut viewer = Command::new(env!("CARGO_BIN_EXE_mirage"))
-        .args(["view", scene, "--size", "320x180", "--frames", "1000000"])
-        .args(["--screenshot", "shot.png"])
-        .current_dir(dir.path())
-        .env("DISPLAY", &x.display)
-        .env_remove("WAYLAND_DISPLAY")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = std::time::Instant::now();
-    let mut closed = false;
-    let status = loop {
-        if let Some(status) = viewer.try_wait().unwrap() {
-            break status;
-        }
-        assert!(
-            start.elapsed() < std::time::Duration::from_secs(60),
-            "the viewer did not end"
-        );
-        if !closed {
-            let found = xdotool(&["search", "--name", "mirage"]).unwrap();
-            let id = String::from_utf8_lossy(&found.stdout).trim().to_string();
-            if !id.is_empty() {
-                std::thread::sleep(std::time::Duration::from_millis(500));
-                closed = xdotool(&["windowclose", &id]).unwrap().status.success();
+    for how in ["windowclose", "Escape"] {
+        let dir = tempfile::tempdir().unwrap();
+        let mut viewer = Command::new(env!("CARGO_BIN_EXE_mirage"))
+            .args(["view", scene, "--size", "320x180", "--frames", "1000000"])
+            .args(["--screenshot", "shot.png"])
+            .current_dir(dir.path())
+            .env("DISPLAY", &x.display)
+            .env_remove("WAYLAND_DISPLAY")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = std::time::Instant::now();
+        let mut done = false;
+        let status = loop {
+            if let Some(status) = viewer.try_wait().unwrap() {
+                break status;
             }
-        }
-        std::thread::sleep(std::time::Duration::from_millis(100));
-    };
-    let mut stderr = String::new();
-    std::io::Read::read_to_string(&mut viewer.stderr.take().unwrap(), &mut stderr).unwrap();
-    assert!(closed, "the window was never found: {stderr}");
-    assert_eq!(status.code(), Some(1), "{stderr}");
-    assert!(
-        stderr.contains("the window was closed") && stderr.contains("nothing was written"),
-        "{stderr}"
-    );
-    assert!(!dir.path().join("shot.png").exists());
+            assert!(
+                start.elapsed() < std::time::Duration::from_secs(60),
+                "the viewer did not end ({how})"
+            );
+            if !done {
+                let found = xdotool(&["search", "--name", "mirage"]).unwrap();
+                let id = String::from_utf8_lossy(&found.stdout).trim().to_string();
+                if !id.is_empty() {
+                    std::thread::sleep(std::time::Duration::from_millis(500));
+                    done = match how {
+                        "Escape" => {
+                            xdotool(&["windowfocus", "--sync", &id]).unwrap();
+                            xdotool(&["key", "--clearmodifiers", "Escape"]).unwrap()
+                        }
+                        _ => xdotool(&["windowclose", &id]).unwrap(),
+                    }
+                    .status
+                    .success();
+                }
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        };
+        let mut stderr = String::new();
+        std::io::Read::read_to_string(&mut viewer.stderr.take().unwrap(), &mut stderr).unwrap();
+        assert!(done, "the window was never found ({how}): {stderr}");
+        assert_eq!(status.code(), Some(1), "{how}: {stderr}");
+        assert!(
+            stderr.contains("the window was closed") && stderr.contains("nothing was written"),
+            "{how}: {stderr}"
+        );
+        assert!(!dir.path().join("shot.png").exists());
+    }
 }
 
 #[test]

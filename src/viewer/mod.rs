@@ -250,6 +250,11 @@ impl ApplicationHandler for App {
                 };
                 if event.state == ElementState::Pressed {
                     view.input.keys.insert(code);
+                    if code == KeyCode::Escape && scripted {
+                        // Quitting is the user's choice, but what the run
+                        // was to write is not written: not a success.
+                        self.result = Err(unfinished(&self.options, view.frames));
+                    }
                     if let Err(e) = view.key(code, event_loop, &self.scene) {
                         log::error!("{e}");
                     }
@@ -435,6 +440,7 @@ impl App {
 /// screenshot and keyframes were not written, and a zero exit would say
 /// they were.
 fn unfinished(options: &ViewerOptions, frames: u32) -> Error {
+    // (Esc, the window manager's close and a destroyed window alike.)
     let asked = match (options.frames, options.seconds) {
         (Some(n), _) => format!("{n} frames"),
         (None, Some(s)) => format!("{s} s"),
