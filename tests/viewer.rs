@@ -11,8 +11,15 @@ struct Xvfb {
     display: String,
 }
 
+/// Held while a server starts and while one stops: a server stopping
+/// unlinks its socket, and one starting at that moment may have just taken
+/// the same display number, leaving a display no client can reach (seen:
+/// "Failed to open connection to X server" once in a few runs).
+static SERVERS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 impl Xvfb {
     fn start() -> Option<Xvfb> {
+        let _one_at_a_time = SERVERS.lock().unwrap_or_else(|e| e.into_inner());
         // -displayfd: the server picks a free display itself and writes its
         // number once it accepts connections, so neither a display in use
         // nor the lock of one killed earlier gets in the way.
@@ -63,6 +70,7 @@ impl Xvfb {
 
 impl Drop for Xvfb {
     fn drop(&mut self) {
+        let _one_at_a_time = SERVERS.lock().unwrap_or_else(|e| e.into_inner());
         // SIGTERM, not SIGKILL: the server removes its socket and lock file.
         // SAFETY: signalling our own child.
         unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
@@ -269,18 +277,20 @@ fn a_scripted_run_whose_window_goes_early_fails() {
             );
             if !done {
                 let found = xdotool(&["search", "--name", "mirage"]).unwrap();
-                let id = String::from_utf8_lossy(&found.stdout).trim().to_string();
-                if !id.is_empty() {
+                // The newest window of that name is this viewer's.
+                let ids = String::from_utf8_lossy(&found.stdout).into_owned();
+                if let Some(id) = ids.lines().last().filter(|l| !l.trim().is_empty()) {
                     std::thread::sleep(std::time::Duration::from_millis(500));
-                    done = match how {
+                    // Attempted is enough: the outcome is what the viewer does
+                    // (xdotool may report an X error after the window went).
+                    let _ = match how {
                         "Escape" => {
-                            xdotool(&["windowfocus", "--sync", &id]).unwrap();
-                            xdotool(&["key", "--clearmodifiers", "Escape"]).unwrap()
+                            let _ = xdotool(&["windowfocus", "--sync", id]);
+                            xdotool(&["key", "--clearmodifiers", "Escape"])
                         }
-                        _ => xdotool(&["windowclose", &id]).unwrap(),
-                    }
-                    .status
-                    .success();
+                        _ => xdotool(&["windowclose", id]),
+                    };
+                    done = true;
                 }
             }
             std::thread::sleep(std::time::Duration::from_millis(100));

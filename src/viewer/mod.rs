@@ -8,6 +8,7 @@ mod lab;
 pub mod truth;
 mod ui;
 mod view;
+mod window_gone;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -232,7 +233,12 @@ impl ApplicationHandler for App {
             }
             WindowEvent::RedrawRequested => {
                 if let Err(e) = view.redraw(&self.options, &self.scene) {
-                    self.result = Err(e);
+                    // Destroyed from outside mid-frame: as on `Destroyed`.
+                    self.result = match (window_gone::is_window_gone(&e), scripted) {
+                        (true, true) => Err(unfinished(&self.options, view.frames)),
+                        (true, false) => Ok(()),
+                        (false, _) => Err(e),
+                    };
                     event_loop.exit();
                 } else if self.options.frames.is_some_and(|n| view.frames >= n)
                     || self

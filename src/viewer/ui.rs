@@ -156,7 +156,7 @@ impl Ui {
             self.frame_ms * 0.9 + frame_s * 1e3 * 0.1
         };
         let mut changes = Vec::new();
-        let input = self.state.take_egui_input(window);
+        let input = super::window_gone::guarded(|| self.state.take_egui_input(window))?;
         let visible = self.visible;
         // The slot's previous frame is done, so its timestamps can be read.
         let status = Status {
