@@ -194,7 +194,8 @@ fn junit_tells_failures_from_errors() {
             .unwrap_or_else(|| panic!("a time attribute: {xml}"))
     };
     let (a, b) = (seconds(case("a.png")), seconds(case("b.png")));
-    assert!(a > 0.0 && b >= 0.0, "{xml}");
+    // (Milliseconds are written: 64-pixel images compare in less than one.)
+    assert!(a >= 0.0 && b >= 0.0, "{xml}");
     assert!((seconds(suite) - (a + b)).abs() < 0.002, "{xml}");
 }
 
