@@ -756,22 +756,18 @@ fn the_gallery_shows_exactly_the_techniques_of_the_picked_object() {
         "{floor_mirror_line} vs compare: {figures}"
     );
     // Refusals name what could have been meant: the objects with a gallery.
-    let refused = gallery("floor_mirror.toml", "ball");
-    assert_eq!(refused.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&refused.stderr);
-    assert!(
-        stderr.contains("no reflection or refraction technique")
-            && stderr.contains("objects with a gallery: 'floor mirror'"),
-        "{stderr}"
-    );
-    let misspelt = gallery("floor_mirror.toml", "floor mirorr");
-    assert_eq!(misspelt.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&misspelt.stderr);
-    assert!(
-        stderr.contains("no object of that name")
-            && stderr.contains("objects with a gallery: 'floor mirror'"),
-        "{stderr}"
-    );
+    for (object, why) in [
+        ("ball", "no reflection or refraction technique"),
+        ("floor mirorr", "no object of that name"),
+    ] {
+        let refused = gallery("floor_mirror.toml", object);
+        assert_eq!(refused.status.code(), Some(2));
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert!(
+            stderr.contains(why) && stderr.contains("objects with a gallery: 'floor mirror'"),
+            "{stderr}"
+        );
+    }
 }
 
 /// The root window of `display` as captured by `xwd` (RGB, row 0 at the top,

@@ -93,22 +93,28 @@ impl QueryPool {
     /// commands that wrote them have completed; `None` while not available.
     pub fn read_counts(&self) -> Result<Option<[u64; 2]>> {
         let mut counts = [[0u64; 2]; 1];
-        // SAFETY: one query's two 64-bit results are copied into `counts`.
+        Ok(self
+            .results(&mut counts, "reading pipeline statistics")?
+            .then_some(counts[0]))
+    }
+
+    /// Copies every query's results into `data` (one element a query):
+    /// false while some are not available yet.
+    fn results<T>(&self, data: &mut [T], context: &'static str) -> Result<bool> {
+        // SAFETY: `data` holds one element per query of the pool (the
+        // callers size it so), each the size of that query's results.
         let result = unsafe {
             self.ctx.device().get_query_pool_results(
                 self.pool,
                 0,
-                &mut counts,
+                data,
                 vk::QueryResultFlags::TYPE_64,
             )
         };
         match result {
-            Ok(()) => Ok(Some(counts[0])),
-            Err(vk::Result::NOT_READY) => Ok(None),
-            Err(result) => Err(Error::Vulkan {
-                context: "reading pipeline statistics",
-                result,
-            }),
+            Ok(()) => Ok(true),
+            Err(vk::Result::NOT_READY) => Ok(false),
+            Err(result) => Err(Error::Vulkan { context, result }),
         }
     }
 
@@ -147,23 +153,9 @@ impl QueryPool {
     /// completed; `None` while some are not available yet.
     pub fn read(&self) -> Result<Option<Vec<u64>>> {
         let mut ticks = vec![0u64; self.count as usize];
-        // SAFETY: the results are copied into `ticks`, which holds `count` u64s.
-        let result = unsafe {
-            self.ctx.device().get_query_pool_results(
-                self.pool,
-                0,
-                &mut ticks,
-                vk::QueryResultFlags::TYPE_64,
-            )
-        };
-        match result {
-            Ok(()) => Ok(Some(ticks)),
-            Err(vk::Result::NOT_READY) => Ok(None),
-            Err(result) => Err(Error::Vulkan {
-                context: "reading timestamps",
-                result,
-            }),
-        }
+        Ok(self
+            .results(&mut ticks, "reading timestamps")?
+            .then_some(ticks))
     }
 
     /// Nanoseconds per timestamp tick.

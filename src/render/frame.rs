@@ -119,14 +119,13 @@ impl Renderer {
             t.end_of(cmd, 1);
         }
         if let Some(t) = timer {
-            let interpolated = tree
-                .views
-                .iter()
-                .any(|v| v.program == VertexProgram::CurvedInterpolated);
-            t.count_from(
-                cmd,
-                interpolated && self.ctx.statistics_crash_interpolated(),
-            );
+            // The views are looked at only on the driver that needs it.
+            let crashes = self.ctx.statistics_crash_interpolated()
+                && tree
+                    .views
+                    .iter()
+                    .any(|v| v.program == VertexProgram::CurvedInterpolated);
+            t.count_from(cmd, crashes);
         }
         // 2. The main pass: far depth, stencil 0, colour only where drawn.
         attachments_writable(device, cmd, [&targets.hdr, &targets.output, &targets.depth]);

@@ -179,7 +179,6 @@ impl Portal {
     /// direction whose ray meets the plane at 0.8 of the critical angle.
     fn central_point(&self, view: &View, normal: Vec3, eta: f32) -> Vec3 {
         let (point, _) = self.plane();
-        let onto_plane = |p: Vec3| p - (p - point).dot(normal) * normal;
         let (origin, dir) = view.central_ray();
         let denom = dir.dot(normal);
         let centre = (self.bounds.0 + self.bounds.1) * 0.5;
@@ -189,7 +188,7 @@ impl Portal {
         } else {
             centre
         };
-        let s = onto_plane(hit.clamp(self.bounds.0, self.bounds.1));
+        let s = self.onto_plane(hit.clamp(self.bounds.0, self.bounds.1));
         // Past the critical angle (an eye in the medium looking beyond
         // Snell's window) nothing refracts along that ray: take the ray in
         // the same direction around the eye's perpendicular at 0.8 of the
@@ -197,7 +196,7 @@ impl Portal {
         // towards its rim, so what stands beside the water is seen there
         // (0.8 was the best of 0 to 0.9 in steps of 0.1 on pool_under:
         // FLIP 0.021, against 0.031 at the perpendicular).
-        let foot = onto_plane(view.eye);
+        let foot = self.onto_plane(view.eye);
         let height = (view.eye - foot).length();
         let along = s - foot;
         let incidence = along.length().atan2(height);
@@ -248,14 +247,18 @@ impl Portal {
     /// corners of the bounds, brought onto the plane, are the farthest the
     /// portal reaches.
     fn past_critical(&self, eye: Vec3, ior: f32) -> bool {
-        let (point, normal) = self.plane();
-        let onto_plane = |p: Vec3| p - (p - point).dot(normal) * normal;
-        let foot = onto_plane(eye);
+        let foot = self.onto_plane(eye);
         let height = (eye - foot).length();
         let critical = ior.min(1.0 / ior).asin();
         corners(self.bounds)
             .iter()
-            .any(|c| (onto_plane(*c) - foot).length().atan2(height) > critical)
+            .any(|c| (self.onto_plane(*c) - foot).length().atan2(height) > critical)
+    }
+
+    /// `p` moved along the normal onto the portal's plane.
+    fn onto_plane(&self, p: Vec3) -> Vec3 {
+        let (point, normal) = self.plane();
+        p - (p - point).dot(normal) * normal
     }
 
     /// Whether part of the portal lies on the kept side of a clip plane.

@@ -207,12 +207,9 @@ impl ApplicationHandler for App {
         if consumed && input_event {
             return; // egui used it
         }
-        let scripted = self.options.frames.is_some() || self.options.seconds.is_some();
         match event {
             WindowEvent::CloseRequested => {
-                if scripted {
-                    self.result = Err(unfinished(&self.options, view.frames));
-                }
+                self.result = ended_early(&self.options, view.frames);
                 event_loop.exit();
             }
             // Remade at the next frame, once the GPU is done with the old one.
@@ -222,22 +219,19 @@ impl ApplicationHandler for App {
             }
             // A scripted run (--frames, --seconds) draws on: it would wait
             // for ever behind another window (X11 says fully obscured).
-            WindowEvent::Occluded(hidden) => view.occluded = hidden && !scripted,
+            WindowEvent::Occluded(hidden) => view.occluded = hidden && !scripted(&self.options),
             // Destroyed from outside (not closed): nothing is left to draw in.
             WindowEvent::Destroyed => {
-                if scripted {
-                    self.result = Err(unfinished(&self.options, view.frames));
-                }
+                self.result = ended_early(&self.options, view.frames);
                 self.view = None;
                 event_loop.exit();
             }
             WindowEvent::RedrawRequested => {
                 if let Err(e) = view.redraw(&self.options, &self.scene) {
                     // Destroyed from outside mid-frame: as on `Destroyed`.
-                    self.result = match (window_gone::is_window_gone(&e), scripted) {
-                        (true, true) => Err(unfinished(&self.options, view.frames)),
-                        (true, false) => Ok(()),
-                        (false, _) => Err(e),
+                    self.result = match window_gone::is_window_gone(&e) {
+                        true => ended_early(&self.options, view.frames),
+                        false => Err(e),
                     };
                     event_loop.exit();
                 } else if self.options.frames.is_some_and(|n| view.frames >= n)
@@ -256,10 +250,10 @@ impl ApplicationHandler for App {
                 };
                 if event.state == ElementState::Pressed {
                     view.input.keys.insert(code);
-                    if code == KeyCode::Escape && scripted {
-                        // Quitting is the user's choice, but what the run
-                        // was to write is not written: not a success.
-                        self.result = Err(unfinished(&self.options, view.frames));
+                    if code == KeyCode::Escape {
+                        // Quitting is the user's choice, but what a scripted
+                        // run was to write is not written: not a success.
+                        self.result = ended_early(&self.options, view.frames);
                     }
                     if let Err(e) = view.key(code, event_loop, &self.scene) {
                         log::error!("{e}");
@@ -442,18 +436,23 @@ impl App {
     }
 }
 
-/// The error of a scripted run whose window went before its end: its
-/// screenshot and keyframes were not written, and a zero exit would say
-/// they were.
-fn unfinished(options: &ViewerOptions, frames: u32) -> Error {
-    // (Esc, the window manager's close and a destroyed window alike.)
+/// Whether the run is scripted (`--frames`, `--seconds`): it ends by itself.
+fn scripted(options: &ViewerOptions) -> bool {
+    options.frames.is_some() || options.seconds.is_some()
+}
+
+/// The outcome of a run whose window went (Esc, the window manager's close,
+/// destroyed from outside) after `frames` frames: fine for an interactive
+/// run; for a scripted one an error, since its screenshot and keyframes
+/// were not written and a zero exit would say they were.
+fn ended_early(options: &ViewerOptions, frames: u32) -> Result<()> {
     let asked = match (options.frames, options.seconds) {
         (Some(n), _) => format!("{n} frames"),
         (None, Some(s)) => format!("{s} s"),
-        (None, None) => "its end".into(),
+        (None, None) => return Ok(()),
     };
-    Error::Unfinished(format!(
+    Err(Error::Unfinished(format!(
         "the window was closed after {frames} frame(s), before the scripted run's {asked}: \
          nothing was written"
-    ))
+    )))
 }
