@@ -57,6 +57,20 @@ impl Xvfb {
         })
     }
 
+    /// `mirage args` started in `dir` on this display, stdout dropped and
+    /// stderr piped, for a test that acts on it while it runs.
+    fn spawn(&self, dir: &Path, args: &[&str]) -> Child {
+        Command::new(env!("CARGO_BIN_EXE_mirage"))
+            .args(args)
+            .current_dir(dir)
+            .env("DISPLAY", &self.display)
+            .env_remove("WAYLAND_DISPLAY")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
     fn mirage(&self, dir: &Path, args: &[&str]) -> Output {
         Command::new(env!("CARGO_BIN_EXE_mirage"))
             .args(args)
@@ -197,15 +211,10 @@ fn a_scripted_run_under_another_window_still_finishes() {
     let dir = tempfile::tempdir().unwrap();
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/two_mirrors.toml");
     let spawn = |frames: &str| {
-        Command::new(env!("CARGO_BIN_EXE_mirage"))
-            .args(["view", scene, "--size", "320x180", "--frames", frames])
-            .current_dir(dir.path())
-            .env("DISPLAY", &x.display)
-            .env_remove("WAYLAND_DISPLAY")
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap()
+        x.spawn(
+            dir.path(),
+            &["view", scene, "--size", "320x180", "--frames", frames],
+        )
     };
     let mut under = spawn("600");
     std::thread::sleep(std::time::Duration::from_millis(1000));
@@ -255,16 +264,19 @@ fn a_scripted_run_whose_window_goes_early_fails() {
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/two_mirrors.toml");
     for how in ["windowclose", "Escape"] {
         let dir = tempfile::tempdir().unwrap();
-        let mut viewer = Command::new(env!("CARGO_BIN_EXE_mirage"))
-            .args(["view", scene, "--size", "320x180", "--frames", "1000000"])
-            .args(["--screenshot", "shot.png"])
-            .current_dir(dir.path())
-            .env("DISPLAY", &x.display)
-            .env_remove("WAYLAND_DISPLAY")
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+        let mut viewer = x.spawn(
+            dir.path(),
+            &[
+                "view",
+                scene,
+                "--size",
+                "320x180",
+                "--frames",
+                "1000000",
+                "--screenshot",
+                "shot.png",
+            ],
+        );
         let start = std::time::Instant::now();
         let mut done = false;
         let status = loop {

@@ -34,16 +34,8 @@ impl QueryPool {
         let info = vk::QueryPoolCreateInfo::default()
             .query_type(vk::QueryType::TIMESTAMP)
             .query_count(count);
-        // SAFETY: valid create info; destroyed in Drop.
-        let pool = super::fault::create()
-            .and_then(|()| unsafe { ctx.device().create_query_pool(&info, None) })
-            .ctx("creating a query pool")?;
-        Ok(Some(QueryPool {
-            ctx: ctx.clone(),
-            pool,
-            count,
-            nanos_per_tick: f64::from(ctx.limits().timestamp_period),
-        }))
+        let nanos_per_tick = f64::from(ctx.limits().timestamp_period);
+        QueryPool::create(ctx, &info, nanos_per_tick).map(Some)
     }
 
     /// One pipeline-statistics query counting the triangles drawn (input
@@ -60,16 +52,25 @@ impl QueryPool {
                     | vk::QueryPipelineStatisticFlags::FRAGMENT_SHADER_INVOCATIONS,
             )
             .query_count(1);
+        QueryPool::create(ctx, &info, 0.0).map(Some)
+    }
+
+    /// The pool `info` describes (its `query_count` queries).
+    fn create(
+        ctx: &Arc<Context>,
+        info: &vk::QueryPoolCreateInfo,
+        nanos_per_tick: f64,
+    ) -> Result<QueryPool> {
         // SAFETY: valid create info; destroyed in Drop.
         let pool = super::fault::create()
-            .and_then(|()| unsafe { ctx.device().create_query_pool(&info, None) })
+            .and_then(|()| unsafe { ctx.device().create_query_pool(info, None) })
             .ctx("creating a query pool")?;
-        Ok(Some(QueryPool {
+        Ok(QueryPool {
             ctx: ctx.clone(),
             pool,
-            count: 1,
-            nanos_per_tick: 0.0,
-        }))
+            count: info.query_count,
+            nanos_per_tick,
+        })
     }
 
     /// Begins query 0 (of a [`QueryPool::draw_counts`] pool, reset, outside
