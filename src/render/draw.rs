@@ -278,10 +278,16 @@ impl Recorder<'_> {
         // non-linear programs move vertices, so their volume culls nothing.
         let view = &node.view;
         let linear = view.program == VertexProgram::Linear;
+        // Nor, in a mirror seen in a curved reflector, one outside the shaft
+        // from the reflector through the mirror (`shaft.rs`).
         let seen = move |p: usize| {
             let bounds = self.resources.bounds[self.pieces[p].object];
             !behind(view.clip_plane, bounds)
                 && (!linear || portal::in_view(view.clip_from_world, bounds))
+                && node
+                    .shaft
+                    .as_ref()
+                    .is_none_or(|s| s.may_hold(view.pre, bounds))
         };
         let drawable = move |p: usize| self.pieces[p].index_count > 0 && keep(p) && seen(p);
         (0..self.pieces.len()).filter(move |&p| drawable(p))

@@ -18,6 +18,7 @@ pub mod resources;
 mod screen;
 mod settings;
 pub mod shading;
+mod shaft;
 pub mod state;
 mod subdivision;
 mod submit;
@@ -36,7 +37,7 @@ use image::RgbImage;
 use encode::Encoder;
 pub use frame::{begin_rendering, Scope};
 pub use gpu_data::Push;
-use paths::{PathTree, TooManyPaths, MAX_PATHS};
+use paths::{PathTree, TooManyPaths, TreeOptions, MAX_PATHS};
 use pipelines::{Needs, Pipelines};
 use portal::{Kind, Portal};
 use probe::Probe;
@@ -286,7 +287,12 @@ impl Renderer {
         } else {
             (&[][..], &[][..])
         };
-        PathTree::build(portals, probes, camera, self.size, bounces, self.corrections, MAX_PATHS).map_err(
+        let margin = self.resources.fine.as_ref().map_or(0.0, |f| f.max_edge);
+        let options = TreeOptions {
+            limit: MAX_PATHS,
+            shaft_margin: margin,
+        };
+        PathTree::build(portals, probes, camera, self.size, bounces, self.corrections, options).map_err(
             |TooManyPaths(_)| {
                 Error::input(
                     &self.source,

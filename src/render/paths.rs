@@ -3,11 +3,14 @@
 //! of k portals, each with its virtual view. Recording walks this tree, and
 //! every view in it gets a slot in the frame's view buffer.
 
-use glam::Vec2;
+use std::sync::Arc;
 
-use super::portal::{Kind, Portal};
+use glam::{Vec2, Vec3};
+
+use super::portal::{Kind, Portal, PortalTransform};
 use super::probe::Probe;
 use super::screen::ndc_rect;
+use super::shaft::Shaft;
 use super::view::View;
 use super::MirrorCorrections;
 use crate::scene::ReflectTechnique;
@@ -37,6 +40,30 @@ pub struct PathNode {
     pub depth: u32,
     /// The portals this view sees, nearest first, each with its own subtree.
     pub children: Vec<PathNode>,
+    /// A mirror seen in a curved reflector (and mirrors seen in it): the
+    /// shaft its view shows, in the unfolded space of `view.pre`. What lies
+    /// wholly outside it is neither placed nor drawn ([`Shaft`]).
+    pub shaft: Option<Arc<Shaft>>,
+}
+
+/// What a view lies inside, for shaft culling.
+#[derive(Debug, Clone)]
+enum Inside {
+    /// Nothing that bounds what the view sees.
+    Nothing,
+    /// The view is a curved reflector's, whose bounds these are.
+    Reflector((Vec3, Vec3)),
+    /// The view is seen through a mirror in a curved reflector.
+    Shaft(Arc<Shaft>),
+}
+
+impl Inside {
+    fn shaft(&self) -> Option<&Arc<Shaft>> {
+        match self {
+            Inside::Shaft(s) => Some(s),
+            _ => None,
+        }
+    }
 }
 
 /// The frame's path tree and its views, in slot order.
@@ -129,14 +156,26 @@ impl Window {
     }
 }
 
+/// How a path tree is bounded.
+#[derive(Debug, Clone, Copy)]
+pub struct TreeOptions {
+    /// Most paths (see [`MAX_PATHS`]).
+    pub limit: u32,
+    /// How far the boxes of the shafts that bound what a mirror seen in a
+    /// curved reflector shows are grown ([`Shaft::between`]): the
+    /// subdivided scene's longest edge, since its chords can reach that far
+    /// past a curve.
+    pub shaft_margin: f32,
+}
+
 /// Too many paths: how many were found before counting stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TooManyPaths(pub u32);
 
 impl PathTree {
     /// Follows `portals` from `camera` (of a frame of `size` pixels) up to
-    /// `bounces` deep. Fails when the tree would have more than `limit`
-    /// paths.
+    /// `bounces` deep. Fails when the tree would have more than
+    /// `options.limit` paths.
     pub fn build(
         portals: &[Portal],
         probes: &[Probe],
@@ -144,8 +183,12 @@ impl PathTree {
         size: (u32, u32),
         bounces: u32,
         corrections: MirrorCorrections,
-        limit: u32,
+        options: TreeOptions,
     ) -> Result<PathTree, TooManyPaths> {
+        let TreeOptions {
+            limit,
+            shaft_margin,
+        } = options;
         let mut views = vec![camera];
         let mut builder = Builder {
             portals,
@@ -156,8 +199,16 @@ impl PathTree {
             map_words: 0,
             maps: Vec::new(),
             placed_views: 0,
+            shaft_margin,
         };
-        let children = builder.children(&camera, Excluded::Nothing, 1, bounces, Window::WHOLE)?;
+        let children = builder.children(
+            &camera,
+            Excluded::Nothing,
+            1,
+            bounces,
+            Window::WHOLE,
+            &Inside::Nothing,
+        )?;
         let mut faces = Vec::with_capacity(probes.len());
         for probe in probes {
             // A reflection seen in the map uses a bounce; a refraction none.
@@ -176,7 +227,14 @@ impl PathTree {
                 let view = View::cube_face(probe.centre, face, near.max(1e-4), far);
                 let slot = builder.push(view)?;
                 let excluded = Excluded::Object(probe.object);
-                let children = builder.children(&view, excluded, 1, remaining, Window::WHOLE)?;
+                let children = builder.children(
+                    &view,
+                    excluded,
+                    1,
+                    remaining,
+                    Window::WHOLE,
+                    &Inside::Nothing,
+                )?;
                 six.push(PathNode {
                     portal: None,
                     excluded,
@@ -184,6 +242,7 @@ impl PathTree {
                     slot,
                     depth: 0,
                     children,
+                    shaft: None,
                 });
             }
             faces.push(six);
@@ -199,6 +258,7 @@ impl PathTree {
                 slot: 0,
                 depth: 0,
                 children,
+                shaft: None,
             },
             probes: faces,
             views,
@@ -220,6 +280,8 @@ struct Builder<'a> {
     maps: Vec<(MapKey, u32)>,
     /// Placed-vertex slots handed out so far.
     placed_views: u32,
+    /// How far each box of a shaft is grown ([`Shaft::between`]).
+    shaft_margin: f32,
 }
 
 /// Everything a view's explosion maps depend on (`shaders/curved/map.vert`):
@@ -254,6 +316,27 @@ impl Builder<'_> {
         first
     }
 
+    /// What the virtual view of `portal`, seen in `view` (which lies
+    /// `inside`), lies inside: a curved reflector's view is its reflector's;
+    /// a mirror seen in it bounds what its view shows by the shaft from the
+    /// reflector through the mirror, and so does every mirror seen beyond
+    /// it. A refraction bends the rays, so past one nothing is bounded.
+    fn inside(&self, view: &View, inside: &Inside, portal: &Portal, seen: &View) -> Inside {
+        let mirror = matches!(portal.transform, PortalTransform::Reflect { .. });
+        match (portal.transform, inside) {
+            (PortalTransform::Curved(_), _) if seen.program.is_curved() => {
+                Inside::Reflector(portal.bounds)
+            }
+            (_, Inside::Reflector(reflector)) if mirror && seen.program.is_curved() => {
+                let through = Shaft::moved(view.pre, portal.bounds);
+                Shaft::between(*reflector, through, self.shaft_margin)
+                    .map_or(Inside::Nothing, |s| Inside::Shaft(Arc::new(s)))
+            }
+            (_, Inside::Shaft(s)) if mirror && seen.program.is_curved() => Inside::Shaft(s.clone()),
+            _ => Inside::Nothing,
+        }
+    }
+
     /// Gives `view` the next slot of the view buffer.
     fn push(&mut self, view: View) -> Result<u32, TooManyPaths> {
         let slot = self.views.len() as u32;
@@ -278,6 +361,7 @@ impl Builder<'_> {
         depth: u32,
         remaining: u32,
         window: Window,
+        inside: &Inside,
     ) -> Result<Vec<PathNode>, TooManyPaths> {
         if depth > MAX_DEPTH {
             return Ok(Vec::new());
@@ -290,6 +374,9 @@ impl Builder<'_> {
                     && (depth == 1 || !p.camera_only)
                     && p.visible(view)
                     && p.in_front_of(view.clip_plane)
+                    && inside
+                        .shaft()
+                        .is_none_or(|s| s.may_hold(view.pre, p.bounds))
             })
             .collect();
         let distance = |i: &usize| {
@@ -327,7 +414,9 @@ impl Builder<'_> {
             let slot = self.push(virtual_view)?;
             let left = remaining - u32::from(portal.reflects());
             let excluded = Excluded::Piece(portal.piece);
-            let children = self.children(&virtual_view, excluded, depth + 1, left, seen)?;
+            let within = self.inside(view, inside, portal, &virtual_view);
+            let children =
+                self.children(&virtual_view, excluded, depth + 1, left, seen, &within)?;
             nodes.push(PathNode {
                 portal: Some(i),
                 excluded,
@@ -335,6 +424,7 @@ impl Builder<'_> {
                 slot,
                 depth,
                 children,
+                shaft: within.shaft().cloned(),
             });
         }
         Ok(nodes)
@@ -392,7 +482,10 @@ mod tests {
             (320, 320),
             2,
             MirrorCorrections::default(),
-            100,
+            TreeOptions {
+                limit: 100,
+                shaft_margin: 0.0,
+            },
         )
         .unwrap();
         let mut out = vec![Vec::new(); 2];
@@ -443,5 +536,109 @@ mod tests {
         // Widened until its image reaches into the small mirror, it is kept.
         let overlapping = behind(2, 0.3, 4.0);
         assert_eq!(depths(&[ahead, overlapping]), [vec![0], vec![1]]);
+    }
+
+    #[test]
+    fn a_mirror_outside_the_shaft_a_curved_reflector_sees_through_a_mirror_is_left_out() {
+        use crate::render::view::CurvedReflector;
+        // A curved reflector at the origin, seen by a camera on +z; a mirror
+        // M1 in the plane x = 4 facing it; two small mirrors at x = -2, M2 on
+        // the axis and M3 far off to the side. Through M1 (unfolded: x' = 8
+        // - x = 10) M2 lies in the shaft of rays from the reflector through
+        // M1, M3 (at y = 20) does not: no ray from the reflector through M1
+        // reaches it, though the reflector sees it directly.
+        let reflector = Portal {
+            object: 0,
+            piece: 0,
+            transform: PortalTransform::Curved(CurvedReflector {
+                centre: Vec3::ZERO,
+                near: 0.9,
+                far: 40.0,
+                first: 0,
+                count: 12,
+                map_size: 64,
+            }),
+            weight: Vec3::splat(0.9),
+            technique: Kind::Reflect(ReflectTechnique::Explosion),
+            two_sided: false,
+            camera_only: false,
+            internal: None,
+            bounds: (Vec3::splat(-0.5), Vec3::splat(0.5)),
+            resolution: None,
+        };
+        let x = Vec3::X;
+        let m1 = mirror(
+            1,
+            Vec3::new(4.0, 0.0, 0.0),
+            -x,
+            Vec3::new(4.0, -1.0, -1.0),
+            Vec3::new(4.0, 1.0, 1.0),
+        );
+        let small = |piece, y: f32| {
+            let (lo, hi) = (
+                Vec3::new(-2.0, y - 0.5, -0.5),
+                Vec3::new(-2.0, y + 0.5, 0.5),
+            );
+            mirror(piece, Vec3::new(-2.0, y, 0.0), x, lo, hi)
+        };
+        let (m2, m3) = (small(2, 0.0), small(3, 20.0));
+        let camera = Camera {
+            eye: Vec3::new(0.0, 0.0, 10.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y: 60.0,
+            near: 0.1,
+            far: 100.0,
+        };
+        let options = TreeOptions {
+            limit: 1000,
+            shaft_margin: 0.01,
+        };
+        let portals = [reflector, m1, m2, m3];
+        let view = View::camera(&camera, 1.0);
+        let tree = PathTree::build(
+            &portals,
+            &[],
+            view,
+            (320, 320),
+            3,
+            MirrorCorrections::default(),
+            options,
+        )
+        .unwrap();
+        let curved = tree
+            .root
+            .children
+            .iter()
+            .find(|n| n.portal == Some(0))
+            .unwrap();
+        let seen = |node: &PathNode| {
+            node.children
+                .iter()
+                .map(|c| c.portal.unwrap())
+                .collect::<Vec<_>>()
+        };
+        // Directly, the reflector sees all three mirrors, and bounds nothing.
+        assert_eq!(seen(curved).len(), 3, "{:?}", seen(curved));
+        assert!(curved.shaft.is_none());
+        let through_m1 = curved
+            .children
+            .iter()
+            .find(|n| n.portal == Some(1))
+            .unwrap();
+        assert!(through_m1.shaft.is_some());
+        assert!(seen(through_m1).contains(&2), "{:?}", seen(through_m1));
+        assert!(!seen(through_m1).contains(&3), "{:?}", seen(through_m1));
+        // The shaft carries on past M2; past a mirror the camera sees
+        // directly (a linear view) there is none.
+        let through_m2 = through_m1
+            .children
+            .iter()
+            .find(|n| n.portal == Some(2))
+            .unwrap();
+        assert_eq!(through_m2.shaft, through_m1.shaft);
+        for direct in tree.root.children.iter().filter(|n| n.portal != Some(0)) {
+            assert!(direct.shaft.is_none());
+        }
     }
 }

@@ -226,7 +226,9 @@ fn chunks((first, end): (u32, u32)) -> impl Iterator<Item = (u32, u32)> {
 /// reflector itself) and those wholly clipped by its clip plane. No draw of
 /// the view reaches the first; the second's triangles are clipped whatever
 /// their placed positions, since every vertex program clips the real one.
-/// A curved view through a mirror no longer places what lies behind it.
+/// A curved view through a mirror no longer places what lies behind it,
+/// nor what lies outside the shaft that the mirror shows (no draw of the
+/// view reaches it either, `Recorder::drawable`).
 fn placed_runs(frame: &Frame, node: &PathNode, fine: &FineGeometry) -> Vec<(u32, u32)> {
     let rec = &frame.rec;
     let mut runs: Vec<(u32, u32)> = Vec::new();
@@ -234,9 +236,14 @@ fn placed_runs(frame: &Frame, node: &PathNode, fine: &FineGeometry) -> Vec<(u32,
         let hidden = rec
             .pieces_of(object)
             .all(|piece| node.excluded.hides(piece, object));
-        let clipped = wholly_clipped(node.view.clip_plane, rec.resources.bounds[object]);
+        let bounds = rec.resources.bounds[object];
+        let clipped = wholly_clipped(node.view.clip_plane, bounds);
+        let unseen = node
+            .shaft
+            .as_ref()
+            .is_some_and(|s| !s.may_hold(node.view.pre, bounds));
         let (first, end) = fine.vertex_range(object);
-        if hidden || clipped || first == end {
+        if hidden || clipped || unseen || first == end {
             continue;
         }
         match runs.last_mut() {
