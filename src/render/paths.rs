@@ -53,14 +53,15 @@ enum Inside {
     Nothing,
     /// The view is a curved reflector's, whose bounds these are.
     Reflector((Vec3, Vec3)),
-    /// The view is seen through a mirror in a curved reflector.
-    Shaft(Arc<Shaft>),
+    /// The view is seen through a mirror in a curved reflector (whose
+    /// bounds these are).
+    Shaft((Vec3, Vec3), Arc<Shaft>),
 }
 
 impl Inside {
     fn shaft(&self) -> Option<&Arc<Shaft>> {
         match self {
-            Inside::Shaft(s) => Some(s),
+            Inside::Shaft(_, s) => Some(s),
             _ => None,
         }
     }
@@ -319,20 +320,30 @@ impl Builder<'_> {
     /// What the virtual view of `portal`, seen in `view` (which lies
     /// `inside`), lies inside: a curved reflector's view is its reflector's;
     /// a mirror seen in it bounds what its view shows by the shaft from the
-    /// reflector through the mirror, and so does every mirror seen beyond
-    /// it. A refraction bends the rays, so past one nothing is bounded.
+    /// reflector through the mirror, and a mirror seen beyond it by that
+    /// shaft and its own (a point shown there lies on a ray through both).
+    /// A refraction bends the rays, so past one nothing is bounded.
     fn inside(&self, view: &View, inside: &Inside, portal: &Portal, seen: &View) -> Inside {
         let mirror = matches!(portal.transform, PortalTransform::Reflect { .. });
+        let through = |reflector| {
+            Shaft::between(
+                reflector,
+                Shaft::moved(view.pre, portal.bounds),
+                self.shaft_margin,
+            )
+        };
         match (portal.transform, inside) {
             (PortalTransform::Curved(_), _) if seen.program.is_curved() => {
                 Inside::Reflector(portal.bounds)
             }
             (_, Inside::Reflector(reflector)) if mirror && seen.program.is_curved() => {
-                let through = Shaft::moved(view.pre, portal.bounds);
-                Shaft::between(*reflector, through, self.shaft_margin)
-                    .map_or(Inside::Nothing, |s| Inside::Shaft(Arc::new(s)))
+                through(*reflector)
+                    .map_or(Inside::Nothing, |s| Inside::Shaft(*reflector, Arc::new(s)))
             }
-            (_, Inside::Shaft(s)) if mirror && seen.program.is_curved() => Inside::Shaft(s.clone()),
+            (_, Inside::Shaft(reflector, s)) if mirror && seen.program.is_curved() => {
+                let both = through(*reflector).map_or_else(|| s.clone(), |t| Arc::new(s.and(&t)));
+                Inside::Shaft(*reflector, both)
+            }
             _ => Inside::Nothing,
         }
     }
@@ -443,7 +454,7 @@ fn camera_far(view: &View) -> f32 {
 
 #[cfg(test)]
 mod tests {
-    use glam::Vec3;
+    use glam::{Mat4, Vec3};
 
     use super::*;
     use crate::render::portal::PortalTransform;
@@ -629,14 +640,27 @@ mod tests {
         assert!(through_m1.shaft.is_some());
         assert!(seen(through_m1).contains(&2), "{:?}", seen(through_m1));
         assert!(!seen(through_m1).contains(&3), "{:?}", seen(through_m1));
-        // The shaft carries on past M2; past a mirror the camera sees
-        // directly (a linear view) there is none.
+        // Past M2 the shaft through M1 still bounds what is seen, and the
+        // one through M2 narrows it; past a mirror the camera sees directly
+        // (a linear view) there is none.
         let through_m2 = through_m1
             .children
             .iter()
             .find(|n| n.portal == Some(2))
             .unwrap();
-        assert_eq!(through_m2.shaft, through_m1.shaft);
+        let (outer, inner) = (
+            through_m1.shaft.as_ref().unwrap(),
+            through_m2.shaft.as_ref().unwrap(),
+        );
+        let far_off = (Vec3::new(10.0, 20.0, 0.0), Vec3::new(10.0, 21.0, 0.0));
+        assert!(!outer.may_hold(Mat4::IDENTITY, far_off));
+        assert!(!inner.may_hold(Mat4::IDENTITY, far_off));
+        // M2 lies at x' = 10 unfolded (|y|, |z| ≤ 0.5). A box there beside
+        // it, at y = 2, is still in the shaft through M1 (which reaches
+        // y ≈ 3.6 at x' = 10) but not beyond M2.
+        let beside = (Vec3::new(10.0, 2.0, 0.0), Vec3::new(10.0, 2.5, 0.0));
+        assert!(outer.may_hold(Mat4::IDENTITY, beside));
+        assert!(!inner.may_hold(Mat4::IDENTITY, beside));
         for direct in tree.root.children.iter().filter(|n| n.portal != Some(0)) {
             assert!(direct.shaft.is_none());
         }

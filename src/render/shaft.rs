@@ -15,15 +15,14 @@ use glam::{Mat4, Vec3, Vec4};
 
 use super::portal::corners;
 
-/// Most planes one shaft keeps.
+/// Most planes one shaft between two boxes keeps.
 const MAX_PLANES: usize = 16;
 
 /// The planes bounding a shaft: every point it holds has `plane · (p, 1) ≥ 0`
 /// for each of them.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Shaft {
-    planes: [Vec4; MAX_PLANES],
-    len: usize,
+    planes: Vec<Vec4>,
 }
 
 impl Shaft {
@@ -48,10 +47,7 @@ impl Shaft {
             .fold(0.0f32, |m, p| m.max(p.abs().max_element()))
             .max(1.0);
         let tolerance = scale * 1e-5;
-        let mut shaft = Shaft {
-            planes: [Vec4::ZERO; MAX_PLANES],
-            len: 0,
-        };
+        let mut shaft = Shaft { planes: Vec::new() };
         for i in 0..16 {
             for j in i + 1..16 {
                 for k in j + 1..16 {
@@ -76,24 +72,33 @@ impl Shaft {
                         a.iter().all(|x| f(x) <= tolerance) && b.iter().all(|x| f(x) >= -tolerance);
                     // The boxes' own faces are candidates too, and often the
                     // same plane comes from several triples.
-                    let new = !shaft.planes[..shaft.len]
+                    let new = !shaft
+                        .planes
                         .iter()
                         .any(|o| (*o - plane).abs().max_element() < 1e-4);
-                    if bounds && new && shaft.len < MAX_PLANES {
-                        shaft.planes[shaft.len] = plane;
-                        shaft.len += 1;
+                    if bounds && new && shaft.planes.len() < MAX_PLANES {
+                        shaft.planes.push(plane);
                     }
                 }
             }
         }
-        (shaft.len > 0).then_some(shaft)
+        (!shaft.planes.is_empty()).then_some(shaft)
+    }
+
+    /// What lies in both shafts: a mirror seen beyond a mirror shows only
+    /// points on rays through both.
+    pub fn and(&self, other: &Shaft) -> Shaft {
+        Shaft {
+            planes: self.planes.iter().chain(&other.planes).copied().collect(),
+        }
     }
 
     /// Whether the box `bounds`, moved by `pre`, may hold a point of the
     /// shaft: false only when all its corners lie outside one plane.
     pub fn may_hold(&self, pre: Mat4, bounds: (Vec3, Vec3)) -> bool {
         let moved = corners(bounds).map(|c| pre.transform_point3(c).extend(1.0));
-        !self.planes[..self.len]
+        !self
+            .planes
             .iter()
             .any(|plane| moved.iter().all(|c| plane.dot(*c) < 0.0))
     }
