@@ -46,6 +46,26 @@ pub fn curved_triangles(scene: &Scene) -> Vec<(usize, Vec<Triangle>)> {
         .collect()
 }
 
+/// How far outside a curved reflector's triangles its programs may find a
+/// reflection point: explosion maps accept one up to a quarter of a
+/// triangle past its edges (`EXPLOSION_MARGIN`, `shaders/include/curved.glsl`),
+/// so a quarter of the longest edge of any curved reflector's triangles.
+pub fn reflection_point_slack(scene: &Scene) -> f32 {
+    let longest = curved_objects(scene)
+        .flat_map(|(_, o)| {
+            let m = &o.mesh;
+            m.indices.chunks_exact(3).map(move |t| {
+                let p = [t[0], t[1], t[2]].map(|i| m.positions[i as usize]);
+                (p[0] - p[1])
+                    .length()
+                    .max((p[1] - p[2]).length())
+                    .max((p[2] - p[0]).length())
+            })
+        })
+        .fold(0.0f32, f32::max);
+    0.25 * longest
+}
+
 /// The curved-triangle buffer's bytes: six vec4 per triangle (corners,
 /// then normals), as `include/curved.glsl` reads them; one zero triangle
 /// when there are none (a texel buffer's view cannot be empty).

@@ -145,6 +145,9 @@ pub struct Renderer {
     /// Every curved reflector's portal, whatever its technique (what a
     /// switch of technique starts from).
     curved: Vec<Portal>,
+    /// How far outside its triangles a curved reflector's programs may find
+    /// a reflection point, for the shafts of the path tree.
+    reflector_slack: f32,
     size: (u32, u32),
     stats: FrameStats,
     /// Bumped by every change to what is drawn other than the camera and
@@ -226,6 +229,7 @@ impl Renderer {
             bounces: scene.render.bounces,
             portals,
             probes,
+            reflector_slack: curved::reflection_point_slack(scene),
             curved,
             corrections: MirrorCorrections::default(),
             portals_on: true,
@@ -291,6 +295,7 @@ impl Renderer {
         let options = TreeOptions {
             limit: MAX_PATHS,
             shaft_margin: margin,
+            reflector_margin: self.reflector_slack,
         };
         PathTree::build(portals, probes, camera, self.size, bounces, self.corrections, options).map_err(
             |TooManyPaths(_)| {

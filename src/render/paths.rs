@@ -167,6 +167,10 @@ pub struct TreeOptions {
     /// subdivided scene's longest edge, since its chords can reach that far
     /// past a curve.
     pub shaft_margin: f32,
+    /// How much further a curved reflector's box is grown for its shafts:
+    /// how far outside its triangles its programs may find a reflection
+    /// point (`curved::reflection_point_slack`).
+    pub reflector_margin: f32,
 }
 
 /// Too many paths: how many were found before counting stopped.
@@ -189,6 +193,7 @@ impl PathTree {
         let TreeOptions {
             limit,
             shaft_margin,
+            reflector_margin,
         } = options;
         let mut views = vec![camera];
         let mut builder = Builder {
@@ -201,6 +206,7 @@ impl PathTree {
             maps: Vec::new(),
             placed_views: 0,
             shaft_margin,
+            reflector_margin,
         };
         let children = builder.children(
             &camera,
@@ -283,6 +289,8 @@ struct Builder<'a> {
     placed_views: u32,
     /// How far each box of a shaft is grown ([`Shaft::between`]).
     shaft_margin: f32,
+    /// How much further a reflector's box is ([`TreeOptions`]).
+    reflector_margin: f32,
 }
 
 /// Everything a view's explosion maps depend on (`shaders/curved/map.vert`):
@@ -322,12 +330,14 @@ impl Builder<'_> {
     /// a mirror seen in it bounds what its view shows by the shaft from the
     /// reflector through the mirror, and a mirror seen beyond it by that
     /// shaft and its own (a point shown there lies on a ray through both).
-    /// A refraction bends the rays, so past one nothing is bounded.
+    /// Only mirrors are followed in a curved view; anything else bounds
+    /// nothing.
     fn inside(&self, view: &View, inside: &Inside, portal: &Portal, seen: &View) -> Inside {
         let mirror = matches!(portal.transform, PortalTransform::Reflect { .. });
-        let through = |reflector| {
+        let through = |(lo, hi): (Vec3, Vec3)| {
+            let grown = Vec3::splat(self.reflector_margin);
             Shaft::between(
-                reflector,
+                (lo - grown, hi + grown),
                 Shaft::moved(view.pre, portal.bounds),
                 self.shaft_margin,
             )
@@ -496,6 +506,7 @@ mod tests {
             TreeOptions {
                 limit: 100,
                 shaft_margin: 0.0,
+                reflector_margin: 0.0,
             },
         )
         .unwrap();
@@ -604,6 +615,7 @@ mod tests {
         let options = TreeOptions {
             limit: 1000,
             shaft_margin: 0.01,
+            reflector_margin: 0.0,
         };
         let portals = [reflector, m1, m2, m3];
         let view = View::camera(&camera, 1.0);

@@ -30,23 +30,35 @@ impl Shaft {
     /// `through`, beyond it, each box grown by `margin` first (the
     /// rasterized image of a mirror in a curved reflector is made of chords,
     /// so it can reach a little past the mirror's true image). `None` when
-    /// no plane separates the two boxes (they touch or overlap): the shaft
-    /// then bounds nothing worth testing.
+    /// no plane separates the two grown boxes (they touch or overlap), or
+    /// without a margin: the shaft then bounds nothing worth testing.
     ///
     /// A plane with `f ≤ 0` on all of `from` and `f ≥ 0` on all of
     /// `through` bounds the shaft: for P in `from`, Q in `through` and t ≥ 1,
     /// f(P + t (Q − P)) = (1 − t) f(P) + t f(Q) ≥ 0. The candidates are the
     /// planes through three corners of the two boxes, at least one of each.
     pub fn between(from: (Vec3, Vec3), through: (Vec3, Vec3), margin: f32) -> Option<Shaft> {
+        if margin <= 0.0 {
+            return None;
+        }
         let grow = |(lo, hi): (Vec3, Vec3)| (lo - Vec3::splat(margin), hi + Vec3::splat(margin));
         let a = corners(grow(from));
         let b = corners(grow(through));
-        let points: Vec<Vec3> = a.iter().chain(b.iter()).copied().collect();
-        let scale = points
+        let points: [Vec3; 16] = std::array::from_fn(|i| if i < 8 { a[i] } else { b[i - 8] });
+        let lo = points
             .iter()
-            .fold(0.0f32, |m, p| m.max(p.abs().max_element()))
-            .max(1.0);
-        let tolerance = scale * 1e-5;
+            .fold(Vec3::splat(f32::INFINITY), |m, p| m.min(*p));
+        let hi = points
+            .iter()
+            .fold(Vec3::splat(f32::NEG_INFINITY), |m, p| m.max(*p));
+        let size = (hi - lo).max_element().max(margin);
+        // Rounding is relative to the coordinates' size. A plane is taken
+        // with corners up to `tolerance` on its wrong side; the real boxes
+        // lie `margin` inside the grown ones, so with a tolerance under a
+        // quarter of it they lie strictly on their sides, and the argument
+        // above holds for them exactly.
+        let scale = lo.abs().max(hi.abs()).max_element().max(1.0);
+        let tolerance = (scale * 1e-5).min(margin * 0.25);
         let mut shaft = Shaft { planes: Vec::new() };
         for i in 0..16 {
             for j in i + 1..16 {
@@ -58,7 +70,7 @@ impl Shaft {
                     let (p, q, r) = (points[i], points[j], points[k]);
                     let n = (q - p).cross(r - p);
                     let len = n.length();
-                    if len <= scale * scale * 1e-6 {
+                    if len <= size * size * 1e-6 {
                         continue;
                     }
                     let n = n / len;
@@ -70,8 +82,7 @@ impl Shaft {
                     let f = |x: &Vec3| plane.dot(x.extend(1.0));
                     let bounds =
                         a.iter().all(|x| f(x) <= tolerance) && b.iter().all(|x| f(x) >= -tolerance);
-                    // The boxes' own faces are candidates too, and often the
-                    // same plane comes from several triples.
+                    // The same plane often comes from several triples.
                     let new = !shaft
                         .planes
                         .iter()
@@ -129,7 +140,7 @@ mod tests {
         // A reflector at the origin, a mirror 4 along −z, 2 wide and tall.
         let from = unit_box(Vec3::ZERO, Vec3::splat(0.5));
         let through = unit_box(Vec3::new(0.0, 0.0, -4.0), Vec3::new(1.0, 1.0, 0.0));
-        let shaft = Shaft::between(from, through, 0.0).unwrap();
+        let shaft = Shaft::between(from, through, 1e-3).unwrap();
         let id = Mat4::IDENTITY;
         // Straight beyond the mirror: seen.
         assert!(shaft.may_hold(id, unit_box(Vec3::new(0.0, 0.0, -8.0), Vec3::splat(0.1))));
@@ -164,7 +175,7 @@ mod tests {
     fn random_rays_through_the_mirror_are_never_culled() {
         let from = unit_box(Vec3::new(0.3, 1.0, -0.2), Vec3::new(0.6, 0.4, 0.7));
         let through = unit_box(Vec3::new(1.3, 1.7, -3.97), Vec3::new(1.8, 2.4, 0.0));
-        let shaft = Shaft::between(from, through, 0.0).unwrap();
+        let shaft = Shaft::between(from, through, 1e-3).unwrap();
         let mut seed = 7u32;
         let mut next = || {
             seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
@@ -182,6 +193,9 @@ mod tests {
     #[test]
     fn overlapping_boxes_give_no_shaft() {
         let a = unit_box(Vec3::ZERO, Vec3::ONE);
-        assert!(Shaft::between(a, a, 0.0).is_none());
+        assert!(Shaft::between(a, a, 1e-3).is_none());
+        let b = unit_box(Vec3::new(0.0, 0.0, -4.0), Vec3::ONE);
+        assert!(Shaft::between(a, b, 0.0).is_none());
+        assert!(Shaft::between(a, b, 1e-3).is_some());
     }
 }
