@@ -18,7 +18,7 @@ pub mod resources;
 mod screen;
 mod settings;
 pub mod shading;
-mod shaft;
+pub mod shaft;
 pub mod state;
 mod subdivision;
 mod submit;
