@@ -45,12 +45,7 @@ impl Shaft {
         let a = corners(grow(from));
         let b = corners(grow(through));
         let points: [Vec3; 16] = std::array::from_fn(|i| if i < 8 { a[i] } else { b[i - 8] });
-        let lo = points
-            .iter()
-            .fold(Vec3::splat(f32::INFINITY), |m, p| m.min(*p));
-        let hi = points
-            .iter()
-            .fold(Vec3::splat(f32::NEG_INFINITY), |m, p| m.max(*p));
+        let (lo, hi) = box_of(&points);
         let size = (hi - lo).max_element().max(margin);
         // Rounding is relative to the coordinates' size. A plane is taken
         // with corners up to `tolerance` on its wrong side; the real boxes
@@ -116,15 +111,19 @@ impl Shaft {
 
     /// The box of `bounds` moved by `pre` (for a mirror seen in the view).
     pub fn moved(pre: Mat4, bounds: (Vec3, Vec3)) -> (Vec3, Vec3) {
-        let moved = corners(bounds).map(|c| pre.transform_point3(c));
-        let lo = moved
-            .iter()
-            .fold(Vec3::splat(f32::INFINITY), |m, c| m.min(*c));
-        let hi = moved
-            .iter()
-            .fold(Vec3::splat(f32::NEG_INFINITY), |m, c| m.max(*c));
-        (lo, hi)
+        box_of(&corners(bounds).map(|c| pre.transform_point3(c)))
     }
+}
+
+/// The bounds of `points`.
+fn box_of(points: &[Vec3]) -> (Vec3, Vec3) {
+    let lo = points
+        .iter()
+        .fold(Vec3::splat(f32::INFINITY), |m, p| m.min(*p));
+    let hi = points
+        .iter()
+        .fold(Vec3::splat(f32::NEG_INFINITY), |m, p| m.max(*p));
+    (lo, hi)
 }
 
 #[cfg(test)]
