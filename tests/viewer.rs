@@ -22,9 +22,14 @@ impl Xvfb {
         let _one_at_a_time = SERVERS.lock().unwrap_or_else(|e| e.into_inner());
         // -displayfd: the server picks a free display itself and writes its
         // number once it accepts connections, so neither a display in use
-        // nor the lock of one killed earlier gets in the way.
+        // nor the lock of one killed earlier gets in the way. -noreset: an X
+        // server resets when its last client leaves, and refuses clients
+        // while it does, so a test that starts a second viewer after the
+        // first has gone could find no display (seen: "Failed to open
+        // connection to X server" in 3 of 5 runs of the early-end test).
         let mut child = match Command::new("Xvfb")
             .args([
+                "-noreset",
                 "-displayfd",
                 "1",
                 "-screen",
