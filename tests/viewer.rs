@@ -65,25 +65,26 @@ impl Xvfb {
     /// `mirage args` started in `dir` on this display, stdout dropped and
     /// stderr piped, for a test that acts on it while it runs.
     fn spawn(&self, dir: &Path, args: &[&str]) -> Child {
-        Command::new(env!("CARGO_BIN_EXE_mirage"))
-            .args(args)
-            .current_dir(dir)
-            .env("DISPLAY", &self.display)
-            .env_remove("WAYLAND_DISPLAY")
+        self.command(dir, args)
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap()
     }
 
+    /// `mirage args` run in `dir` on this display to its end.
     fn mirage(&self, dir: &Path, args: &[&str]) -> Output {
-        Command::new(env!("CARGO_BIN_EXE_mirage"))
-            .args(args)
+        self.command(dir, args).output().unwrap()
+    }
+
+    /// `mirage args` in `dir` on this display (and only on it: no Wayland).
+    fn command(&self, dir: &Path, args: &[&str]) -> Command {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_mirage"));
+        c.args(args)
             .current_dir(dir)
             .env("DISPLAY", &self.display)
-            .env_remove("WAYLAND_DISPLAY")
-            .output()
-            .unwrap()
+            .env_remove("WAYLAND_DISPLAY");
+        c
     }
 }
 

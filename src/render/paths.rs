@@ -190,23 +190,16 @@ impl PathTree {
         corrections: MirrorCorrections,
         options: TreeOptions,
     ) -> Result<PathTree, TooManyPaths> {
-        let TreeOptions {
-            limit,
-            shaft_margin,
-            reflector_margin,
-        } = options;
         let mut views = vec![camera];
         let mut builder = Builder {
             portals,
             corrections,
             views: &mut views,
             size,
-            limit,
             map_words: 0,
             maps: Vec::new(),
             placed_views: 0,
-            shaft_margin,
-            reflector_margin,
+            options,
         };
         let children = builder.children(
             &camera,
@@ -280,17 +273,14 @@ struct Builder<'a> {
     /// The frame's size in pixels (a texture mirror's image without a
     /// resolution of its own has it).
     size: (u32, u32),
-    limit: u32,
     map_words: u64,
     /// The explosion maps laid out so far: what each was made for, and its
     /// first word.
     maps: Vec<(MapKey, u32)>,
     /// Placed-vertex slots handed out so far.
     placed_views: u32,
-    /// How far each box of a shaft is grown ([`Shaft::between`]).
-    shaft_margin: f32,
-    /// How much further a reflector's box is ([`TreeOptions`]).
-    reflector_margin: f32,
+    /// The path limit and the shafts' margins.
+    options: TreeOptions,
 }
 
 /// Everything a view's explosion maps depend on (`shaders/curved/map.vert`):
@@ -332,25 +322,23 @@ impl Builder<'_> {
     /// shaft and its own (a point shown there lies on a ray through both).
     /// Only mirrors are followed in a curved view; anything else bounds
     /// nothing.
-    fn inside(&self, view: &View, inside: &Inside, portal: &Portal, seen: &View) -> Inside {
-        let mirror = matches!(portal.transform, PortalTransform::Reflect { .. });
+    fn inside(&self, view: &View, inside: &Inside, portal: &Portal) -> Inside {
         let through = |(lo, hi): (Vec3, Vec3)| {
-            let grown = Vec3::splat(self.reflector_margin);
+            let grown = Vec3::splat(self.options.reflector_margin);
             Shaft::between(
                 (lo - grown, hi + grown),
                 Shaft::moved(view.pre, portal.bounds),
-                self.shaft_margin,
+                self.options.shaft_margin,
             )
         };
+        // A curved portal is followed only from a linear view and a mirror
+        // in a curved view gives a curved view again, so every view below
+        // is a curved one.
         match (portal.transform, inside) {
-            (PortalTransform::Curved(_), _) if seen.program.is_curved() => {
-                Inside::Reflector(portal.bounds)
-            }
-            (_, Inside::Reflector(reflector)) if mirror && seen.program.is_curved() => {
-                through(*reflector)
-                    .map_or(Inside::Nothing, |s| Inside::Shaft(*reflector, Arc::new(s)))
-            }
-            (_, Inside::Shaft(reflector, s)) if mirror && seen.program.is_curved() => {
+            (PortalTransform::Curved(_), _) => Inside::Reflector(portal.bounds),
+            (PortalTransform::Reflect { .. }, Inside::Reflector(reflector)) => through(*reflector)
+                .map_or(Inside::Nothing, |s| Inside::Shaft(*reflector, Arc::new(s))),
+            (PortalTransform::Reflect { .. }, Inside::Shaft(reflector, s)) => {
                 let both = through(*reflector).map_or_else(|| s.clone(), |t| Arc::new(s.and(&t)));
                 Inside::Shaft(*reflector, both)
             }
@@ -361,7 +349,7 @@ impl Builder<'_> {
     /// Gives `view` the next slot of the view buffer.
     fn push(&mut self, view: View) -> Result<u32, TooManyPaths> {
         let slot = self.views.len() as u32;
-        if slot > self.limit {
+        if slot > self.options.limit {
             return Err(TooManyPaths(slot));
         }
         self.views.push(view);
@@ -435,7 +423,7 @@ impl Builder<'_> {
             let slot = self.push(virtual_view)?;
             let left = remaining - u32::from(portal.reflects());
             let excluded = Excluded::Piece(portal.piece);
-            let within = self.inside(view, inside, portal, &virtual_view);
+            let within = self.inside(view, inside, portal);
             let children =
                 self.children(&virtual_view, excluded, depth + 1, left, seen, &within)?;
             nodes.push(PathNode {
