@@ -7,7 +7,7 @@
 //! [`MAX_SEGMENTS`] segments.
 
 mod accel;
-mod color;
+pub mod color;
 mod shade;
 
 use glam::{Vec2, Vec3};

@@ -1,5 +1,7 @@
-//! The final pass: linear HDR colour to exact 8-bit sRGB (see
-//! `shaders/base/encode.frag` for why the driver's sRGB formats are not used).
+//! The final pass: linear HDR colour to 8-bit sRGB, rounded exactly as the
+//! reference ray tracer rounds, by a table lookup ([`super::srgb`]; see
+//! `shaders/include/encode.glsl` for why the driver's sRGB formats are not
+//! used).
 //!
 //! Only pixels where something was drawn are encoded: the pass tests the
 //! frame's depth, and everywhere it is still at the far plane (the clear, or
@@ -20,6 +22,7 @@ use glam::Vec4;
 
 use super::state::{self, Depth, Stencil};
 use crate::error::{Error, Result};
+use crate::gpu::buffer::{Buffer, TexelView};
 use crate::gpu::commands::{submit_once, transition, Transition};
 use crate::gpu::descriptors::{DescriptorSet, SetLayout};
 use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
@@ -59,6 +62,10 @@ pub struct Encoder {
     set_layout: SetLayout,
     layout: PipelineLayout,
     pipeline: Pipeline,
+    /// The encode table (`srgb::table`), as the pass reads it; `_table`
+    /// holds its memory.
+    steps: TexelView,
+    _table: Buffer,
 }
 
 impl Encoder {
@@ -69,7 +76,20 @@ impl Encoder {
         output_format: vk::Format,
         depth_format: vk::Format,
     ) -> Result<Encoder> {
-        let set_layout = SetLayout::new(ctx, &[(vk::DescriptorType::STORAGE_IMAGE, 1)])?;
+        let set_layout = SetLayout::new(
+            ctx,
+            &[
+                (vk::DescriptorType::STORAGE_IMAGE, 1),
+                (vk::DescriptorType::UNIFORM_TEXEL_BUFFER, 1),
+            ],
+        )?;
+        let table = Buffer::with_data(
+            ctx,
+            "sRGB encode table",
+            &super::srgb::table_bytes(),
+            vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
+        )?;
+        let steps = TexelView::new(ctx, &table, vk::Format::R32_UINT)?;
         // The shader names the HDR target's format (a storage image's
         // format qualifier): RGBA32F, or RGBA16F where measured.
         let fragment = if ctx.hdr_format() == vk::Format::R16G16B16A16_SFLOAT {
@@ -99,6 +119,8 @@ impl Encoder {
             set_layout,
             layout,
             pipeline,
+            steps,
+            _table: table,
         })
     }
 
@@ -107,6 +129,7 @@ impl Encoder {
     pub fn bind(&self, hdr: &Image) -> Result<DescriptorSet> {
         let set = DescriptorSet::new(&self.ctx, &self.set_layout)?;
         set.write_storage_image(0, hdr.view());
+        set.write_texel_buffer(1, self.steps.handle());
         Ok(set)
     }
 
@@ -225,5 +248,56 @@ impl Encoder {
                     result: vk::Result::ERROR_UNKNOWN,
                 })?;
         Ok(texel.map(|k| f32::from(k) / 255.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gpu::ContextOptions;
+    use crate::reference::color::linear_to_srgb;
+    use crate::render::srgb::{table, LOWEST, SHIFT};
+
+    /// The pass on the device rounds as the reference does: on both sides
+    /// of every step of the code (the first value of each and the float
+    /// just below it), and for values outside [0, 1].
+    #[test]
+    fn the_pass_encodes_as_the_reference_at_every_step() {
+        let options = ContextOptions {
+            validation: true,
+            device: None,
+            window: None,
+            pipeline_statistics: false,
+        };
+        let Some(ctx) = crate::gpu::context::test_context(&options) else {
+            return;
+        };
+        let counts = ctx.validation();
+        let encoder = Encoder::new(
+            &ctx,
+            ImageDesc::output_target(1, 1).format,
+            ctx.depth_format(),
+        )
+        .unwrap();
+        let mut values = vec![-1.0, -0.0, 0.0, 1e-5, 1.0, 1.5, f32::INFINITY];
+        for (i, b) in table().iter().enumerate() {
+            if b.up < 1 << SHIFT {
+                let up = LOWEST + ((i as u32) << SHIFT) + b.up;
+                values.extend([f32::from_bits(up - 1), f32::from_bits(up)]);
+            }
+        }
+        assert!(values.len() > 2 * 250, "every step is tried");
+        for rgb in values.chunks(3) {
+            let c: [f32; 3] = std::array::from_fn(|k| rgb.get(k).copied().unwrap_or(0.0));
+            let got = encoder
+                .encode_on_device(Vec4::new(c[0], c[1], c[2], 1.0))
+                .unwrap();
+            for (value, code) in c.into_iter().zip(got) {
+                let code = (code * 255.0).round() as u8;
+                assert_eq!(code, linear_to_srgb(value), "{value:e}");
+            }
+        }
+        drop((encoder, ctx));
+        assert_eq!(counts.total(), 0, "validation messages");
     }
 }
