@@ -79,8 +79,18 @@ pub fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
         comparison.write(&paths)?;
         Some(comparison.metrics)
     } else {
-        let image = Renderer::with_context(ctx, &scene)?.render()?;
-        write_png(&image, &output)?;
+        let mut renderer = Renderer::with_context(ctx, &scene)?;
+        let image = renderer.render()?;
+        // The PNG is encoded and flushed to disk while the renderer and
+        // the device are torn down (each 10-30 ms on lavapipe): both are
+        // done before the command says anything or returns.
+        std::thread::scope(|s| {
+            let written = s.spawn(|| write_png(&image, &output));
+            drop(renderer);
+            written
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        })?;
         None
     };
     print_wrote(&output, &scene, start);
