@@ -82,8 +82,9 @@ pub fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
         let mut renderer = Renderer::with_context(ctx, &scene)?;
         let image = renderer.render()?;
         // The PNG is encoded and flushed to disk while the renderer and
-        // the device are torn down (each 10-30 ms on lavapipe): both are
-        // done before the command says anything or returns.
+        // the device are torn down (on lavapipe 6-12 ms and 14-27 ms,
+        // docs/performance.md change 32): both are done before the command
+        // says anything or returns.
         std::thread::scope(|s| {
             let written = s.spawn(|| write_png(&image, &output));
             drop(renderer);

@@ -7,7 +7,7 @@
 //! [`MAX_SEGMENTS`] segments.
 
 mod accel;
-pub mod color;
+pub(crate) mod color;
 mod shade;
 
 use glam::{Vec2, Vec3};

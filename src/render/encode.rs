@@ -256,11 +256,11 @@ mod tests {
     use super::*;
     use crate::gpu::ContextOptions;
     use crate::reference::color::linear_to_srgb;
-    use crate::render::srgb::{table, LOWEST, SHIFT};
 
     /// The pass on the device rounds as the reference does: on both sides
-    /// of every step of the code (the first value of each and the float
-    /// just below it), and for values outside [0, 1].
+    /// of every step of the code (the first value of each code and the
+    /// value just below it, on the grid of the HDR target's format), and
+    /// for values outside [0, 1].
     #[test]
     fn the_pass_encodes_as_the_reference_at_every_step() {
         let options = ContextOptions {
@@ -279,14 +279,39 @@ mod tests {
             ctx.depth_format(),
         )
         .unwrap();
-        let mut values = vec![-1.0, -0.0, 0.0, 1e-5, 1.0, 1.5, f32::INFINITY];
-        for (i, b) in table().iter().enumerate() {
-            if b.up < 1 << SHIFT {
-                let up = LOWEST + ((i as u32) << SHIFT) + b.up;
-                values.extend([f32::from_bits(up - 1), f32::from_bits(up)]);
+        // A half float is a float with the low 13 bits of its mantissa
+        // clear (every step lies above the smallest normal half).
+        let grid = if ctx.hdr_format() == vk::Format::R16G16B16A16_SFLOAT {
+            1 << 13
+        } else {
+            1
+        };
+        let mut values = vec![
+            -1.0,
+            -0.0,
+            0.0,
+            f32::MIN_POSITIVE / 2.0,
+            1e-5,
+            1.0,
+            1.5,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NAN,
+        ];
+        for code in 1..=255u8 {
+            // The first value on the grid that encodes to `code` or more
+            // (positive floats order as their bits).
+            let (mut lo, mut hi) = (0u32, 1.0f32.to_bits() / grid);
+            while hi - lo > 1 {
+                let mid = lo + (hi - lo) / 2;
+                if linear_to_srgb(f32::from_bits(mid * grid)) >= code {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
             }
+            values.extend([f32::from_bits(lo * grid), f32::from_bits(hi * grid)]);
         }
-        assert!(values.len() > 2 * 250, "every step is tried");
         for rgb in values.chunks(3) {
             let c: [f32; 3] = std::array::from_fn(|k| rgb.get(k).copied().unwrap_or(0.0));
             let got = encoder

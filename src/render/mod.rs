@@ -19,7 +19,7 @@ mod screen;
 mod settings;
 pub mod shading;
 pub mod shaft;
-pub mod srgb;
+mod srgb;
 pub mod state;
 mod subdivision;
 mod submit;

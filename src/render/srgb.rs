@@ -6,7 +6,8 @@
 //! 8-bit code (at most a third of one, near 0.5), so it holds at most one
 //! value where the code goes up: the table gives each bucket its first
 //! value's code and where in the bucket that value lies, and the pass adds
-//! one at and past it (`shaders/include/encode.glsl`). Below 2^-13 every value encodes
+//! one at and past it (`shaders/include/encode.glsl`; [`encode`] is its
+//! twin on the CPU, reading the same words). Below 2^-13 every value encodes
 //! to 0 (the first step is at about 1.5e-4), from 1 up to 255.
 //!
 //! Why a table: on llvmpipe the three `pow` were a third of the pass, and a
@@ -28,20 +29,13 @@ pub const BUCKETS: usize = ((ONE - LOWEST) >> SHIFT) as usize;
 /// last value.
 const NEVER: u32 = 1 << SHIFT;
 
-/// One bucket: `code` of its first value, and where the code goes up by one.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Bucket {
-    /// The code of the bucket's first value.
-    pub code: u32,
-    /// The low [`SHIFT`] bits of the first value that encodes to `code + 1`
-    /// ([`NEVER`] where none in it does).
-    pub up: u32,
-}
-
-/// The table, computed from [`linear_to_srgb`] itself (a bisection per
-/// bucket; the sRGB curve rises with its input, which the tests check for
-/// every float the table covers).
-pub fn table() -> Vec<Bucket> {
+/// The table as the encode pass reads it: one word (an R32_UINT texel) per
+/// bucket, the code of its first value in bits 16 and up, and in the low
+/// bits where the code goes up by one: the low [`SHIFT`] bits of the first
+/// value in the bucket that encodes one higher, or [`NEVER`]. Made from
+/// [`linear_to_srgb`] itself (a bisection per bucket; the sRGB curve rises
+/// with its input, which the tests check for every float the table covers).
+pub fn table() -> Vec<u32> {
     let code = |bits: u32| u32::from(linear_to_srgb(f32::from_bits(bits)));
     (0..BUCKETS as u32)
         .map(|i| {
@@ -49,10 +43,7 @@ pub fn table() -> Vec<Bucket> {
             let last = first + (1 << SHIFT) - 1;
             let base = code(first);
             if code(last) == base {
-                return Bucket {
-                    code: base,
-                    up: NEVER,
-                };
+                return base << 16 | NEVER;
             }
             // code(lo) == base, code(hi) > base.
             let (mut lo, mut hi) = (first, last);
@@ -64,56 +55,54 @@ pub fn table() -> Vec<Bucket> {
                     hi = mid;
                 }
             }
-            Bucket {
-                code: base,
-                up: hi - first,
-            }
+            base << 16 | (hi - first)
         })
         .collect()
 }
 
-/// The table as the encode pass's texel buffer reads it: one R32_UINT
-/// texel per bucket, `code << 16 | up`.
+/// [`table`] as the bytes of the encode pass's texel buffer.
 pub fn table_bytes() -> Vec<u8> {
-    table()
-        .iter()
-        .flat_map(|b| (b.code << 16 | b.up).to_le_bytes())
-        .collect()
+    table().into_iter().flat_map(u32::to_le_bytes).collect()
 }
 
-/// What the encode pass computes for `c`, on the CPU (the shader's twin).
-pub fn encode(table: &[Bucket], c: f32) -> u8 {
+/// What the encode pass computes for `c` from `table`: the shader's twin,
+/// step for step (`shaders/include/encode.glsl`), for the tests.
+#[cfg(test)]
+pub fn encode(table: &[u32], c: f32) -> u8 {
     let b = c.to_bits();
-    if !(LOWEST..=0x7f80_0000).contains(&b) {
-        return 0; // below 2^-13, negative, NaN
-    }
-    if b >= ONE {
-        return 255; // 1 to +infinity
-    }
-    let bucket = table[((b - LOWEST) >> SHIFT) as usize];
-    let low = b & ((1 << SHIFT) - 1);
-    (bucket.code + u32::from(low >= bucket.up)) as u8
+    let word = table[((b.clamp(LOWEST, ONE - 1) - LOWEST) >> SHIFT) as usize];
+    let k = (word >> 16) + u32::from((b & (NEVER - 1)) >= (word & 0xffff));
+    // Below 2^-13, negative (the sign bit) or NaN: 0; 1 to +infinity: 255.
+    let k = if !(LOWEST..=0x7f80_0000).contains(&b) {
+        0
+    } else if b >= ONE {
+        255
+    } else {
+        k
+    };
+    k as u8
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// Each bucket holds at most one step, and each step (from a code to
+    /// the next) lies inside its bucket, where the table records it.
     #[test]
     fn every_bucket_holds_at_most_one_step() {
         let t = table();
         assert_eq!(t.len(), 3328);
-        for (i, pair) in t.windows(2).enumerate() {
+        for (i, word) in t.iter().enumerate() {
             let next_first = LOWEST + ((i as u32 + 1) << SHIFT);
-            let step = u32::from(linear_to_srgb(f32::from_bits(next_first)));
-            assert!(
-                step - pair[0].code <= 1,
-                "bucket {i} spans {} steps",
-                step - pair[0].code
-            );
+            let next = u32::from(linear_to_srgb(f32::from_bits(next_first)));
+            let ups = next - (word >> 16);
+            assert!(ups <= 1, "bucket {i} spans {ups} steps");
+            // A step at the next bucket's first value would be missed here.
+            assert_eq!(ups == 1, word & 0xffff != NEVER, "bucket {i}");
         }
-        assert_eq!(t[0].code, 0);
-        assert_eq!(t[BUCKETS - 1].code, 255);
+        assert_eq!(t[0] >> 16, 0);
+        assert_eq!(t[BUCKETS - 1] >> 16, 255);
     }
 
     /// Every float the table covers, and the edges around it: the lookup is
