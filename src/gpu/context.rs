@@ -532,6 +532,16 @@ pub(crate) fn test_context(options: &ContextOptions) -> Option<Arc<Context>> {
     }
 }
 
+/// [`test_context`] with the validation layer on, as every GPU test runs
+/// (its owner checks `validation()` once the context is gone).
+#[cfg(test)]
+pub(crate) fn validated_test_context() -> Option<Arc<Context>> {
+    test_context(&ContextOptions {
+        validation: true,
+        ..ContextOptions::default()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -150,19 +150,12 @@ const TO_SHADER: Transition = Transition {
 mod tests {
     use super::*;
     use crate::gpu::readback::{readback_buffer, record_copy};
-    use crate::gpu::ContextOptions;
 
     /// A texture uploaded in bands of 3 rows (and a last band of 2) reads
     /// back exactly as given.
     #[test]
     fn banded_upload_places_every_row() {
-        let options = ContextOptions {
-            validation: true,
-            device: None,
-            window: None,
-            pipeline_statistics: false,
-        };
-        let Some(ctx) = crate::gpu::context::test_context(&options) else {
+        let Some(ctx) = crate::gpu::context::validated_test_context() else {
             return;
         };
         let counts = ctx.validation();

@@ -254,7 +254,6 @@ impl Encoder {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gpu::ContextOptions;
     use crate::reference::color::linear_to_srgb;
 
     /// The pass on the device rounds as the reference does: on both sides
@@ -263,13 +262,7 @@ mod tests {
     /// for values outside [0, 1].
     #[test]
     fn the_pass_encodes_as_the_reference_at_every_step() {
-        let options = ContextOptions {
-            validation: true,
-            device: None,
-            window: None,
-            pipeline_statistics: false,
-        };
-        let Some(ctx) = crate::gpu::context::test_context(&options) else {
+        let Some(ctx) = crate::gpu::context::validated_test_context() else {
             return;
         };
         let counts = ctx.validation();

@@ -294,10 +294,10 @@ mod tests {
     /// one's settings has them all, changed ones included.
     #[test]
     fn settings_carry_over_to_another_renderer() {
-        let options = crate::gpu::ContextOptions::default();
-        let Some(ctx) = crate::gpu::context::test_context(&options) else {
+        let Some(ctx) = crate::gpu::context::validated_test_context() else {
             return;
         };
+        let counts = ctx.validation();
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/showcase.toml");
         let scene = Scene::load(&path).unwrap();
         let mut old = Renderer::with_context(ctx.clone(), &scene).unwrap();
@@ -322,6 +322,8 @@ mod tests {
             apply(&mut rebuilt, change).unwrap();
         }
         assert_eq!(settings(&rebuilt), changed);
+        drop((old, rebuilt));
+        assert_eq!(counts.total(), 0, "validation messages");
     }
 
     #[test]
