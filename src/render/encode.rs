@@ -255,6 +255,7 @@ impl Encoder {
 mod tests {
     use super::*;
     use crate::reference::color::linear_to_srgb;
+    use crate::render::srgb::first_where;
 
     /// The pass on the device rounds as the reference does: on both sides
     /// of every step of the code (the first value of each code and the
@@ -292,18 +293,13 @@ mod tests {
             f32::NAN,
         ];
         for code in 1..=255u8 {
-            // The first value on the grid that encodes to `code` or more
-            // (positive floats order as their bits).
-            let (mut lo, mut hi) = (0u32, 1.0f32.to_bits() / grid);
-            while hi - lo > 1 {
-                let mid = lo + (hi - lo) / 2;
-                if linear_to_srgb(f32::from_bits(mid * grid)) >= code {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-            }
-            values.extend([f32::from_bits(lo * grid), f32::from_bits(hi * grid)]);
+            // The first value on the grid that encodes to `code` or more,
+            // found from linear_to_srgb itself (not from the table).
+            let at = |k: u32| f32::from_bits(k * grid);
+            let up = first_where(0, 1.0f32.to_bits() / grid, |k| {
+                linear_to_srgb(at(k)) >= code
+            });
+            values.extend([at(up - 1), at(up)]);
         }
         for rgb in values.chunks(3) {
             let c: [f32; 3] = std::array::from_fn(|k| rgb.get(k).copied().unwrap_or(0.0));

@@ -77,13 +77,8 @@ impl Shaft {
                     let f = |x: &Vec3| plane.dot(x.extend(1.0));
                     let bounds =
                         a.iter().all(|x| f(x) <= tolerance) && b.iter().all(|x| f(x) >= -tolerance);
-                    // The same plane often comes from several triples.
-                    let new = !shaft
-                        .planes
-                        .iter()
-                        .any(|o| (*o - plane).abs().max_element() < 1e-4);
-                    if bounds && new && shaft.planes.len() < MAX_PLANES {
-                        shaft.planes.push(plane);
+                    if bounds && shaft.planes.len() < MAX_PLANES {
+                        shaft.add(plane);
                     }
                 }
             }
@@ -94,8 +89,21 @@ impl Shaft {
     /// What lies in both shafts: a mirror seen beyond a mirror shows only
     /// points on rays through both.
     pub fn and(&self, other: &Shaft) -> Shaft {
-        Shaft {
-            planes: self.planes.iter().chain(&other.planes).copied().collect(),
+        let mut both = self.clone();
+        other.planes.iter().for_each(|p| both.add(*p));
+        both
+    }
+
+    /// Adds `plane` unless the shaft has it already: the same plane often
+    /// comes from several triples of corners, and two shafts from one
+    /// reflector share some.
+    fn add(&mut self, plane: Vec4) {
+        if !self
+            .planes
+            .iter()
+            .any(|o| (*o - plane).abs().max_element() < 1e-4)
+        {
+            self.planes.push(plane);
         }
     }
 
@@ -187,6 +195,20 @@ mod tests {
             let x = p + (q - p) * (1.0 + 5.0 * next());
             assert!(shaft.may_hold(Mat4::IDENTITY, (x, x)), "{p} → {q} → {x}");
         }
+    }
+
+    /// A plane both shafts have is kept once.
+    #[test]
+    fn both_shafts_keep_a_shared_plane_once() {
+        let from = unit_box(Vec3::ZERO, Vec3::splat(0.5));
+        let through = unit_box(Vec3::new(0.0, 0.0, -4.0), Vec3::new(1.0, 1.0, 0.0));
+        let shaft = Shaft::between(from, through, 1e-3).unwrap();
+        assert_eq!(shaft.and(&shaft), shaft);
+        let other = unit_box(Vec3::new(3.0, 0.0, -4.0), Vec3::new(1.0, 1.0, 0.0));
+        let second = Shaft::between(from, other, 1e-3).unwrap();
+        let both = shaft.and(&second);
+        assert!(both.planes.len() < shaft.planes.len() + second.planes.len());
+        assert!(both.planes.len() > shaft.planes.len());
     }
 
     #[test]

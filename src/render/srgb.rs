@@ -6,8 +6,8 @@
 //! 8-bit code (at most a third of one, near 0.5), so it holds at most one
 //! value where the code goes up: the table gives each bucket its first
 //! value's code and where in the bucket that value lies, and the pass adds
-//! one at and past it (`shaders/include/encode.glsl`; [`encode`] is its
-//! twin on the CPU, reading the same words). Below 2^-13 every value encodes
+//! one at and past it (`shaders/include/encode.glsl`; `encode`, for the
+//! tests, is its twin on the CPU, reading the same words). Below 2^-13 every value encodes
 //! to 0 (the first step is at about 1.5e-4), from 1 up to 255.
 //!
 //! Why a table: on llvmpipe the three `pow` were a third of the pass, and a
@@ -18,13 +18,13 @@
 use crate::reference::color::linear_to_srgb;
 
 /// The bits of 2^-13, the first bucket's first value.
-pub const LOWEST: u32 = 0x3900_0000;
+const LOWEST: u32 = 0x3900_0000;
 /// The bits of 1.0, where the last bucket ends.
-pub const ONE: u32 = 0x3f80_0000;
+const ONE: u32 = 0x3f80_0000;
 /// Low mantissa bits a bucket spans (23 less the 8 that index it).
-pub const SHIFT: u32 = 15;
+const SHIFT: u32 = 15;
 /// The number of buckets.
-pub const BUCKETS: usize = ((ONE - LOWEST) >> SHIFT) as usize;
+const BUCKETS: usize = ((ONE - LOWEST) >> SHIFT) as usize;
 /// A bucket's `up` where the code does not change inside it: past its
 /// last value.
 const NEVER: u32 = 1 << SHIFT;
@@ -45,19 +45,25 @@ pub fn table() -> Vec<u32> {
             if code(last) == base {
                 return base << 16 | NEVER;
             }
-            // code(lo) == base, code(hi) > base.
-            let (mut lo, mut hi) = (first, last);
-            while hi - lo > 1 {
-                let mid = lo + (hi - lo) / 2;
-                if code(mid) == base {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            base << 16 | (hi - first)
+            let up = first_where(first, last, |bits| code(bits) > base);
+            base << 16 | (up - first)
         })
         .collect()
+}
+
+/// The first of `lo + 1..=hi` where `above` holds, for an `above` that is
+/// false at `lo`, true at `hi` and never false again once true (a
+/// bisection; positive floats order as their bits).
+pub fn first_where(mut lo: u32, mut hi: u32, above: impl Fn(u32) -> bool) -> u32 {
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if above(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
 }
 
 /// [`table`] as the bytes of the encode pass's texel buffer.
