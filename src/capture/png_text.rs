@@ -15,6 +15,10 @@ pub fn encode(image: &RgbImage, text: &[(&str, String)]) -> Result<Vec<u8>> {
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
         encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        // The fast setting, as `mirage render` writes: a tenth of the
+        // default's time for files about a fifth larger, and on a CPU device
+        // the encoders share the cores with the next capture's rendering.
+        encoder.set_compression(png::Compression::Fast);
         for (keyword, value) in text {
             encoder
                 .add_text_chunk((*keyword).to_string(), latin1(value))
