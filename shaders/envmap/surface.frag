@@ -1,5 +1,6 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #define CUSTOM_PUSH
 #include "scene_data.glsl"
 #include "shading.glsl"
@@ -67,41 +68,23 @@ bool find_exit(vec3 p, vec3 t1, out vec3 exit, out vec3 n_out) {
     return true;
 }
 
-// The colour a ray `t1` inside the solid brings through the interface it
-// meets at `from_centre` (relative to the map's centre; `n_out` the outward
-// normal there). The interface is a refractor's back face, from `ior` into
-// air (SCENE_FORMAT.md), which adds no local colour: the transmitted light is
+// What a pixel of the surface shows, through at most three marches along
+// the cube map (env_along), each run at most once, in one loop that is not
+// unrolled. llvmpipe inlines every call, and with a call per case (the
+// mirrored ray; the ray that follows it where there is no refracted ray;
+// the sliver; the exit interface's internally mirrored and transmitted
+// rays, once for back faces and once for front faces) the program held
+// seven marches of nine lookups each: slow to compile (45-67 ms for this
+// pipeline) and slower to run than the loop (docs/performance.md, change
+// 34). The arithmetic of each case is what it was, term for term.
+//
+// The exit interface is a refractor's back face, from `ior` into air
+// (SCENE_FORMAT.md), which adds no local colour: the transmitted light is
 // tinted by `transmittance` and weighted by that interface's Fresnel term,
-// and the internally mirrored ray adds `reflectance` times what it sees. That
-// ray is looked up as leaving the solid at once (it would cross the solid
-// again), as under total internal reflection, where it is what the
+// and the internally mirrored ray adds `reflectance` times what it sees.
+// That ray is looked up as leaving the solid at once (it would cross the
+// solid again), as under total internal reflection, where it is what the
 // transmitted term follows (F = 1 with fresnel).
-vec3 leaving(vec3 from_centre, vec3 t1, vec3 n_out, float ior, bool bounce_left, vec3 T, vec3 R) {
-    vec3 t2 = refract(t1, -n_out, ior);
-    bool tir = dot(t2, t2) == 0.0;
-    vec3 inside = reflect(t1, -n_out);
-    vec3 internal = (tir || bounce_left) ? env_along(env, from_centre, inside) : vec3(0.0);
-    vec3 outside = tir ? internal : env_along(env, from_centre, normalize(t2));
-    if (surface_flags.x != 0u) {
-        float F = tir ? 1.0 : fresnel_dielectric(dot(t1, n_out), ior, 1.0);
-        return T * (1.0 - F) * outside + (bounce_left ? R * F * internal : vec3(0.0));
-    }
-    return T * outside + (bounce_left ? R * internal : vec3(0.0));
-}
-
-// The colour the refracted ray t1 brings from the solid's far side: it
-// leaves where find_exit says.
-vec3 through_solid(vec3 p, vec3 t1, float ior, bool bounce_left, vec3 T, vec3 R) {
-    vec3 exit;
-    vec3 n_out;
-    if (!find_exit(p, t1, exit, n_out)) {
-        // A sliver at the silhouette: no exit to refract at; the ray still
-        // leaves through one, so it is tinted once more.
-        return T * env_along(env, p - pc.centre.xyz, t1);
-    }
-    return leaving(exit - pc.centre.xyz, t1, n_out, ior, bounce_left, T, R);
-}
-
 void main() {
     Material m = surface_material();
     uint mode = opaque(pc.ids.y);
@@ -113,30 +96,95 @@ void main() {
     vec3 x0 = in_position - pc.centre.xyz;
     vec3 T = surface_transmittance.rgb;
     vec3 R = surface_reflectance.rgb;
+    // The interface the ray leaves the solid through (`exits`): where it is
+    // (relative to the map's centre), the ray inside and the outward normal.
+    bool exits = false;
+    vec3 from_centre = x0;
+    vec3 t_in = incident;
+    vec3 n_out = N;
+    // A sliver at the silhouette (envmap-pixel): no exit to refract at; the
+    // refracted ray still leaves through one, so it is tinted once more.
+    bool sliver = false;
+    vec3 c = vec3(0.0);
+    vec3 t1 = vec3(0.0);
+    vec3 refracted = vec3(0.0);
+    // March a: the mirrored ray, where a reflection is left (and where no
+    // refracted ray exists, which follows it).
+    bool want_mirrored = false;
     if (!gl_FrontFacing) {
         // A refractor's back face, seen only from inside it (the technique
         // draws back faces only when the eye may be inside): the eye ray
         // leaves the medium here, with either technique.
-        out_color = vec4(leaving(x0, incident, N, ior, bounce_left, T, R), 1.0);
+        exits = true;
+    } else {
+        c = local_color(m, in_position, N, in_uv, eye);
+        want_mirrored = bounce_left;
+        if (mode == 1u) {
+            // The classic technique: the interpolated refracted eye ray is
+            // the lookup direction, the surroundings taken as infinitely far.
+            refracted = env_at(env, normalize(in_refracted)).rgb;
+        } else if (mode == 2u) {
+            t1 = refract(incident, N, 1.0 / ior);
+            if (dot(t1, t1) == 0.0) {
+                // No refracted ray (an ior below 1): the refracted term
+                // follows the mirrored ray, bounce or none (SCENE_FORMAT.md).
+                want_mirrored = true;
+            } else {
+                vec3 exit;
+                if (find_exit(in_position, t1, exit, n_out)) {
+                    exits = true;
+                    from_centre = exit - pc.centre.xyz;
+                    t_in = t1;
+                } else {
+                    sliver = true;
+                }
+            }
+        }
+    }
+    vec3 t2 = vec3(0.0);
+    bool tir = false;
+    vec3 inside = vec3(0.0);
+    if (exits) {
+        t2 = refract(t_in, -n_out, ior);
+        tir = dot(t2, t2) == 0.0;
+        inside = reflect(t_in, -n_out);
+    }
+    // March b: the internally mirrored ray; march c: the transmitted ray, or
+    // the sliver's refracted one.
+    bool want_internal = exits && (tir || bounce_left);
+    bool want_outside = (exits && !tir) || sliver;
+    vec3 seen[3] = vec3[3](vec3(0.0), vec3(0.0), vec3(0.0));
+    [[dont_unroll]] for (int i = 0; i < 3; ++i) {
+        bool wanted = i == 0 ? want_mirrored : (i == 1 ? want_internal : want_outside);
+        if (wanted) {
+            vec3 origin = i == 0 ? x0 : (i == 1 ? from_centre : (sliver ? x0 : from_centre));
+            vec3 d = i == 0 ? reflect(incident, N)
+                            : (i == 1 ? inside : (sliver ? t1 : normalize(t2)));
+            seen[i] = env_along(env, origin, d);
+        }
+    }
+    vec3 leaving = vec3(0.0);
+    if (exits) {
+        vec3 internal = seen[1];
+        vec3 outside = tir ? internal : seen[2];
+        if (surface_flags.x != 0u) {
+            float F = tir ? 1.0 : fresnel_dielectric(dot(t_in, n_out), ior, 1.0);
+            leaving = T * (1.0 - F) * outside + (bounce_left ? R * F * internal : vec3(0.0));
+        } else {
+            leaving = T * outside + (bounce_left ? R * internal : vec3(0.0));
+        }
+    }
+    if (!gl_FrontFacing) {
+        out_color = vec4(leaving, 1.0);
         return;
     }
-    vec3 c = local_color(m, in_position, N, in_uv, eye);
-    vec3 mirrored = bounce_left ? env_along(env, x0, reflect(incident, N)) : vec3(0.0);
+    vec3 mirrored = bounce_left ? seen[0] : vec3(0.0);
     if (mode == 0u) {
         out_color = vec4(c + surface_reflectance.rgb * mirrored, 1.0);
         return;
     }
-    vec3 refracted;
-    if (mode == 1u) {
-        // The classic technique: the interpolated refracted eye ray is the
-        // lookup direction, the surroundings taken as infinitely far.
-        refracted = env_at(env, normalize(in_refracted)).rgb;
-    } else {
-        vec3 t1 = refract(incident, N, 1.0 / ior);
-        // No refracted ray (an ior below 1): the refracted term follows the
-        // mirrored ray, bounce or none (SCENE_FORMAT.md).
-        refracted = dot(t1, t1) == 0.0 ? env_along(env, x0, reflect(incident, N))
-                                       : through_solid(in_position, t1, ior, bounce_left, T, R);
+    if (mode == 2u) {
+        refracted = dot(t1, t1) == 0.0 ? seen[0] : (sliver ? T * seen[2] : leaving);
     }
     float cos_i = clamp(-dot(incident, N), 0.0, 1.0);
     if (surface_flags.x != 0u) {

@@ -34,15 +34,23 @@ vec4 env_at(sampler2D env, vec3 d) {
 // Colour seen along the ray x0 + t * d (x0 relative to the cube's centre, d
 // unit): fixed-point iterations on |x0 + t d| = the distance stored towards
 // the current guess (a "distance impostor").
+// The last lookup is the ninth round of the loop, and the loop is not
+// unrolled: one lookup in the program instead of nine, which llvmpipe
+// compiles and runs faster (docs/performance.md, change 34).
 vec3 env_along(sampler2D env, vec3 x0, vec3 d) {
     vec3 towards = d;
     float b = dot(x0, d);
     float c = dot(x0, x0);
-    for (int i = 0; i < 8; ++i) {
-        float r = env_at(env, towards).a;
+    vec4 seen;
+    [[dont_unroll]] for (int i = 0; i <= 8; ++i) {
+        seen = env_at(env, towards);
+        if (i == 8) {
+            break;
+        }
+        float r = seen.a;
         // Where r is nearer than the ray ever gets, keep the last guess.
         float disc = max(b * b - (c - r * r), 0.0);
         towards = x0 + (sqrt(disc) - b) * d;
     }
-    return env_at(env, towards).rgb;
+    return seen.rgb;
 }
