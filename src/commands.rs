@@ -45,6 +45,7 @@ pub fn capture(
         device: None,
         window: None,
         pipeline_statistics: false,
+        ..Default::default()
     })?;
     let report = capture::run_plan(&ctx, &options, plan)?;
     mirage::say!(
@@ -309,6 +310,7 @@ pub fn accuracy(
         device: None,
         window: None,
         pipeline_statistics: false,
+        ..Default::default()
     })?;
     let (mut rows, mut digests, mut left_out) = (Vec::new(), Vec::new(), Vec::new());
     for (path, name, scene) in loaded {

@@ -70,6 +70,7 @@ pub fn render(scene_path: Option<&Path>, job: RenderJob) -> Result<(), Error> {
         device: None,
         window: None,
         pipeline_statistics: false,
+        ..Default::default()
     })?;
     let counts = ctx.validation();
     // Both branches drop the renderer and the context before they return, so

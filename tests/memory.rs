@@ -59,6 +59,7 @@ fn unvalidated_gpu() -> Option<std::sync::Arc<mirage::gpu::Context>> {
             device: None,
             window: None,
             pipeline_statistics: false,
+            ..Default::default()
         })
         .unwrap(),
     )

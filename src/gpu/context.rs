@@ -37,6 +37,11 @@ pub struct ContextOptions {
     /// Mesa 22 crashes drawing some scenes while a statistics query is
     /// active ([`Context::statistics_crash_interpolated`]).
     pub pipeline_statistics: bool,
+    /// Make every colour-output state (blend, write mask) part of its
+    /// pipeline, even where the device can set it per draw: one scene
+    /// pipeline per pass instead of one for all three (tests compare the
+    /// two ways).
+    pub static_output: bool,
 }
 
 /// A window surface and the loader for its queries.
@@ -78,6 +83,9 @@ pub struct Context {
     cache_loaded: usize,
     multiview_trusted: bool,
     multiview: bool,
+    /// `VK_EXT_extended_dynamic_state3`'s commands, where the colour
+    /// output is set per draw ([`Context::dynamic_output`]).
+    dynamic_output: Option<ext::extended_dynamic_state3::Device>,
 }
 
 impl Context {
@@ -158,6 +166,7 @@ impl Context {
             queue_family,
             partial.surface.is_some(),
             options.pipeline_statistics,
+            !options.static_output,
         )?;
         let device = created.device;
         let statistics_crash_interpolated =
@@ -213,6 +222,9 @@ impl Context {
         let cache_file = pipeline_cache::path_for(&properties);
         let (pipeline_cache, cache_loaded) =
             pipeline_cache::create(&device, &properties, cache_file.as_deref());
+        let dynamic_output = created
+            .dynamic_output
+            .then(|| ext::extended_dynamic_state3::Device::new(&instance, &device));
         Ok(Arc::new(Context {
             entry,
             instance,
@@ -235,10 +247,22 @@ impl Context {
             statistics_crash_interpolated,
             multiview_trusted,
             multiview,
+            dynamic_output,
             pipeline_cache,
             cache_file,
             cache_loaded,
         }))
+    }
+
+    /// The commands that set a draw's colour blending and write mask, where
+    /// the device has `VK_EXT_extended_dynamic_state3` with them and the
+    /// context was not asked for static output
+    /// ([`ContextOptions::static_output`]): the scene pipelines then make one
+    /// pipeline serve shaded, blended and stencil-only passes, which on
+    /// lavapipe saves about a fifth of the time spent making the showcase's
+    /// pipelines (docs/performance.md, change 35).
+    pub fn dynamic_output(&self) -> Option<&ext::extended_dynamic_state3::Device> {
+        self.dynamic_output.as_ref()
     }
 
     /// The logical device.

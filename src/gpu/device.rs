@@ -190,6 +190,31 @@ pub(super) struct CreatedDevice {
     /// `pipelineStatisticsQuery` is on (`mirage bench --passes` counts
     /// the main pass's fragments and triangles).
     pub(super) pipeline_statistics: bool,
+    /// `VK_EXT_extended_dynamic_state3` is on with colour blend enable,
+    /// blend equation and write mask: one pipeline can draw shaded,
+    /// blended and stencil-only passes.
+    pub(super) dynamic_output: bool,
+}
+
+/// Whether the device offers `VK_EXT_extended_dynamic_state3` with the
+/// three colour-output states set per draw.
+fn offers_dynamic_output(instance: &ash::Instance, physical: vk::PhysicalDevice) -> bool {
+    // SAFETY: plain query.
+    let listed = unsafe { instance.enumerate_device_extension_properties(physical) }
+        .unwrap_or_default()
+        .iter()
+        .any(|e| e.extension_name_as_c_str() == Ok(ext::extended_dynamic_state3::NAME));
+    if !listed {
+        return false;
+    }
+    let mut eds3 = vk::PhysicalDeviceExtendedDynamicState3FeaturesEXT::default();
+    let mut query = vk::PhysicalDeviceFeatures2::default().push_next(&mut eds3);
+    // SAFETY: plain query into a chain that lives until it returns (the
+    // extension is listed, so the structure is understood).
+    unsafe { instance.get_physical_device_features2(physical, &mut query) };
+    eds3.extended_dynamic_state3_color_blend_enable == vk::TRUE
+        && eds3.extended_dynamic_state3_color_blend_equation == vk::TRUE
+        && eds3.extended_dynamic_state3_color_write_mask == vk::TRUE
 }
 
 pub(super) fn create_device(
@@ -198,6 +223,7 @@ pub(super) fn create_device(
     family: u32,
     swapchain: bool,
     statistics: bool,
+    dynamic_output_allowed: bool,
 ) -> Result<CreatedDevice> {
     // SAFETY: plain query.
     let supported = unsafe { instance.get_physical_device_features(physical) };
@@ -229,17 +255,29 @@ pub(super) fn create_device(
     let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
         .dynamic_rendering(true)
         .synchronization2(true);
-    let extensions: Vec<*const c_char> = if swapchain {
+    let mut extensions: Vec<*const c_char> = if swapchain {
         vec![khr::swapchain::NAME.as_ptr()]
     } else {
         Vec::new()
     };
-    let info = vk::DeviceCreateInfo::default()
+    // Optional: fewer pipelines to make where the output state is dynamic.
+    let dynamic_output = dynamic_output_allowed && offers_dynamic_output(instance, physical);
+    let mut eds3 = vk::PhysicalDeviceExtendedDynamicState3FeaturesEXT::default()
+        .extended_dynamic_state3_color_blend_enable(true)
+        .extended_dynamic_state3_color_blend_equation(true)
+        .extended_dynamic_state3_color_write_mask(true);
+    if dynamic_output {
+        extensions.push(ext::extended_dynamic_state3::NAME.as_ptr());
+    }
+    let mut info = vk::DeviceCreateInfo::default()
         .enabled_extension_names(&extensions)
         .queue_create_infos(&queues)
         .enabled_features(&features)
         .push_next(&mut features11)
         .push_next(&mut features13);
+    if dynamic_output {
+        info = info.push_next(&mut eds3);
+    }
     // SAFETY: every pointer in info lives until the call returns.
     let device = super::fault::create()
         .and_then(|()| unsafe { instance.create_device(physical, &info, None) })
@@ -249,6 +287,7 @@ pub(super) fn create_device(
         multiview,
         multiview_misrenders: multiview && multiview_misrenders(instance, physical),
         pipeline_statistics,
+        dynamic_output,
     })
 }
 

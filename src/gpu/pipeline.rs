@@ -28,6 +28,40 @@ pub const DYNAMIC_STATES: &[vk::DynamicState] = &[
     vk::DynamicState::BLEND_CONSTANTS,
 ];
 
+/// The colour-output states of a pipeline made by
+/// [`Pipeline::graphics_dynamic_output`], which [`set_output`] records.
+const OUTPUT_STATES: &[vk::DynamicState] = &[
+    vk::DynamicState::COLOR_BLEND_ENABLE_EXT,
+    vk::DynamicState::COLOR_BLEND_EQUATION_EXT,
+    vk::DynamicState::COLOR_WRITE_MASK_EXT,
+];
+
+/// Records `output` for colour attachment 0 of the draws that follow, with a
+/// pipeline made by [`Pipeline::graphics_dynamic_output`] bound: the same
+/// states [`Pipeline::graphics`] would have made part of the pipeline.
+pub fn set_output(
+    commands: &ash::ext::extended_dynamic_state3::Device,
+    cmd: vk::CommandBuffer,
+    output: AttachmentOutput,
+) {
+    let state = output.state();
+    let equation = vk::ColorBlendEquationEXT {
+        src_color_blend_factor: state.src_color_blend_factor,
+        dst_color_blend_factor: state.dst_color_blend_factor,
+        color_blend_op: state.color_blend_op,
+        src_alpha_blend_factor: state.src_alpha_blend_factor,
+        dst_alpha_blend_factor: state.dst_alpha_blend_factor,
+        alpha_blend_op: state.alpha_blend_op,
+    };
+    // SAFETY: cmd is recording and the bound pipeline declares these states
+    // dynamic (the caller's contract).
+    unsafe {
+        commands.cmd_set_color_blend_enable(cmd, 0, &[state.blend_enable]);
+        commands.cmd_set_color_blend_equation(cmd, 0, &[equation]);
+        commands.cmd_set_color_write_mask(cmd, 0, &[state.color_write_mask]);
+    }
+}
+
 /// How a pipeline's output combines with the colour already there.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Blend {
@@ -197,6 +231,32 @@ impl Pipeline {
         layout: &PipelineLayout,
         desc: &GraphicsDesc,
     ) -> Result<Pipeline> {
+        Pipeline::graphics_with(ctx, layout, desc, false)
+    }
+
+    /// Creates the pipeline `desc` describes, its colour blending and write
+    /// mask set per draw with [`set_output`] (`desc.color_write` and
+    /// `desc.blend` are then only its creation defaults). Needs
+    /// [`Context::dynamic_output`].
+    pub fn graphics_dynamic_output(
+        ctx: &Arc<Context>,
+        layout: &PipelineLayout,
+        desc: &GraphicsDesc,
+    ) -> Result<Pipeline> {
+        if ctx.dynamic_output().is_none() {
+            return Err(Error::Usage(
+                "a pipeline with dynamic colour output needs VK_EXT_extended_dynamic_state3".into(),
+            ));
+        }
+        Pipeline::graphics_with(ctx, layout, desc, true)
+    }
+
+    fn graphics_with(
+        ctx: &Arc<Context>,
+        layout: &PipelineLayout,
+        desc: &GraphicsDesc,
+        dynamic_output: bool,
+    ) -> Result<Pipeline> {
         let vs = ShaderModule::new(ctx, desc.vertex)?;
         let fs = ShaderModule::new(ctx, desc.fragment)?;
         let entries: Vec<vk::SpecializationMapEntry> = (0..desc.constants.len() as u32)
@@ -265,7 +325,12 @@ impl Pipeline {
         let blend_attachments = desc.blend_states()?;
         let blend =
             vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(DYNAMIC_STATES);
+        let states: Vec<vk::DynamicState> = DYNAMIC_STATES
+            .iter()
+            .chain(if dynamic_output { OUTPUT_STATES } else { &[] })
+            .copied()
+            .collect();
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&states);
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
             .view_mask(desc.view_mask)
             .color_attachment_formats(desc.color_formats)

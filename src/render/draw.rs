@@ -15,7 +15,7 @@ use super::shading::Shading;
 use super::state::{self, Depth, Stencil};
 use super::view::{VertexProgram, View};
 use crate::gpu::descriptors::DescriptorSet;
-use crate::gpu::pipeline::{Pipeline, PipelineLayout};
+use crate::gpu::pipeline::{set_output, AttachmentOutput, Blend, Pipeline, PipelineLayout};
 
 /// Which of a vertex program's scene pipelines to draw with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -26,6 +26,20 @@ pub enum Pass {
     Mark,
     /// Shaded, blended over what is there with the blend constants.
     Surface,
+}
+
+impl Pass {
+    /// How the pass's fragments reach the colour target: the state its own
+    /// pipeline holds, or that is set when a pipeline with dynamic output
+    /// is bound for it ([`ScenePipelines::pass`](super::pipelines::ScenePipelines::pass)).
+    pub fn output(self) -> AttachmentOutput {
+        let (write, blend) = match self {
+            Pass::Shaded => (true, Blend::Off),
+            Pass::Mark => (false, Blend::Off),
+            Pass::Surface => (true, Blend::AddScaledDestination),
+        };
+        AttachmentOutput { write, blend }
+    }
 }
 
 /// Records draws into one command buffer for one render target.
@@ -146,12 +160,11 @@ impl Recorder<'_> {
     /// that program draws (the subdivided copy for non-linear programs).
     pub fn bind_scene(&self, node: &PathNode, pass: Pass, variant: Shading) {
         let set = self.pipelines.of(&node.view);
-        let pipeline = match pass {
-            Pass::Shaded => set.shaded(variant),
-            Pass::Mark => &set.mark,
-            Pass::Surface => set.surface(variant),
-        };
+        let (pipeline, output) = set.pass(pass, variant);
         self.bind(pipeline, &self.pipelines.scene_layout);
+        if let (Some(output), Some(commands)) = (output, &self.pipelines.dynamic_output) {
+            set_output(commands, self.cmd, output);
+        }
         if let (true, Some(fine)) = (node.view.program.uses_fine_geometry(), &self.resources.fine) {
             // SAFETY: cmd is recording; the buffers outlive the frame.
             unsafe {

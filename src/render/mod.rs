@@ -175,6 +175,7 @@ impl Renderer {
             device: options.device.clone(),
             window: None,
             pipeline_statistics: options.draw_counts,
+            ..Default::default()
         })?;
         Renderer::with_context(ctx, scene)
     }

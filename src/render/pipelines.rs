@@ -1,19 +1,22 @@
 //! The pipelines every technique shares, built once per renderer. Each is the
 //! plain scene shader (or the full-screen triangle) with a different output
-//! state; depth, stencil, culling and winding are dynamic and set per step.
+//! state, or, where the device sets the colour output per draw, one scene
+//! pipeline per shading variant for every output; depth, stencil, culling
+//! and winding are dynamic and set per step.
 //! Pipelines of one technique only live in that technique's file.
 
 use std::sync::Arc;
 
 use ash::vk;
 
+use super::draw::Pass;
 use super::gpu_data::PUSH_SIZE;
 use super::resources::{SceneResources, SCENE_VERTEX};
 use super::shading::Shading;
 use super::view::{VertexProgram, View};
 use crate::error::Result;
 use crate::gpu::descriptors::SetLayout;
-use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline, PipelineLayout};
+use crate::gpu::pipeline::{AttachmentOutput, Blend, GraphicsDesc, Pipeline, PipelineLayout};
 use crate::gpu::shaders::spirv;
 use crate::gpu::Context;
 
@@ -61,23 +64,35 @@ pub struct Pipelines {
     pub fill: Pipeline,
     /// The same without colour writes: resets depth only.
     pub fill_depth: Pipeline,
+    /// The commands that set a scene pass's colour output, where the scene
+    /// pipelines leave it dynamic ([`ScenePipelines::pass`]).
+    pub dynamic_output: Option<ash::ext::extended_dynamic_state3::Device>,
 }
 
 /// The three ways the scene is drawn, for one vertex program.
 pub struct ScenePipelines {
     /// Shaded, opaque, per shading variant ([`ScenePipelines::shaded`]).
+    /// Where the context sets the colour output per draw
+    /// ([`Context::dynamic_output`]), these also draw the other two passes.
     shaded: [Option<Pipeline>; Shading::COUNT],
-    /// No colour writes: stencil marking and depth-only draws.
-    pub mark: Pipeline,
+    /// No colour writes: stencil marking and depth-only draws (`None` where
+    /// the shaded pipeline of [`Shading::ALL`] draws them).
+    mark: Option<Pipeline>,
     /// Shaded, out = local + blend constant × what is there (a portal's
-    /// surface over its virtual scene), per shading variant.
+    /// surface over its virtual scene), per shading variant (all `None`
+    /// where the shaded pipelines draw them).
     surface: [Option<Pipeline>; Shading::COUNT],
 }
 
 impl ScenePipelines {
     /// With `variants`, a shaded and a surface pipeline for each shading
     /// variant the scene's materials use; without, one of each that shades
-    /// every term ([`Shading::ALL`]).
+    /// every term ([`Shading::ALL`]). Where the output is dynamic, only the
+    /// shaded ones, and the one for [`Shading::ALL`] in any case (the stencil
+    /// marks draw with it): a pass's blending and write mask are then set
+    /// when it is bound ([`Recorder::bind_scene`](super::draw::Recorder::bind_scene)),
+    /// the same states the separate pipelines hold. The showcase then makes
+    /// 6 scene pipelines instead of 15 (docs/performance.md, change 35).
     fn new(
         ctx: &Arc<Context>,
         resources: &SceneResources,
@@ -86,13 +101,19 @@ impl ScenePipelines {
         variants: bool,
     ) -> Result<ScenePipelines> {
         let hdr = [ctx.hdr_format()];
-        let make = |color_write, blend, variant| {
+        let dynamic = ctx.dynamic_output().is_some();
+        let make = |pass: Pass, variant| {
+            let AttachmentOutput { write, blend } = pass.output();
             let desc = GraphicsDesc {
                 vertex,
                 constants: resources.shading_constants(variant),
-                ..scene_desc(ctx, resources, &hdr, fragment, color_write, blend)
+                ..scene_desc(ctx, resources, &hdr, fragment, write, blend)
             };
-            Pipeline::graphics(ctx, layout, &desc)
+            if dynamic {
+                Pipeline::graphics_dynamic_output(ctx, layout, &desc)
+            } else {
+                Pipeline::graphics(ctx, layout, &desc)
+            }
         };
         let wanted = |i: usize| {
             if variants {
@@ -103,27 +124,49 @@ impl ScenePipelines {
         };
         let mut shaded: [Option<Pipeline>; Shading::COUNT] = Default::default();
         let mut surface: [Option<Pipeline>; Shading::COUNT] = Default::default();
-        for i in (0..Shading::COUNT).filter(|&i| wanted(i)) {
+        // The mark pass draws with the variant for all terms: it must exist.
+        let all = Shading::ALL.index();
+        for i in (0..Shading::COUNT).filter(|&i| wanted(i) || (dynamic && i == all)) {
             let variant = Shading::from_index(i);
-            shaded[i] = Some(make(true, Blend::Off, variant)?);
-            surface[i] = Some(make(true, Blend::AddScaledDestination, variant)?);
+            shaded[i] = Some(make(Pass::Shaded, variant)?);
+            if !dynamic {
+                surface[i] = Some(make(Pass::Surface, variant)?);
+            }
         }
+        let mark = if dynamic {
+            None
+        } else {
+            Some(make(Pass::Mark, Shading::ALL)?)
+        };
         Ok(ScenePipelines {
             shaded,
-            mark: make(false, Blend::Off, Shading::ALL)?,
+            mark,
             surface,
         })
     }
 
-    /// The shaded pipeline for a material of shading `variant`: its own, or
-    /// the one that shades every term where this set has no variants.
-    pub fn shaded(&self, variant: Shading) -> &Pipeline {
-        pick(&self.shaded, variant)
+    /// The pipeline that draws `pass` with `variant`, and the colour output
+    /// to set after binding it where that is dynamic (`None`: the pipeline
+    /// holds it).
+    pub fn pass(&self, pass: Pass, variant: Shading) -> (&Pipeline, Option<AttachmentOutput>) {
+        // Marks shade nothing: they draw with the variant for all terms.
+        let variant = if pass == Pass::Mark {
+            Shading::ALL
+        } else {
+            variant
+        };
+        match (pass, &self.mark) {
+            (Pass::Shaded, Some(_)) => (self.shaded(variant), None),
+            (Pass::Mark, Some(mark)) => (mark, None),
+            (Pass::Surface, Some(_)) => (pick(&self.surface, variant), None),
+            (_, None) => (self.shaded(variant), Some(pass.output())),
+        }
     }
 
-    /// The surface pipeline for a material of shading `variant`.
-    pub fn surface(&self, variant: Shading) -> &Pipeline {
-        pick(&self.surface, variant)
+    /// The shaded pipeline of `variant` (or of [`Shading::ALL`] where the
+    /// set has no pipeline of its own for it).
+    pub fn shaded(&self, variant: Shading) -> &Pipeline {
+        pick(&self.shaded, variant)
     }
 }
 
@@ -236,6 +279,7 @@ impl Pipelines {
             fill_layout,
             fill,
             fill_depth,
+            dynamic_output: ctx.dynamic_output().cloned(),
         };
         Ok((pipelines, extra))
     }

@@ -366,6 +366,7 @@ impl App {
             device: None,
             window: Some(handles),
             pipeline_statistics: false,
+            ..Default::default()
         })?;
         let mut renderer = Renderer::with_context(ctx.clone(), &self.scene)?;
         renderer.set_frames_in_flight(FRAMES_IN_FLIGHT);

@@ -44,12 +44,15 @@ fn init_logging() {
 /// A context with the validation layer on. Without a Vulkan device or the
 /// layer, the test is skipped locally (returns None) and fails under `CI`.
 pub fn gpu() -> Option<Arc<Context>> {
+    gpu_with(ContextOptions::default())
+}
+
+/// [`gpu`] with `options` (the validation layer always on).
+pub fn gpu_with(options: ContextOptions) -> Option<Arc<Context>> {
     init_logging();
     match Context::new(&ContextOptions {
         validation: true,
-        device: None,
-        window: None,
-        pipeline_statistics: false,
+        ..options
     }) {
         Ok(ctx) => Some(ctx),
         Err(Error::NoVulkan(why)) if std::env::var_os("CI").is_none() => {
