@@ -57,7 +57,7 @@ pub enum Command {
         /// The scene file.
         scene: Option<PathBuf>,
         /// Initial window size WxH.
-        #[arg(long, value_parser = parse_size)]
+        #[arg(long, value_parser = parse_window_size)]
         size: Option<(u32, u32)>,
         /// Turn on the Vulkan validation layer.
         #[arg(long)]
@@ -316,15 +316,32 @@ pub fn parse_truth(s: &str) -> Result<mirage::viewer::truth::Mode, String> {
         .ok_or_else(|| format!("{s:?}: the truth modes are off, split and heatmap"))
 }
 
+/// An image size WxH: each side at most a scene's [render] size may be
+/// (a device may allow less, which the renderer says when it makes the
+/// image).
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    size_within(s, mirage::scene::MAX_IMAGE_SIDE)
+}
+
+/// The largest window side `mirage view` opens (X11's coordinates are 16-bit
+/// signed, and winit panics past 65535; Vulkan devices draw at most 16384 or
+/// 32768 pixels a side).
+const MAX_WINDOW_SIDE: u32 = 32767;
+
+/// A window size WxH (`mirage view --size`).
+pub fn parse_window_size(s: &str) -> Result<(u32, u32), String> {
+    size_within(s, MAX_WINDOW_SIDE)
+}
+
+fn size_within(s: &str, max: u32) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once(['x', 'X'])
         .ok_or_else(|| format!("`{s}` is not WxH, e.g. 320x180"))?;
     let parse = |v: &str| match v.trim().parse::<u32>() {
-        Ok(0) => Err(format!(
-            "`{s}`: width and height must be between 1 and the device's largest image size"
+        Ok(n) if (1..=max).contains(&n) => Ok(n),
+        Ok(_) => Err(format!(
+            "`{s}`: width and height must be between 1 and {max}"
         )),
-        Ok(n) => Ok(n),
         Err(_) => Err(format!("`{s}` is not WxH, e.g. 320x180")),
     };
     Ok((parse(w)?, parse(h)?))

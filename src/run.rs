@@ -275,18 +275,7 @@ pub fn bench(
     Ok(())
 }
 
-/// The largest window side `mirage view` opens (X11's coordinates are 16-bit
-/// signed; Vulkan devices draw at most 16384 or 32768 pixels a side).
-const MAX_WINDOW_SIDE: u32 = 32767;
-
 pub fn view(options: mirage::viewer::ViewerOptions) -> Result<(), Error> {
-    // X11 keeps a window's sides in 16 bits (winit panics past 65535), and
-    // no device draws images as large: refused before a window opens.
-    if let Some((w, h)) = options.size.filter(|&(w, h)| w.max(h) > MAX_WINDOW_SIDE) {
-        return Err(Error::Usage(format!(
-            "--size {w}x{h}: a window side can be at most {MAX_WINDOW_SIDE} pixels"
-        )));
-    }
     if let Some(path) = &options.keyframes {
         // Written at the end of the run: refused before it, as --screenshot is.
         mirage::output::check_output_path(path)?;

@@ -107,7 +107,8 @@ fn cases() -> Vec<Case> {
         with_file(case("corrupt texture", "[materials.red]\ntexture = \"t.png\"\n", &["materials.red.texture", "t.png"]), "t.png", "this is not a png"),
         with_file(case("texture over the size limit", "[materials.red]\ntexture = \"wide.png\"\n", &["materials.red.texture", "wide.png"]), "wide.png", huge_png()),
         with_args(case("--size not WxH", "", &["--size", "WxH"]), &["--size", "10by10"]),
-        with_args(case("--size zero", "", &["--size", "between 1 and"]), &["--size", "0x10"]),
+        with_args(case("--size zero", "", &["--size", "between 1 and 16384"]), &["--size", "0x10"]),
+        with_args(case("--size too wide", "", &["--size", "between 1 and 16384"]), &["--size", "20000x10"]),
         with_args(case("output not a PNG", "", &["out.jpg", ".png"]), &["-o", "out.jpg"]),
         with_args(case("output directory missing", "", &["no/such/dir", "does not exist"]), &["-o", "no/such/dir/out.png"]),
         with_args(case("unknown flag", "", &["--frobnicate"]), &["--frobnicate"]),
@@ -349,7 +350,7 @@ fn bad_flags_are_refused_before_any_work() {
         (&["view", "--orbit", "NaN"], "--orbit"),
         (&["view", "--size", "0x0"], "--size"),
         // winit panicked opening an X11 window of a side over 65535.
-        (&["view", "--size", "70000x10"], "--size 70000x10"),
+        (&["view", "--size", "70000x10"], "'70000x10' for '--size"),
         (&["render", scene, "--size", "0x10"], "--size"),
         (&["bench", scene, "--bounces", "0-4294967295"], "--bounces"),
         (&["bench", scene, "--bounces", "0-200"], "bounces"),
