@@ -162,8 +162,15 @@ impl Recorder<'_> {
         let set = self.pipelines.of(&node.view);
         let (pipeline, output) = set.pass(pass, variant);
         self.bind(pipeline, &self.pipelines.scene_layout);
-        if let (Some(output), Some(commands)) = (output, &self.pipelines.dynamic_output) {
-            set_output(commands, self.cmd, output);
+        if let Some(output) = output {
+            // A set leaves the output dynamic only where the context has
+            // these commands (ScenePipelines::new).
+            let commands = self.pipelines.dynamic_output.as_ref();
+            set_output(
+                commands.expect("dynamic output without its commands"),
+                self.cmd,
+                output,
+            );
         }
         if let (true, Some(fine)) = (node.view.program.uses_fine_geometry(), &self.resources.fine) {
             // SAFETY: cmd is recording; the buffers outlive the frame.

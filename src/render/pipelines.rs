@@ -75,12 +75,18 @@ pub struct ScenePipelines {
     /// Where the context sets the colour output per draw
     /// ([`Context::dynamic_output`]), these also draw the other two passes.
     shaded: [Option<Pipeline>; Shading::COUNT],
-    /// No colour writes: stencil marking and depth-only draws (`None` where
-    /// the shaded pipeline of [`Shading::ALL`] draws them).
-    mark: Option<Pipeline>,
+    /// The other two passes' own pipelines; `None` where the shaded ones
+    /// draw them.
+    fixed: Option<FixedOutput>,
+}
+
+/// The pipelines of the passes whose colour output is not the shaded
+/// pass's, where that output is part of the pipeline.
+struct FixedOutput {
+    /// No colour writes: stencil marking and depth-only draws.
+    mark: Pipeline,
     /// Shaded, out = local + blend constant × what is there (a portal's
-    /// surface over its virtual scene), per shading variant (all `None`
-    /// where the shaded pipelines draw them).
+    /// surface over its virtual scene), per shading variant.
     surface: [Option<Pipeline>; Shading::COUNT],
 }
 
@@ -123,26 +129,24 @@ impl ScenePipelines {
             }
         };
         let mut shaded: [Option<Pipeline>; Shading::COUNT] = Default::default();
-        let mut surface: [Option<Pipeline>; Shading::COUNT] = Default::default();
         // The mark pass draws with the variant for all terms: it must exist.
         let all = Shading::ALL.index();
         for i in (0..Shading::COUNT).filter(|&i| wanted(i) || (dynamic && i == all)) {
-            let variant = Shading::from_index(i);
-            shaded[i] = Some(make(Pass::Shaded, variant)?);
-            if !dynamic {
-                surface[i] = Some(make(Pass::Surface, variant)?);
-            }
+            shaded[i] = Some(make(Pass::Shaded, Shading::from_index(i))?);
         }
-        let mark = if dynamic {
+        let fixed = if dynamic {
             None
         } else {
-            Some(make(Pass::Mark, Shading::ALL)?)
+            let mut surface: [Option<Pipeline>; Shading::COUNT] = Default::default();
+            for i in (0..Shading::COUNT).filter(|&i| wanted(i)) {
+                surface[i] = Some(make(Pass::Surface, Shading::from_index(i))?);
+            }
+            Some(FixedOutput {
+                mark: make(Pass::Mark, Shading::ALL)?,
+                surface,
+            })
         };
-        Ok(ScenePipelines {
-            shaded,
-            mark,
-            surface,
-        })
+        Ok(ScenePipelines { shaded, fixed })
     }
 
     /// The pipeline that draws `pass` with `variant`, and the colour output
@@ -155,11 +159,11 @@ impl ScenePipelines {
         } else {
             variant
         };
-        match (pass, &self.mark) {
-            (Pass::Shaded, Some(_)) => (self.shaded(variant), None),
-            (Pass::Mark, Some(mark)) => (mark, None),
-            (Pass::Surface, Some(_)) => (pick(&self.surface, variant), None),
-            (_, None) => (self.shaded(variant), Some(pass.output())),
+        match (&self.fixed, pass) {
+            (None, _) => (self.shaded(variant), Some(pass.output())),
+            (Some(_), Pass::Shaded) => (self.shaded(variant), None),
+            (Some(fixed), Pass::Mark) => (&fixed.mark, None),
+            (Some(fixed), Pass::Surface) => (pick(&fixed.surface, variant), None),
         }
     }
 
