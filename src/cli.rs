@@ -111,7 +111,7 @@ pub enum Command {
         /// 1,2,4: frame time, mirror paths per depth and the ratio to the first.
         #[arg(long, value_name = "LIST", value_parser = parse_list)]
         bounces: Option<BounceList>,
-        /// Frames timed per technique (at least 30).
+        /// Frames timed per technique (30 to 100000).
         #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(30..=100000))]
         frames: u32,
         /// Also print each pass's GPU time (timestamps), the CPU time spent

@@ -286,7 +286,7 @@ fn virtual_scenes_off_draw_probes_as_ordinary_objects() {
 }
 
 /// An eye inside a closed refractor sees out through its back faces (each an
-/// interface from `ior` into air, SCENE_FORMAT.md), with either technique:
+/// interface from `ior` into air, docs/scene-format.md), with either technique:
 /// they were culled, and the ball vanished (FLIP 0.550 against the
 /// reference: the stripes untinted and unrefracted). What is left is the
 /// cube map's parallax: the map is taken from the ball's centre and the eye

@@ -79,7 +79,7 @@ bool find_exit(vec3 p, vec3 t1, out vec3 exit, out vec3 n_out) {
 // 34). The arithmetic of each case is what it was, term for term.
 //
 // The exit interface is a refractor's back face, from `ior` into air
-// (SCENE_FORMAT.md), which adds no local colour: the transmitted light is
+// (docs/scene-format.md), which adds no local colour: the transmitted light is
 // tinted by `transmittance` and weighted by that interface's Fresnel term,
 // and the internally mirrored ray adds `reflectance` times what it sees.
 // That ray is looked up as leaving the solid at once (it would cross the
@@ -127,7 +127,7 @@ void main() {
             t1 = refract(incident, N, 1.0 / ior);
             if (dot(t1, t1) == 0.0) {
                 // No refracted ray (an ior below 1): the refracted term
-                // follows the mirrored ray, bounce or none (SCENE_FORMAT.md).
+                // follows the mirrored ray, bounce or none (docs/scene-format.md).
                 want_mirrored = true;
             } else {
                 vec3 exit;

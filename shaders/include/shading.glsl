@@ -1,4 +1,4 @@
-// The local shading equation of SCENE_FORMAT.md, in linear RGB.
+// The local shading equation of docs/scene-format.md, in linear RGB.
 // The reference ray tracer (src/reference) implements the same formula.
 
 // The terms the draw's material has (src/render/shading.rs): llvmpipe runs

@@ -1,6 +1,6 @@
 //! The reference ray tracer: the physical answer every technique is measured
 //! against. It reads the same [`Scene`] as the rasterizer and implements
-//! SCENE_FORMAT.md exactly — one ray through each pixel centre, one-sided
+//! docs/scene-format.md exactly — one ray through each pixel centre, one-sided
 //! triangles, interpolated normals and uvs, the same local shading — plus
 //! perfect mirror reflection and Snell refraction with total internal
 //! reflection and optional Fresnel weights. A path has at most

@@ -1,4 +1,4 @@
-//! The shading equation of SCENE_FORMAT.md on the CPU, and texture lookups that
+//! The shading equation of docs/scene-format.md on the CPU, and texture lookups that
 //! match the GPU sampler (sRGB decode, then bilinear, repeat, no mipmaps).
 
 use glam::{Vec2, Vec3};
@@ -50,7 +50,7 @@ impl LinearTexture {
     }
 }
 
-/// `local` of SCENE_FORMAT.md at point `p` with unit normal `n`, seen along
+/// `local` of docs/scene-format.md at point `p` with unit normal `n`, seen along
 /// unit direction `view` (pointing from the surface towards the viewer).
 pub fn local(
     scene: &Scene,

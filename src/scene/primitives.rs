@@ -1,4 +1,4 @@
-//! The built-in primitives of SCENE_FORMAT.md, in object space.
+//! The built-in primitives of docs/scene-format.md, in object space.
 
 use std::f32::consts::{PI, TAU};
 

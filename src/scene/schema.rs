@@ -1,4 +1,4 @@
-//! The scene file as written: serde structs that mirror SCENE_FORMAT.md one to
+//! The scene file as written: serde structs that mirror docs/scene-format.md one to
 //! one. Unknown keys are errors (`deny_unknown_fields`); defaults are the
 //! contract's. `scene/mod.rs` turns this into a validated [`crate::Scene`].
 

@@ -1,4 +1,4 @@
-//! The technique names of SCENE_FORMAT.md and which objects they fit.
+//! The technique names of docs/scene-format.md and which objects they fit.
 
 use std::fmt;
 

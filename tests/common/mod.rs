@@ -1,5 +1,6 @@
 //! Shared test harness: GPU contexts with validation forced on, validation
-//! accounting, and golden-image checks (DESIGN.md principle 9).
+//! accounting, and golden-image checks (goldens guard against regressions; accuracy
+//! is measured against the reference tracer, docs/accuracy.md).
 #![allow(dead_code)] // each test binary uses a different part of the harness
 
 use std::path::{Path, PathBuf};
