@@ -125,7 +125,9 @@ pub fn measure_choice(
     })
 }
 
-/// The scene files of directory `dir` (`*.toml`), sorted.
+/// The scene files of directory `dir` (`*.toml`), sorted. Anything of that
+/// name but a directory is one: a FIFO or a device there is refused when
+/// it is read, not skipped without a word.
 pub fn scene_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let entries = std::fs::read_dir(dir).map_err(|source| crate::Error::Io {
         path: dir.to_path_buf(),
@@ -134,7 +136,7 @@ pub fn scene_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut files: Vec<PathBuf> = entries
         .flatten()
         .map(|e| e.path())
-        .filter(|p| p.is_file() && p.extension().is_some_and(|e| e == "toml"))
+        .filter(|p| !p.is_dir() && p.extension().is_some_and(|e| e == "toml"))
         .collect();
     files.sort();
     Ok(files)

@@ -273,7 +273,13 @@ pub fn accuracy(
                 "no scene files given, and no scenes/ directory here (run from the repository, or name the scenes)".into(),
             ));
         }
-        accuracy::scene_files(dir)?
+        let files = accuracy::scene_files(dir)?;
+        if files.is_empty() {
+            return Err(Error::Usage(
+                "no scene files given, and scenes/ holds no *.toml (name the scenes)".into(),
+            ));
+        }
+        files
     } else {
         scenes.to_vec()
     };
@@ -284,13 +290,23 @@ pub fn accuracy(
     }
     // Every scene is read, and every --exclude matched, before anything
     // renders: a typo should not cost a whole run.
-    let mut loaded = Vec::new();
+    let mut loaded: Vec<(&PathBuf, String, mirage::Scene)> = Vec::new();
     for path in &scenes {
         let scene = accuracy::load(path, size)?;
         let name = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
+        // Rows are named by the file stem (as --exclude names them): two
+        // scenes of one stem would give rows no one could tell apart.
+        if let Some((other, ..)) = loaded.iter().find(|(_, n, _)| *n == name) {
+            return Err(Error::Usage(format!(
+                "{} and {}: two scenes named `{name}` (each row is named by its scene file's stem); \
+                 measure each once",
+                other.display(),
+                path.display()
+            )));
+        }
         loaded.push((path, name, scene));
     }
     let keys = |name: &str, scene: &mirage::Scene| -> Vec<String> {

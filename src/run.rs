@@ -193,34 +193,9 @@ pub fn compare(
             "--max-flip {max}: FLIP lies between 0 and 1"
         )));
     }
-    let (a, b) = (
-        mirage::compare::load(reference)?,
-        mirage::compare::load(test)?,
-    );
-    if a.dimensions() != b.dimensions() {
-        return Err(Error::input(
-            test,
-            "image",
-            format!(
-                "it is {}x{} but {} is {}x{}; compare needs two images of one size",
-                b.width(),
-                b.height(),
-                reference.display(),
-                a.width(),
-                a.height()
-            ),
-        ));
-    }
-    mirage::host::check_memory(
-        mirage::compare::working_memory(a.width(), a.height(), heatmap.is_some()),
-        || format!("comparing two {}x{} images", a.width(), a.height()),
-    )
-    .map_err(|m| {
-        Error::Usage(format!(
-            "{} and {}: {m}",
-            reference.display(),
-            test.display()
-        ))
+    let with_heatmap = heatmap.is_some();
+    let (a, b) = mirage::compare::load_pair(reference, test, |w, h| {
+        mirage::compare::working_memory(w, h, with_heatmap)
     })?;
     let metrics = match heatmap {
         Some(path) => {

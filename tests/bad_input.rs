@@ -48,6 +48,37 @@ fn huge_png() -> Vec<u8> {
     bytes
 }
 
+/// A scene of `n` materials, each with a texture of its own, and an object
+/// of each material.
+fn textures(n: usize) -> Case {
+    let mut c = case(
+        "more textures than a scene may use",
+        "",
+        &["texture", "at most 16 distinct textures"],
+    );
+    let png = {
+        let mut bytes = Vec::new();
+        image::RgbImage::new(2, 2)
+            .write_to(
+                &mut std::io::Cursor::new(&mut bytes),
+                image::ImageFormat::Png,
+            )
+            .unwrap();
+        bytes
+    };
+    for i in 0..n {
+        c.scene += &format!(
+            "[materials.m{i:02}]\ntexture = \"t{i:02}.png\"\n[[object]]\nprimitive = \"cube\"\nmaterial = \"m{i:02}\"\n"
+        );
+        // Case's paths are static: these few bytes live as long as the test.
+        c.files.push((
+            Box::leak(format!("t{i:02}.png").into_boxed_str()),
+            png.clone(),
+        ));
+    }
+    c
+}
+
 fn cases() -> Vec<Case> {
     let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
     vec![
@@ -80,6 +111,10 @@ fn cases() -> Vec<Case> {
         case("mesh and primitive", "[[object]]\nprimitive = \"cube\"\nmesh = \"a.obj\"\n", &["object[0].primitive", "not both"]),
         case("no geometry", "[[object]]\nname = \"ghost\"\n", &["object[0].mesh"]),
         case("zero scale", "[[object]]\nprimitive = \"cube\"\nscale = [1.0, 0.0, 1.0]\n", &["object[0].scale", "zero"]),
+        case("an array of four numbers", "[[object]]\nprimitive = \"cube\"\ntranslate = [0.0, 1.0, 0.0, 100.0]\n", &["object[0].translate", "invalid length 4", "length 3"]),
+        case("a colour of four numbers", "[materials.red]\ndiffuse = [1.0, 0.0, 0.0, 1.0]\n", &["materials.red.diffuse", "invalid length 4"]),
+        case("a light position of four numbers", "[[light]]\ntype = \"point\"\nposition = [0.0, 3.0, 0.0, 1.0]\n", &["light[0].position", "invalid length 4"]),
+        textures(17),
         case("bad scale shape", "[[object]]\nprimitive = \"cube\"\nscale = [1.0, 2.0]\n", &["object[0].scale", "3 numbers"]),
         case("segments on a cube", "[[object]]\nprimitive = \"cube\"\nsegments = 8\n", &["object[0].segments"]),
         case("too few segments", "[[object]]\nprimitive = \"sphere\"\nsegments = 2\n", &["object[0].segments", "out of range"]),
@@ -105,7 +140,7 @@ fn cases() -> Vec<Case> {
         with_file(with_file(case("OBJ usemtl naming no MTL material", "[[object]]\nmesh = \"typo.obj\"\n", &["object[0].mesh", "typo.obj", "usemtl Glod", "Gold"]), "typo.obj", format!("mtllib m.mtl\n{tri}usemtl Glod\nf 1 2 3\n")), "m.mtl", "newmtl Gold\nKd 1 0.8 0\n"),
         case("missing texture", "[materials.red]\ntexture = \"nothere.png\"\n", &["materials.red.texture", "nothere.png"]),
         with_file(case("corrupt texture", "[materials.red]\ntexture = \"t.png\"\n", &["materials.red.texture", "t.png"]), "t.png", "this is not a png"),
-        with_file(case("texture over the size limit", "[materials.red]\ntexture = \"wide.png\"\n", &["materials.red.texture", "wide.png"]), "wide.png", huge_png()),
+        with_file(case("texture over the size limit", "[materials.red]\ntexture = \"wide.png\"\n", &["materials.red.texture", "wide.png", "20000x1", "16384"]), "wide.png", huge_png()),
         with_args(case("--size not WxH", "", &["--size", "WxH"]), &["--size", "10by10"]),
         with_args(case("--size zero", "", &["--size", "between 1 and 16384"]), &["--size", "0x10"]),
         with_args(case("--size too wide", "", &["--size", "between 1 and 16384"]), &["--size", "20000x10"]),
@@ -277,7 +312,19 @@ fn special_files_are_refused_at_once() {
     ] {
         std::fs::write(d.join(name), text).unwrap();
     }
-    let cases: [(&[&str], &str); 9] = [
+    // A capture run whose index.json is a FIFO: diff must not fall back to
+    // its PNGs (losing the index's thresholds) nor block reading it.
+    std::fs::create_dir(d.join("run")).unwrap();
+    mkfifo(&d.join("run/index.json"));
+    image::RgbImage::new(4, 4)
+        .save(d.join("run/a.png"))
+        .unwrap();
+    std::fs::create_dir(d.join("base")).unwrap();
+    image::RgbImage::new(4, 4)
+        .save(d.join("base/a.png"))
+        .unwrap();
+    let cases: [(&[&str], &str); 10] = [
+        (&["diff", "base", "run"], "run/index.json"),
         (&["render", "pipe.toml", "-o", "out.png"], "pipe.toml"),
         (&["render", "/dev/zero", "-o", "out.png"], "/dev/zero"),
         (&["render", "folder.toml", "-o", "out.png"], "folder.toml"),
@@ -378,7 +425,14 @@ fn accuracy_refuses_bad_flags_before_measuring_anything() {
     let dir = tempfile::tempdir().unwrap();
     let floor = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/floor_mirror.toml");
     let here = dir.path().to_str().unwrap();
-    let cases: [(&[&str], &str); 5] = [
+    // Run where scenes/ holds no scene file: `accuracy` alone measures nothing.
+    std::fs::create_dir(dir.path().join("scenes")).unwrap();
+    let cases: [(&[&str], &str); 7] = [
+        (&["accuracy"], "scenes/ holds no *.toml"),
+        (
+            &["accuracy", floor, floor],
+            "two scenes named `floor_mirror`",
+        ),
         (&["accuracy", floor, "-o", "nowhere/x.md"], "nowhere"),
         (&["accuracy", floor, "-o", here], "is a directory"),
         (

@@ -98,7 +98,17 @@ fn bad_input_is_exit_2_with_a_clear_message() {
         .save(dir.path().join("small.png"))
         .unwrap();
     std::fs::write(dir.path().join("junk.png"), "not an image").unwrap();
+    // Wider than any image mirage makes: refused from its header, before
+    // the other image is read or either is decoded.
+    RgbImage::new(20000, 1)
+        .save(dir.path().join("wide.png"))
+        .unwrap();
     for (args, want) in [
+        (vec!["compare", "wide.png", "a.png"], "at most 16384 a side"),
+        (
+            vec!["compare", "a.png", "wide.png"],
+            "wide.png: image: it is 20000x1",
+        ),
         (vec!["compare", "a.png", "missing.png"], "missing.png"),
         (vec!["compare", "junk.png", "a.png"], "junk.png"),
         (vec!["compare", "a.png", "small.png"], "small.png"),

@@ -275,39 +275,140 @@ impl std::fmt::Display for Metrics {
     }
 }
 
-/// Reads a PNG (or any format `image` knows) as 8-bit RGB; errors are bad
-/// input. An image that the host cannot hold decoded is refused, with the
-/// figures, before it is decoded.
-pub fn load(path: &std::path::Path) -> Result<RgbImage> {
+/// The largest side [`probe`] accepts: the largest image mirage makes
+/// ([`crate::scene::MAX_IMAGE_SIDE`]).
+pub const MAX_SIDE: u32 = crate::scene::MAX_IMAGE_SIDE;
+
+/// An image file read but not yet decoded: its bytes and what its header
+/// says, so that two images can be checked against each other (and the
+/// host's memory) before either costs its decoded size.
+pub struct Encoded {
+    path: std::path::PathBuf,
+    bytes: Vec<u8>,
+    width: u32,
+    height: u32,
+    /// Bytes decoding holds at its peak.
+    peak: u64,
+}
+
+/// Reads a PNG (or any format `image` knows) and its header; errors are bad
+/// input, naming the file. A side over [`MAX_SIDE`] is refused here, before
+/// anything is decoded.
+pub fn probe(path: &std::path::Path) -> Result<Encoded> {
     use image::ImageDecoder;
     let bad = |e: &dyn std::fmt::Display| {
         Error::input(path, "image", format!("cannot read the image: {e}"))
     };
     let bytes =
         crate::output::read_limited(path, crate::output::MAX_IMAGE_BYTES).map_err(|e| bad(&e))?;
-    let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
-        .with_guessed_format()
-        .map_err(|e| bad(&e))?;
-    // The image crate's own cap (512 MiB) would refuse a 16384² RGB image;
-    // what the host can hold is checked below instead.
-    reader.no_limits();
-    let decoder = reader.into_decoder().map_err(|e| bad(&e))?;
-    let (w, h) = decoder.dimensions();
-    let rgb = u64::from(w) * u64::from(h) * 3;
+    let decoder = decoder(&bytes).map_err(|e| bad(&e))?;
+    let (width, height) = decoder.dimensions();
+    if width > MAX_SIDE || height > MAX_SIDE {
+        return Err(Error::input(
+            path,
+            "image",
+            format!("it is {width}x{height}; mirage compares images of at most {MAX_SIDE} a side"),
+        ));
+    }
     let decoded = decoder.total_bytes();
     // Decoding holds the decoded form; anything but 8-bit RGB is then
     // converted into a second, RGB buffer.
     let peak = if decoder.color_type() == image::ColorType::Rgb8 {
         decoded
     } else {
-        decoded.saturating_add(rgb)
+        decoded.saturating_add(u64::from(width) * u64::from(height) * 3)
     };
-    crate::host::check_memory(peak, || format!("decoding this {w}x{h} image"))
-        .map_err(|m| Error::input(path, "image", m))?;
-    image::DynamicImage::from_decoder(decoder)
-        // into, not to: an RGB image is kept, not copied.
-        .map(|i| i.into_rgb8())
-        .map_err(|e| bad(&e))
+    drop(decoder);
+    Ok(Encoded {
+        path: path.to_path_buf(),
+        bytes,
+        width,
+        height,
+        peak,
+    })
+}
+
+/// A decoder for the image in `bytes`, whatever its format.
+fn decoder(bytes: &[u8]) -> image::ImageResult<impl image::ImageDecoder + '_> {
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes)).with_guessed_format()?;
+    // The image crate's own cap (512 MiB) would refuse a 16384² RGB image;
+    // the side is bounded by `probe` and what the host can hold is checked
+    // before decoding instead.
+    reader.no_limits();
+    reader.into_decoder()
+}
+
+impl Encoded {
+    /// Width and height, as the file's header says.
+    pub fn dimensions(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Bytes decoding this image holds at its peak.
+    pub fn peak_bytes(&self) -> u64 {
+        self.peak
+    }
+
+    /// The image as 8-bit RGB. One that the host cannot hold decoded is
+    /// refused, with the figures, before it is decoded.
+    pub fn decode(self) -> Result<RgbImage> {
+        let path = self.path.as_path();
+        let bad = |e: &dyn std::fmt::Display| {
+            Error::input(path, "image", format!("cannot read the image: {e}"))
+        };
+        let (w, h) = (self.width, self.height);
+        crate::host::check_memory(self.peak, || format!("decoding this {w}x{h} image"))
+            .map_err(|m| Error::input(path, "image", m))?;
+        let decoder = decoder(&self.bytes).map_err(|e| bad(&e))?;
+        image::DynamicImage::from_decoder(decoder)
+            // into, not to: an RGB image is kept, not copied.
+            .map(|i| i.into_rgb8())
+            .map_err(|e| bad(&e))
+    }
+}
+
+/// Reads a PNG (or any format `image` knows) as 8-bit RGB ([`probe`], then
+/// [`Encoded::decode`]).
+pub fn load(path: &std::path::Path) -> Result<RgbImage> {
+    probe(path)?.decode()
+}
+
+/// Reads two images to be compared pixel by pixel: both headers first, so
+/// that images of different sizes, or more than the host can hold decoded
+/// together with `working` further bytes, are refused before either is
+/// decoded. A size mismatch names `test`.
+pub fn load_pair(
+    reference: &std::path::Path,
+    test: &std::path::Path,
+    working: impl Fn(u32, u32) -> u64,
+) -> Result<(RgbImage, RgbImage)> {
+    let (a, b) = (probe(reference)?, probe(test)?);
+    if a.dimensions() != b.dimensions() {
+        let ((aw, ah), (bw, bh)) = (a.dimensions(), b.dimensions());
+        return Err(Error::input(
+            test,
+            "image",
+            format!(
+                "it is {bw}x{bh} but {} is {aw}x{ah}; compare needs two images of one size",
+                reference.display()
+            ),
+        ));
+    }
+    let (w, h) = a.dimensions();
+    // The first image, decoded, is held while the second decodes.
+    let rgb = u64::from(w) * u64::from(h) * 3;
+    let total = a
+        .peak_bytes()
+        .max(rgb + b.peak_bytes())
+        .max(2 * rgb + working(w, h));
+    crate::host::check_memory(total, || format!("comparing two {w}x{h} images")).map_err(|m| {
+        Error::Usage(format!(
+            "{} and {}: {m}",
+            reference.display(),
+            test.display()
+        ))
+    })?;
+    Ok((a.decode()?, b.decode()?))
 }
 
 /// Rows of a band for images `w`×`h` ([`BAND_PIXELS`], at least 16).

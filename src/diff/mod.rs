@@ -66,14 +66,27 @@ impl Side {
             check_not_given_twice(paths, arg)?;
             let index = if path.is_dir() {
                 let i = index_path(path);
-                i.is_file().then_some(i)
+                if i.is_file() {
+                    Some(i)
+                } else if std::fs::symlink_metadata(&i).is_ok() {
+                    // Falling back to the directory's PNGs would drop the
+                    // index's thresholds and failures without a word.
+                    return Err(Error::Usage(format!(
+                        "{}: not a regular file (a directory, FIFO, device or broken link \
+                         where a capture run's index belongs)",
+                        i.display()
+                    )));
+                } else {
+                    None
+                }
             } else if path.is_file() {
                 Some(path.clone())
             } else if std::fs::symlink_metadata(path).is_err() {
                 return Err(Error::Usage(format!("{}: does not exist", path.display())));
             } else {
                 return Err(Error::Usage(format!(
-                    "{}: neither a capture directory nor an index.json",
+                    "{}: neither a capture directory nor an index.json (not a directory or a \
+                     regular file: a FIFO, a device or a broken link)",
                     path.display()
                 )));
             };
@@ -358,31 +371,46 @@ impl Diff {
     }
 }
 
+/// `e`, an image's read or decode error, as "FILE: cannot decode: why"
+/// (the form `diff`'s failures have).
+fn decode_error(e: crate::Error) -> String {
+    match e {
+        crate::Error::Input { file, message, .. } => format!(
+            "{}: cannot decode: {}",
+            file.display(),
+            message
+                .strip_prefix("cannot read the image: ")
+                .unwrap_or(&message)
+        ),
+        other => other.to_string(),
+    }
+}
+
 /// Fills in `row`'s figures from its two files; else says why the pair
 /// cannot be compared, naming the file at fault and its side.
 fn measure(row: &mut Row) -> std::result::Result<(), String> {
-    let load = |side: &str, p: &Path| -> std::result::Result<RgbImage, String> {
-        let bytes =
-            crate::output::read_bounded(p, MAX_PNG_BYTES).map_err(|e| format!("{side} {e}"))?;
-        image::load_from_memory(&bytes)
-            .map(|i| i.to_rgb8())
-            .map_err(|e| format!("{side} {}: cannot decode: {e}", p.display()))
+    // Both headers first: a pair of different sizes (or one larger than
+    // mirage makes) is refused before either image costs its decoded size.
+    let probe = |side: &str, p: &Path| {
+        crate::compare::probe(p).map_err(|e| format!("{side} {}", decode_error(e)))
     };
     let (a, b) = (
-        load("the base's", &row.base)?,
-        load("the new run's", &row.new)?,
+        probe("the base's", &row.base)?,
+        probe("the new run's", &row.new)?,
     );
     if a.dimensions() != b.dimensions() {
+        let ((aw, ah), (bw, bh)) = (a.dimensions(), b.dimensions());
         return Err(format!(
-            "the base's {} is {}x{} but the new run's {} is {}x{}",
+            "the base's {} is {aw}x{ah} but the new run's {} is {bw}x{bh}",
             row.base.display(),
-            a.width(),
-            a.height(),
             row.new.display(),
-            b.width(),
-            b.height()
         ));
     }
+    let decode = |side: &str, e: crate::compare::Encoded| {
+        e.decode()
+            .map_err(|e| format!("{side} {}", decode_error(e)))
+    };
+    let (a, b) = (decode("the base's", a)?, decode("the new run's", b)?);
     let crate::compare::Analysis {
         metrics: m,
         mut values,

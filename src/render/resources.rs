@@ -16,8 +16,9 @@ use crate::gpu::{upload, Buffer, Context, Image, Sampler, TexelView};
 use crate::scene::Scene;
 
 /// Textures one scene may use (`MAX_TEXTURES` in scene_data.glsl): 16 is the
-/// smallest `maxPerStageDescriptorSamplers` Vulkan allows.
-pub const MAX_TEXTURES: usize = 16;
+/// smallest `maxPerStageDescriptorSamplers` Vulkan allows. Loading a scene
+/// refuses more; the renderer checks again for scenes built in code.
+pub use crate::scene::MAX_TEXTURES;
 
 /// Position, normal, uv: 32 bytes per vertex.
 pub const SCENE_VERTEX: VertexLayout = VertexLayout {

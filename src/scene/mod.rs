@@ -30,6 +30,12 @@ use crate::error::{Error, Result};
 /// Largest image side `[render]` or `--size` may ask for.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
 
+/// Distinct textures one scene may use: 16 is the smallest sampler count
+/// every Vulkan device supports (`MAX_TEXTURES` in scene_data.glsl). The
+/// reference tracer has no such limit but refuses the same scenes, so that
+/// both renderers take exactly the same files.
+pub const MAX_TEXTURES: usize = 16;
+
 /// `[render]`: output size and global shading terms.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderSettings {

@@ -27,7 +27,9 @@ pub struct SceneFile {
 pub struct RenderSection {
     pub width: u32,
     pub height: u32,
+    #[serde(deserialize_with = "three")]
     pub background: [f32; 3],
+    #[serde(deserialize_with = "three")]
     pub ambient: [f32; 3],
     pub bounces: u32,
     pub max_edge: Option<f32>,
@@ -50,9 +52,11 @@ impl Default for RenderSection {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraSection {
+    #[serde(deserialize_with = "three")]
     pub eye: [f32; 3],
+    #[serde(deserialize_with = "three")]
     pub target: [f32; 3],
-    #[serde(default = "up")]
+    #[serde(default = "up", deserialize_with = "three")]
     pub up: [f32; 3],
     #[serde(default = "fov_y")]
     pub fov_y: f32,
@@ -95,9 +99,11 @@ pub enum LightType {
 pub struct LightSection {
     #[serde(rename = "type")]
     pub kind: LightType,
+    #[serde(deserialize_with = "three_opt", default)]
     pub position: Option<[f32; 3]>,
+    #[serde(deserialize_with = "three_opt", default)]
     pub direction: Option<[f32; 3]>,
-    #[serde(default = "one3")]
+    #[serde(default = "one3", deserialize_with = "three")]
     pub color: [f32; 3],
     #[serde(default = "one")]
     pub intensity: f32,
@@ -107,12 +113,17 @@ pub struct LightSection {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MaterialSection {
+    #[serde(deserialize_with = "three")]
     pub diffuse: [f32; 3],
+    #[serde(deserialize_with = "three")]
     pub specular: [f32; 3],
     pub shininess: f32,
+    #[serde(deserialize_with = "three")]
     pub emissive: [f32; 3],
     pub texture: Option<String>,
+    #[serde(deserialize_with = "three")]
     pub reflectance: [f32; 3],
+    #[serde(deserialize_with = "three")]
     pub transmittance: [f32; 3],
     pub ior: f32,
     pub fresnel: bool,
@@ -177,9 +188,9 @@ pub struct ObjectSection {
     pub primitive: Option<PrimitiveKind>,
     pub segments: Option<u32>,
     pub material: Option<String>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "three")]
     pub translate: [f32; 3],
-    #[serde(default)]
+    #[serde(default, deserialize_with = "three")]
     pub rotate: [f32; 3],
     #[serde(default)]
     pub scale: Scale,
@@ -193,4 +204,40 @@ pub struct ObjectSection {
 pub struct TechniqueSection {
     pub technique: Option<String>,
     pub resolution: Option<u32>,
+}
+
+/// Three numbers, exactly: serde's `[f32; 3]` reads the first three of a
+/// longer TOML array and drops the rest without a word (`translate = [0, 1,
+/// 0, 100]` was taken as `[0, 1, 0]`), while a shorter one is refused.
+fn three<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
+    struct Three;
+    impl<'de> serde::de::Visitor<'de> for Three {
+        type Value = [f32; 3];
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("an array of length 3")
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<[f32; 3], A::Error> {
+            let mut v = [0.0; 3];
+            for (i, x) in v.iter_mut().enumerate() {
+                *x = seq
+                    .next_element()?
+                    .ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+            }
+            // Count what is left, so the message says how long it was.
+            let mut n = 3;
+            while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                n += 1;
+            }
+            if n > 3 {
+                return Err(serde::de::Error::invalid_length(n, &self));
+            }
+            Ok(v)
+        }
+    }
+    d.deserialize_seq(Three)
+}
+
+/// [`three`] for a key that may be left out.
+fn three_opt<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f32; 3]>, D::Error> {
+    three(d).map(Some)
 }

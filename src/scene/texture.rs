@@ -25,17 +25,31 @@ pub struct Texture {
 
 /// Decodes PNG or JPEG bytes. The error is a message for the caller to place.
 pub(super) fn decode(path: PathBuf, bytes: &[u8]) -> Result<Texture, String> {
+    let open = || {
+        let reader = ImageReader::new(Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| format!("cannot read: {e}"))?;
+        match reader.format() {
+            Some(_) => Ok(reader),
+            None => Err(String::from("not a PNG or JPEG image")),
+        }
+    };
+    // The header first, so that a side over the limit is named with its
+    // figures (the decoder's own limit says only "Image size exceeds limit").
+    let (w, h) = open()?
+        .into_dimensions()
+        .map_err(|e| format!("cannot decode: {e}"))?;
+    if w > MAX_TEXTURE_SIDE || h > MAX_TEXTURE_SIDE {
+        return Err(format!(
+            "it is {w}x{h}; a texture may be at most {MAX_TEXTURE_SIDE} texels a side"
+        ));
+    }
     let mut limits = Limits::default();
     limits.max_image_width = Some(MAX_TEXTURE_SIDE);
     limits.max_image_height = Some(MAX_TEXTURE_SIDE);
     limits.max_alloc = Some(1 << 30);
-    let mut reader = ImageReader::new(Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(|e| format!("cannot read: {e}"))?;
+    let mut reader = open()?;
     reader.limits(limits);
-    if reader.format().is_none() {
-        return Err("not a PNG or JPEG image".into());
-    }
     let image = reader.decode().map_err(|e| format!("cannot decode: {e}"))?;
     // into, not to: an RGBA image is kept as decoded, not copied.
     let rgba = image.into_rgba8();

@@ -300,6 +300,16 @@ impl Builder<'_> {
         if let Some(&i) = self.texture_ids.get(&path) {
             return Ok(i);
         }
+        if self.textures.len() == super::MAX_TEXTURES {
+            return Err(self.err(
+                key,
+                format!(
+                    "texture {}: a scene may use at most {} distinct textures",
+                    path.display(),
+                    super::MAX_TEXTURES
+                ),
+            ));
+        }
         let bytes = files
             .read(rel, crate::output::MAX_TEXTURE_BYTES)
             .map_err(|e| self.err(key, format!("cannot read texture {}: {e}", path.display())))?;
