@@ -337,11 +337,14 @@ fn size_within(s: &str, max: u32) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once(['x', 'X'])
         .ok_or_else(|| format!("`{s}` is not WxH, e.g. 320x180"))?;
+    let out_of_range = || format!("`{s}`: width and height must be between 1 and {max}");
     let parse = |v: &str| match v.trim().parse::<u32>() {
         Ok(n) if (1..=max).contains(&n) => Ok(n),
-        Ok(_) => Err(format!(
-            "`{s}`: width and height must be between 1 and {max}"
-        )),
+        Ok(_) => Err(out_of_range()),
+        // Digits too many for a u32 are a number out of range, not a typo.
+        Err(_) if !v.trim().is_empty() && v.trim().bytes().all(|b| b.is_ascii_digit()) => {
+            Err(out_of_range())
+        }
         Err(_) => Err(format!("`{s}` is not WxH, e.g. 320x180")),
     };
     Ok((parse(w)?, parse(h)?))

@@ -144,6 +144,7 @@ fn cases() -> Vec<Case> {
         with_args(case("--size not WxH", "", &["--size", "WxH"]), &["--size", "10by10"]),
         with_args(case("--size zero", "", &["--size", "between 1 and 16384"]), &["--size", "0x10"]),
         with_args(case("--size too wide", "", &["--size", "between 1 and 16384"]), &["--size", "20000x10"]),
+        with_args(case("--size beyond a u32", "", &["--size", "between 1 and 16384"]), &["--size", "99999999999x10"]),
         with_args(case("output not a PNG", "", &["out.jpg", ".png"]), &["-o", "out.jpg"]),
         with_args(case("output directory missing", "", &["no/such/dir", "does not exist"]), &["-o", "no/such/dir/out.png"]),
         with_args(case("unknown flag", "", &["--frobnicate"]), &["--frobnicate"]),
@@ -297,6 +298,9 @@ fn special_files_are_refused_at_once() {
     mkfifo(&d.join("pipe.toml"));
     mkfifo(&d.join("pipe.obj"));
     mkfifo(&d.join("pipe.png"));
+    mkfifo(&d.join("pipe.mtl"));
+    let obj = "mtllib pipe.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n";
+    std::fs::write(d.join("fifo_mtl.obj"), obj).unwrap();
     std::os::unix::fs::symlink("/dev/urandom", d.join("noise.png")).unwrap();
     std::os::unix::fs::symlink("/dev/zero", d.join("zero.obj")).unwrap();
     std::fs::create_dir(d.join("folder.toml")).unwrap();
@@ -307,6 +311,7 @@ fn special_files_are_refused_at_once() {
     for (name, text) in [
         ("fifo_mesh.toml", mesh("pipe.obj")),
         ("zero_mesh.toml", mesh("zero.obj")),
+        ("fifo_mtl.toml", mesh("fifo_mtl.obj")),
         ("fifo_texture.toml", texture("pipe.png")),
         ("noise_texture.toml", texture("noise.png")),
     ] {
@@ -323,7 +328,8 @@ fn special_files_are_refused_at_once() {
     image::RgbImage::new(4, 4)
         .save(d.join("base/a.png"))
         .unwrap();
-    let cases: [(&[&str], &str); 10] = [
+    let cases: [(&[&str], &str); 11] = [
+        (&["reference", "fifo_mtl.toml", "-o", "out.png"], "pipe.mtl"),
         (&["diff", "base", "run"], "run/index.json"),
         (&["render", "pipe.toml", "-o", "out.png"], "pipe.toml"),
         (&["render", "/dev/zero", "-o", "out.png"], "/dev/zero"),

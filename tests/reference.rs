@@ -11,6 +11,11 @@ use mirage::Scene;
 /// of it at P, the eye on the +Z axis. Nothing is lit: only emission and the
 /// blue background show, so each pixel's colour says what its ray hit.
 fn mirror_scene(bounces: u32) -> Scene {
+    mirror_scene_with(bounces, "")
+}
+
+/// [`mirror_scene`] with `extra` TOML after it (more objects).
+fn mirror_scene_with(bounces: u32, extra: &str) -> Scene {
     let text = format!(
         r#"
 [render]
@@ -47,7 +52,7 @@ primitive = "sphere"
 material = "green"
 translate = [0.6, 0.3, 1.0]
 scale = 0.2
-"#
+{extra}"#
     );
     Scene::from_toml(&text, Path::new("mirror.toml"), Files::disk(".")).unwrap()
 }
@@ -104,6 +109,24 @@ fn a_flat_mirror_shows_the_object_where_geometry_says() {
     // Pixels on the far side of the axis see neither the ball nor its image.
     let (ox, oy) = pixel_towards(&scene, Vec3::new(-0.6, -0.3, -1.0));
     assert_eq!(reference.pixel(ox, oy), Vec3::new(0.0, 0.0, 0.5));
+}
+
+/// A huge object far from everything else does not move where the mirror's
+/// rays start: the start offset was relative to the whole scene's size, so a
+/// plane of 2e5 across, 1e4 below, made every reflected ray start over a
+/// unit off the mirror, past the ball 1 unit in front of it.
+#[test]
+fn a_huge_far_object_does_not_hide_what_a_mirror_shows() {
+    let floor = "[[object]]\nname = \"far floor\"\nprimitive = \"plane\"\n\
+                 material = \"mirror\"\ntranslate = [0.0, -1.0e4, 0.0]\nscale = 1.0e5\n";
+    let scene = mirror_scene_with(1, floor);
+    let reference = Reference::new(&scene);
+    let (x, y) = pixel_towards(&scene, Vec3::new(0.6, 0.3, -1.0));
+    assert_eq!(
+        reference.pixel(x, y),
+        Vec3::new(0.0, 1.0, 0.0),
+        "reflection of the ball at pixel ({x}, {y})"
+    );
 }
 
 #[test]

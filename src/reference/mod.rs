@@ -25,8 +25,11 @@ use shade::{local, LinearTexture};
 /// refractions); past it the path sees the surface's local colour only.
 pub const MAX_SEGMENTS: u32 = 16;
 
-/// How far secondary rays start off their surface, relative to the scene size,
-/// so that they do not hit the surface they leave.
+/// How far secondary rays start off their surface, so that they do not hit
+/// the surface they leave: relative to the size of the object left and to
+/// the magnitude of the point (the float error of a hit grows with both).
+/// It was relative to the whole scene's size, so one huge object (a plane
+/// of 1e5, far below everything) moved every ray's start by over a unit.
 const EPSILON_SCALE: f32 = 1e-5;
 
 /// The state of one path: how many segments and mirror reflections it has used.
@@ -41,26 +44,27 @@ pub struct Reference<'a> {
     scene: &'a Scene,
     accel: Accel,
     textures: Vec<LinearTexture>,
-    epsilon: f32,
+    /// Each object's own start offset for rays leaving it, before the
+    /// point's magnitude is taken into account ([`EPSILON_SCALE`]).
+    epsilon: Vec<f32>,
 }
 
 impl<'a> Reference<'a> {
     /// Builds the acceleration structure and decodes the textures of `scene`.
     pub fn new(scene: &'a Scene) -> Reference<'a> {
-        let (lo, hi) = scene.objects.iter().map(|o| o.mesh.bounds()).fold(
-            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-            |(a, b), (c, d)| (a.min(c), b.max(d)),
-        );
-        let size = if lo.x <= hi.x {
-            (hi - lo).length().max(1.0)
-        } else {
-            1.0
-        };
+        let epsilon = scene
+            .objects
+            .iter()
+            .map(|o| {
+                let (lo, hi) = o.mesh.bounds();
+                (hi - lo).length().max(1.0) * EPSILON_SCALE
+            })
+            .collect();
         Reference {
             scene,
             accel: Accel::new(scene),
             textures: scene.textures.iter().map(LinearTexture::new).collect(),
-            epsilon: size * EPSILON_SCALE,
+            epsilon,
         }
     }
 
@@ -118,7 +122,8 @@ impl<'a> Reference<'a> {
             }
             let (p, n, _) = surface(object, &hit);
             depth += 1;
-            (origin, dir, t_min, t_max) = (p, reflect(dir, n), self.epsilon, f32::INFINITY);
+            let t_min_next = self.epsilon_at(hit.object, p);
+            (origin, dir, t_min, t_max) = (p, reflect(dir, n), t_min_next, f32::INFINITY);
         }
         depth
     }
@@ -187,7 +192,8 @@ impl<'a> Reference<'a> {
                 segments: path.segments + 1,
                 reflections: path.reflections + 1,
             };
-            return own + material.reflectance * self.secondary(p, reflect(dir, n), next);
+            let leaving = hit.object;
+            return own + material.reflectance * self.secondary(leaving, p, reflect(dir, n), next);
         }
         if object.refract.is_some() && can_continue {
             return own + self.refraction(hit.object, p, dir, n, hit.front, path);
@@ -232,8 +238,8 @@ impl<'a> Reference<'a> {
         // Under total internal reflection the transmitted light is what the
         // internally reflected ray sees.
         let refracted = match refract(dir, n, n1, n2) {
-            Some(t) => self.secondary(p, t, step),
-            None => self.secondary(p, mirrored, step),
+            Some(t) => self.secondary(object, p, t, step),
+            None => self.secondary(object, p, mirrored, step),
         };
         let mut c = material.transmittance * refracted_w * refracted;
         let reflects = material.reflectance != Vec3::ZERO && reflected_w > 0.0;
@@ -242,13 +248,19 @@ impl<'a> Reference<'a> {
                 reflections: path.reflections + 1,
                 ..step
             };
-            c += material.reflectance * reflected_w * self.secondary(p, mirrored, next);
+            c += material.reflectance * reflected_w * self.secondary(object, p, mirrored, next);
         }
         c
     }
 
-    fn secondary(&self, p: Vec3, dir: Vec3, path: Path) -> Vec3 {
-        self.trace(p, dir, self.epsilon, f32::INFINITY, path)
+    /// What a ray from `p` on object `from` along `dir` sees.
+    fn secondary(&self, from: usize, p: Vec3, dir: Vec3, path: Path) -> Vec3 {
+        self.trace(p, dir, self.epsilon_at(from, p), f32::INFINITY, path)
+    }
+
+    /// Where a ray leaving object `object` at `p` starts ([`EPSILON_SCALE`]).
+    fn epsilon_at(&self, object: usize, p: Vec3) -> f32 {
+        self.epsilon[object].max(p.abs().max_element() * EPSILON_SCALE)
     }
 }
 

@@ -54,13 +54,18 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
     let asked = usemtl_names(&text);
     // tobj's error loses the MTL's name; remember it for the message.
     let failed_mtl = RefCell::new(None);
+    // Nor does it keep why a file could not be read (a FIFO, a directory).
+    let mtl_unread = RefCell::new(None);
     let load_mtl = |mtl: &Path| {
         let mtl_rel = dir.join(mtl);
         let mtl_rel = mtl_rel.to_string_lossy();
         *failed_mtl.borrow_mut() = Some(files.display(&mtl_rel));
         let data = files
             .read(&mtl_rel, crate::output::MAX_MESH_BYTES)
-            .map_err(|_| tobj::LoadError::OpenFileFailed)?;
+            .map_err(|e| {
+                *mtl_unread.borrow_mut() = Some(e.to_string());
+                tobj::LoadError::OpenFileFailed
+            })?;
         let data = String::from_utf8_lossy(&data).into_owned();
         let parsed = tobj::load_mtl_buf(&mut BufReader::new(Cursor::new(data)))?;
         *failed_mtl.borrow_mut() = None;
@@ -89,9 +94,15 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
     } else {
         None
     };
-    let materials = materials.map_err(|e| match failed_mtl.into_inner() {
-        Some(mtl) => format!("its MTL file {} could not be loaded: {e}", mtl.display()),
-        None => format!("its MTL file could not be loaded: {e}"),
+    let materials = materials.map_err(|e| {
+        let why = mtl_unread
+            .borrow_mut()
+            .take()
+            .unwrap_or_else(|| e.to_string());
+        match failed_mtl.into_inner() {
+            Some(mtl) => format!("its MTL file {} could not be loaded: {why}", mtl.display()),
+            None => format!("its MTL file could not be loaded: {why}"),
+        }
     });
     let mut parts = Vec::new();
     for (index, model) in models.into_iter().enumerate() {
