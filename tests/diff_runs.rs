@@ -392,6 +392,20 @@ fn diff_messages_say_what_is_wrong() {
     let o = mirage(ws.path(), &["diff", "base", "new", "new2"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("a.png is in both"), "{}", text(&o));
+    // A threshold edited into an index outside FLIP's range is refused,
+    // naming the file, the key and the image.
+    let odd = ws.path().join("odd");
+    run(&odd, &[("a.png", 10)], &[]);
+    let mut index = Index::load(&odd.join("index.json")).unwrap();
+    index.captures[0].max_flip = Some(-1.0);
+    index.save(&odd.join("index.json")).unwrap();
+    let o = mirage(ws.path(), &["diff", "base", "odd"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("captures.max_flip") && text(&o).contains("a.png: -1 is not a FLIP mean"),
+        "{}",
+        text(&o)
+    );
     for twice in [&["new", "new"][..], &["new", "./new/index.json"][..]] {
         let mut args = vec!["diff", "base"];
         args.extend(twice);

@@ -72,8 +72,22 @@ impl Index {
     /// Reads `path`; errors name the file.
     pub fn load(path: &Path) -> Result<Index> {
         let bytes = crate::output::read_bounded(path, MAX_INDEX_BYTES)?;
-        serde_json::from_slice(&bytes)
-            .map_err(|e| Error::input(path, "index", format!("not a mirage capture index: {e}")))
+        let index: Index = serde_json::from_slice(&bytes)
+            .map_err(|e| Error::input(path, "index", format!("not a mirage capture index: {e}")))?;
+        // A capture set refuses a threshold outside FLIP's range; an edited
+        // index must not bring one in (-1 would fail every image, 7 pass any).
+        if let Some((e, m)) = index.captures.iter().find_map(|e| {
+            e.max_flip
+                .filter(|m| !(0.0..=1.0).contains(m))
+                .map(|m| (e, m))
+        }) {
+            return Err(Error::input(
+                path,
+                "captures.max_flip",
+                format!("{}: {m} is not a FLIP mean (0 to 1)", e.name),
+            ));
+        }
+        Ok(index)
     }
 
     /// Writes it to `path` (whole or not at all).
