@@ -51,6 +51,10 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
             files.display(rel).display()
         ));
     }
+    if let Some(bad) = bad_face_index(&text) {
+        // tobj's own message names neither the line nor the index.
+        return Err(format!("{}: {bad}", files.display(rel).display()));
+    }
     let asked = usemtl_names(&text);
     // tobj's error loses the MTL's name; remember it for the message.
     let failed_mtl = RefCell::new(None);
@@ -251,6 +255,59 @@ fn short_face(text: &str) -> Option<usize> {
             words.next() == Some("f") && words.count() < 3
         })
         .map(|i| i + 1)
+}
+
+/// The first face index that can refer to nothing, as "line N: ...": 0, a
+/// positive index past the file's last `v` (`vt`, `vn`), or a negative one
+/// reaching back past the first. (A positive index may refer to a vertex
+/// defined further down, which readers accept.)
+fn bad_face_index(text: &str) -> Option<String> {
+    const KINDS: [(&str, &str); 3] = [
+        ("v", "vertex"),
+        ("vt", "texture coordinate"),
+        ("vn", "normal"),
+    ];
+    let count = |kind: &str| {
+        text.lines()
+            .filter(|l| l.split_whitespace().next() == Some(kind))
+            .count() as i64
+    };
+    let total = KINDS.map(|(k, _)| count(k));
+    let mut so_far = [0i64; 3];
+    for (n, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("f") => {}
+            Some(k) => {
+                if let Some(i) = KINDS.iter().position(|(kind, _)| *kind == k) {
+                    so_far[i] += 1;
+                }
+                continue;
+            }
+            None => continue,
+        }
+        for corner in words {
+            for (i, part) in corner.split('/').take(3).enumerate() {
+                let Ok(index) = part.parse::<i64>() else {
+                    continue; // empty (`1//3`) or not a number: tobj's to judge
+                };
+                let ((kind, name), negative) = (KINDS[i], index < 0);
+                let have = if negative { so_far[i] } else { total[i] };
+                if index == 0 || index.abs() > have {
+                    let (lines, from) = if negative {
+                        (so_far[i], " above it, where a negative index counts back")
+                    } else {
+                        (total[i], "")
+                    };
+                    return Some(format!(
+                        "line {}: face {name} index {index} refers to nothing (the file has {lines} `{kind}` lines{from})",
+                        n + 1,
+                    ));
+                }
+            }
+        }
+    }
+    None
 }
 
 /// The names of the OBJ's `usemtl` lines, read as tobj reads them.
