@@ -127,7 +127,8 @@ pub fn measure_choice(
 
 /// The scene files of directory `dir` (`*.toml`), sorted. Anything of that
 /// name but a directory is one: a FIFO or a device there is refused when
-/// it is read, not skipped without a word.
+/// it is read, not skipped without a word. Hidden files and broken links
+/// are not scenes (an editor's lock file, `.#wall_mirror.toml`, is both).
 pub fn scene_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let entries = std::fs::read_dir(dir).map_err(|source| crate::Error::Io {
         path: dir.to_path_buf(),
@@ -136,7 +137,13 @@ pub fn scene_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut files: Vec<PathBuf> = entries
         .flatten()
         .map(|e| e.path())
-        .filter(|p| !p.is_dir() && p.extension().is_some_and(|e| e == "toml"))
+        .filter(|p| {
+            let hidden = p
+                .file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with('.'));
+            let broken_link = p.is_symlink() && std::fs::metadata(p).is_err();
+            !hidden && !broken_link && !p.is_dir() && p.extension().is_some_and(|e| e == "toml")
+        })
         .collect();
     files.sort();
     Ok(files)

@@ -433,6 +433,8 @@ fn accuracy_refuses_bad_flags_before_measuring_anything() {
     let here = dir.path().to_str().unwrap();
     // Run where scenes/ holds no scene file: `accuracy` alone measures nothing.
     std::fs::create_dir(dir.path().join("scenes")).unwrap();
+    // An editor's lock file (a hidden, broken link) is not a scene.
+    std::os::unix::fs::symlink("root@host.1234", dir.path().join("scenes/.#wall.toml")).unwrap();
     let cases: [(&[&str], &str); 7] = [
         (&["accuracy"], "scenes/ holds no *.toml"),
         (

@@ -419,6 +419,34 @@ fn diff_messages_say_what_is_wrong() {
     }
 }
 
+/// An image its index lists but that is gone is named as gone, not as an
+/// image that "cannot decode"; one wider than mirage makes says its size.
+#[test]
+fn an_image_that_cannot_be_read_says_why() {
+    let ws = tempfile::tempdir().unwrap();
+    run(
+        &ws.path().join("base"),
+        &[("a.png", 10), ("b.png", 10)],
+        &[],
+    );
+    let new = run(&ws.path().join("new"), &[("a.png", 10), ("b.png", 10)], &[]);
+    std::fs::remove_file(new.join("a.png")).unwrap();
+    image::RgbImage::new(20000, 1)
+        .save(new.join("b.png"))
+        .unwrap();
+    let o = mirage(ws.path(), &["diff", "base", "new"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("the new run's new/a.png: No such file") && !out.contains("cannot decode"),
+        "{out}"
+    );
+    assert!(
+        out.contains("the new run's new/b.png: it is 20000x1; mirage compares images of at most 16384 a side"),
+        "{out}"
+    );
+}
+
 /// `--help` of `diff` and `capture` says what each exit status means (CI
 /// steps branch on them).
 #[test]

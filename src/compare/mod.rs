@@ -299,8 +299,10 @@ pub fn probe(path: &std::path::Path) -> Result<Encoded> {
     let bad = |e: &dyn std::fmt::Display| {
         Error::input(path, "image", format!("cannot read the image: {e}"))
     };
-    let bytes =
-        crate::output::read_limited(path, crate::output::MAX_IMAGE_BYTES).map_err(|e| bad(&e))?;
+    // A file that cannot be read is said so plainly (key `file`): only what
+    // the decoder refuses is "cannot read the image".
+    let bytes = crate::output::read_limited(path, crate::output::MAX_IMAGE_BYTES)
+        .map_err(|e| Error::input(path, "file", e.to_string()))?;
     let decoder = decoder(&bytes).map_err(|e| bad(&e))?;
     let (width, height) = decoder.dimensions();
     if width > MAX_SIDE || height > MAX_SIDE {
@@ -395,13 +397,7 @@ pub fn load_pair(
         ));
     }
     let (w, h) = a.dimensions();
-    // The first image, decoded, is held while the second decodes.
-    let rgb = u64::from(w) * u64::from(h) * 3;
-    let total = a
-        .peak_bytes()
-        .max(rgb + b.peak_bytes())
-        .max(2 * rgb + working(w, h));
-    crate::host::check_memory(total, || format!("comparing two {w}x{h} images")).map_err(|m| {
+    check_pair_memory(&a, &b, working(w, h)).map_err(|m| {
         Error::Usage(format!(
             "{} and {}: {m}",
             reference.display(),
@@ -409,6 +405,23 @@ pub fn load_pair(
         ))
     })?;
     Ok((a.decode()?, b.decode()?))
+}
+
+/// Whether the host can hold two images of one size decoded one after the
+/// other (the first is held while the second decodes), and then both with
+/// `working` further bytes; else the message.
+pub fn check_pair_memory(
+    a: &Encoded,
+    b: &Encoded,
+    working: u64,
+) -> std::result::Result<(), String> {
+    let (w, h) = a.dimensions();
+    let rgb = u64::from(w) * u64::from(h) * 3;
+    let total = a
+        .peak_bytes()
+        .max(rgb.saturating_add(b.peak_bytes()))
+        .max((2 * rgb).saturating_add(working));
+    crate::host::check_memory(total, || format!("comparing two {w}x{h} images"))
 }
 
 /// Rows of a band for images `w`×`h` ([`BAND_PIXELS`], at least 16).

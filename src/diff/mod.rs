@@ -371,17 +371,17 @@ impl Diff {
     }
 }
 
-/// `e`, an image's read or decode error, as "FILE: cannot decode: why"
-/// (the form `diff`'s failures have).
+/// `e`, an image's read or decode error, as "FILE: why", where a decoder's
+/// refusal reads "FILE: cannot decode: why" (the form `diff`'s failures
+/// have); a file that cannot be read, or is too wide, says just that.
 fn decode_error(e: crate::Error) -> String {
     match e {
-        crate::Error::Input { file, message, .. } => format!(
-            "{}: cannot decode: {}",
-            file.display(),
-            message
-                .strip_prefix("cannot read the image: ")
-                .unwrap_or(&message)
-        ),
+        crate::Error::Input { file, message, .. } => {
+            match message.strip_prefix("cannot read the image: ") {
+                Some(why) => format!("{}: cannot decode: {why}", file.display()),
+                None => format!("{}: {message}", file.display()),
+            }
+        }
         other => other.to_string(),
     }
 }
@@ -406,6 +406,11 @@ fn measure(row: &mut Row) -> std::result::Result<(), String> {
             row.new.display(),
         ));
     }
+    // diff keeps each pair's heatmap.
+    let (w, h) = a.dimensions();
+    let working = crate::compare::working_memory(w, h, true);
+    crate::compare::check_pair_memory(&a, &b, working)
+        .map_err(|m| format!("{} and {}: {m}", row.base.display(), row.new.display()))?;
     let decode = |side: &str, e: crate::compare::Encoded| {
         e.decode()
             .map_err(|e| format!("{side} {}", decode_error(e)))

@@ -64,6 +64,7 @@ pub fn load(files: &Files, rel: &str) -> Result<ObjFile, String> {
         let mtl_rel = dir.join(mtl);
         let mtl_rel = mtl_rel.to_string_lossy();
         *failed_mtl.borrow_mut() = Some(files.display(&mtl_rel));
+        *mtl_unread.borrow_mut() = None;
         let data = files
             .read(&mtl_rel, crate::output::MAX_MESH_BYTES)
             .map_err(|e| {
@@ -257,57 +258,83 @@ fn short_face(text: &str) -> Option<usize> {
         .map(|i| i + 1)
 }
 
-/// The first face index that can refer to nothing, as "line N: ...": 0, a
-/// positive index past the file's last `v` (`vt`, `vn`), or a negative one
-/// reaching back past the first. (A positive index may refer to a vertex
-/// defined further down, which readers accept.)
+/// The first face index that can refer to nothing, as "line N: ...", judged
+/// as tobj resolves them: a vertex index of 0, a negative index reaching
+/// back past the first line of its kind, or a positive one past those read
+/// when its object ends (tobj resolves an object's faces at its next `o`,
+/// `g` or `usemtl` line, or at the end of the file). A texture-coordinate or
+/// normal index that tobj takes as missing (0, one reaching back too far,
+/// any in a file without such lines) is left to it.
 fn bad_face_index(text: &str) -> Option<String> {
     const KINDS: [(&str, &str); 3] = [
         ("v", "vertex"),
         ("vt", "texture coordinate"),
         ("vn", "normal"),
     ];
-    let count = |kind: &str| {
-        text.lines()
-            .filter(|l| l.split_whitespace().next() == Some(kind))
-            .count() as i64
+    let first = |l: &str| l.split_whitespace().next().map(str::to_owned);
+    let has = KINDS.map(|(k, _)| text.lines().any(|l| first(l).as_deref() == Some(k)));
+    let nothing = |line: usize, i: usize, index: i64, lines: i64, why: &str| {
+        let (kind, name) = KINDS[i];
+        format!(
+            "line {line}: face {name} index {index} refers to nothing (the file has {lines} `{kind}` lines {why})"
+        )
     };
-    let total = KINDS.map(|(k, _)| count(k));
     let mut so_far = [0i64; 3];
+    // Positive indices, checked where their object ends: (line, kind, index).
+    let mut pending: Vec<(usize, usize, i64)> = Vec::new();
+    let resolve = |pending: &mut Vec<(usize, usize, i64)>, so_far: &[i64; 3]| {
+        let bad = pending.iter().find(|&&(_, i, index)| index > so_far[i]);
+        let message = bad
+            .map(|&(line, i, index)| nothing(line, i, index, so_far[i], "before its object ends"));
+        pending.clear();
+        message
+    };
     for (n, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
         match words.next() {
-            Some("f") => {}
+            Some("o" | "g" | "usemtl") => {
+                if let Some(m) = resolve(&mut pending, &so_far) {
+                    return Some(m);
+                }
+            }
+            Some("f") => {
+                for corner in words {
+                    for (i, part) in corner.split('/').take(3).enumerate() {
+                        let Ok(index) = part.parse::<i64>() else {
+                            continue; // empty (`1//3`) or not a number: tobj's to judge
+                        };
+                        if i > 0 && !has[i] {
+                            continue;
+                        }
+                        let reaches_back = index < 0 && index.unsigned_abs() > so_far[i] as u64;
+                        if index == 0 || reaches_back {
+                            if i > 0 {
+                                continue;
+                            }
+                            if index == 0 {
+                                return Some(format!(
+                                    "line {}: face vertex index 0 refers to nothing (OBJ indices count from 1)",
+                                    n + 1
+                                ));
+                            }
+                            let why = "above it, where a negative index counts back";
+                            return Some(nothing(n + 1, i, index, so_far[i], why));
+                        }
+                        if index > 0 {
+                            pending.push((n + 1, i, index));
+                        }
+                    }
+                }
+            }
             Some(k) => {
                 if let Some(i) = KINDS.iter().position(|(kind, _)| *kind == k) {
                     so_far[i] += 1;
                 }
-                continue;
             }
-            None => continue,
-        }
-        for corner in words {
-            for (i, part) in corner.split('/').take(3).enumerate() {
-                let Ok(index) = part.parse::<i64>() else {
-                    continue; // empty (`1//3`) or not a number: tobj's to judge
-                };
-                let ((kind, name), negative) = (KINDS[i], index < 0);
-                let have = if negative { so_far[i] } else { total[i] };
-                if index == 0 || index.abs() > have {
-                    let (lines, from) = if negative {
-                        (so_far[i], " above it, where a negative index counts back")
-                    } else {
-                        (total[i], "")
-                    };
-                    return Some(format!(
-                        "line {}: face {name} index {index} refers to nothing (the file has {lines} `{kind}` lines{from})",
-                        n + 1,
-                    ));
-                }
-            }
+            None => {}
         }
     }
-    None
+    resolve(&mut pending, &so_far)
 }
 
 /// The names of the OBJ's `usemtl` lines, read as tobj reads them.
@@ -322,6 +349,29 @@ fn usemtl_names(text: &str) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn face_indices_are_judged_as_tobj_resolves_them() {
+        let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+        // Fine: a vertex defined later in the same object, texture
+        // coordinates in a file without any (tobj drops them), negative.
+        assert_eq!(bad_face_index("v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n"), None);
+        assert_eq!(bad_face_index(&format!("{tri}f 1/1 2/2 3/3\n")), None);
+        assert_eq!(bad_face_index(&format!("{tri}f -3 -2 -1\n")), None);
+        // Refused, with the line: past the object's end, zero, too far back
+        // (i64::MIN too, whose absolute value does not fit an i64).
+        let later = bad_face_index("v 0 0 0\nv 1 0 0\nf 1 2 3\ng x\nv 0 1 0\n").unwrap();
+        assert!(later.starts_with("line 3: face vertex index 3"), "{later}");
+        let zero = bad_face_index(&format!("{tri}f 0 1 2\n")).unwrap();
+        assert!(
+            zero.starts_with("line 4:") && zero.contains("count from 1"),
+            "{zero}"
+        );
+        let min = bad_face_index(&format!("{tri}f -9223372036854775808 1 2\n")).unwrap();
+        assert!(min.starts_with("line 4:"), "{min}");
+        let vt = bad_face_index(&format!("{tri}vt 0 0\nf 1/1 2/5 3/1\n")).unwrap();
+        assert!(vt.contains("texture coordinate index 5"), "{vt}");
+    }
 
     #[test]
     fn a_latin1_comment_or_name_does_not_refuse_the_file() {
