@@ -664,7 +664,12 @@ fn keyframe_cameras_are_checked_like_a_scenes_camera() {
             &format!(
                 "[[scene]]\nfile = \"two_mirrors.toml\"\nsizes = [\"32x18\"]\ncameras = [{path}]\n"
             ),
-            &["set.toml", "scene[0].cameras", "keyframes[0]", why],
+            &[
+                "set.toml",
+                "scene[0].cameras[0]: the frame of",
+                "keyframes[0]",
+                why,
+            ],
         );
     }
 }

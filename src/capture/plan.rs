@@ -106,12 +106,15 @@ fn check_techniques(source: &Path, spec: &SceneSpec, scene: &Scene) -> Result<()
 fn check_cameras(source: &Path, spec: &SceneSpec, scene: &Scene, all: &[Capture]) -> Result<()> {
     for c in all.iter().filter(|c| c.camera != scene.camera) {
         if let Err((key, why)) = c.camera.check() {
+            // The key names the path (`cameras[1]`); the label, which says
+            // `keyframes[1] 1/2` for its first frame, would read as a
+            // keyframe's index there.
             return Err(Error::input(
                 source,
-                spec.key_of("cameras"),
+                format!("{}[{}]", spec.key_of("cameras"), c.camera_path),
                 format!(
-                    "{}, frame of {}: camera.{key} {why}",
-                    c.camera_label, c.name
+                    "the frame of {} ({}): camera.{key} {why}",
+                    c.name, c.camera_label
                 ),
             ));
         }

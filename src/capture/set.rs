@@ -129,6 +129,9 @@ pub struct Capture {
     pub camera: Camera,
     /// What camera it is, in words (`scene`, `orbit 3/8`, `keyframes[1] 2/5`).
     pub camera_label: String,
+    /// Which entry of its scene's `cameras` list made it (0 for the scene's
+    /// own camera when the list is left out).
+    pub camera_path: usize,
     /// Threshold for `mirage diff`.
     pub max_flip: Option<f32>,
 }
@@ -464,6 +467,7 @@ impl SceneSpec {
                                     size,
                                     camera,
                                     camera_label: label,
+                                    camera_path: c,
                                     max_flip: self.max_flip,
                                 });
                             }
