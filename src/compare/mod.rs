@@ -275,10 +275,6 @@ impl std::fmt::Display for Metrics {
     }
 }
 
-/// The largest side [`probe`] accepts: the largest image mirage makes
-/// ([`crate::scene::MAX_IMAGE_SIDE`]).
-pub const MAX_SIDE: u32 = crate::scene::MAX_IMAGE_SIDE;
-
 /// An image file read but not yet decoded: its bytes and what its header
 /// says, so that two images can be checked against each other (and the
 /// host's memory) before either costs its decoded size.
@@ -292,24 +288,25 @@ pub struct Encoded {
 }
 
 /// Reads a PNG (or any format `image` knows) and its header; errors are bad
-/// input, naming the file. A side over [`MAX_SIDE`] is refused here, before
-/// anything is decoded.
+/// input, naming the file. A side over the largest image mirage makes
+/// ([`crate::scene::MAX_IMAGE_SIDE`]) is refused here, before anything is
+/// decoded.
 pub fn probe(path: &std::path::Path) -> Result<Encoded> {
     use image::ImageDecoder;
-    let bad = |e: &dyn std::fmt::Display| {
-        Error::input(path, "image", format!("cannot read the image: {e}"))
-    };
+    let bad =
+        |e: &dyn std::fmt::Display| Error::input(path, "image", format!("cannot decode: {e}"));
     // A file that cannot be read is said so plainly (key `file`): only what
-    // the decoder refuses is "cannot read the image".
+    // the decoder refuses is "cannot decode".
     let bytes = crate::output::read_limited(path, crate::output::MAX_IMAGE_BYTES)
         .map_err(|e| Error::input(path, "file", e.to_string()))?;
     let decoder = decoder(&bytes).map_err(|e| bad(&e))?;
     let (width, height) = decoder.dimensions();
-    if width > MAX_SIDE || height > MAX_SIDE {
+    let max = crate::scene::MAX_IMAGE_SIDE;
+    if width > max || height > max {
         return Err(Error::input(
             path,
             "image",
-            format!("it is {width}x{height}; mirage compares images of at most {MAX_SIDE} a side"),
+            format!("it is {width}x{height}; mirage compares images of at most {max} a side"),
         ));
     }
     let decoded = decoder.total_bytes();
@@ -346,18 +343,12 @@ impl Encoded {
         (self.width, self.height)
     }
 
-    /// Bytes decoding this image holds at its peak.
-    pub fn peak_bytes(&self) -> u64 {
-        self.peak
-    }
-
     /// The image as 8-bit RGB. One that the host cannot hold decoded is
     /// refused, with the figures, before it is decoded.
     pub fn decode(self) -> Result<RgbImage> {
         let path = self.path.as_path();
-        let bad = |e: &dyn std::fmt::Display| {
-            Error::input(path, "image", format!("cannot read the image: {e}"))
-        };
+        let bad =
+            |e: &dyn std::fmt::Display| Error::input(path, "image", format!("cannot decode: {e}"));
         let (w, h) = (self.width, self.height);
         crate::host::check_memory(self.peak, || format!("decoding this {w}x{h} image"))
             .map_err(|m| Error::input(path, "image", m))?;
@@ -367,12 +358,6 @@ impl Encoded {
             .map(|i| i.into_rgb8())
             .map_err(|e| bad(&e))
     }
-}
-
-/// Reads a PNG (or any format `image` knows) as 8-bit RGB ([`probe`], then
-/// [`Encoded::decode`]).
-pub fn load(path: &std::path::Path) -> Result<RgbImage> {
-    probe(path)?.decode()
 }
 
 /// Reads two images to be compared pixel by pixel: both headers first, so
@@ -418,8 +403,8 @@ pub fn check_pair_memory(
     let (w, h) = a.dimensions();
     let rgb = u64::from(w) * u64::from(h) * 3;
     let total = a
-        .peak_bytes()
-        .max(rgb.saturating_add(b.peak_bytes()))
+        .peak
+        .max(rgb.saturating_add(b.peak))
         .max((2 * rgb).saturating_add(working));
     crate::host::check_memory(total, || format!("comparing two {w}x{h} images"))
 }

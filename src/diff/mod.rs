@@ -371,17 +371,11 @@ impl Diff {
     }
 }
 
-/// `e`, an image's read or decode error, as "FILE: why", where a decoder's
-/// refusal reads "FILE: cannot decode: why" (the form `diff`'s failures
-/// have); a file that cannot be read, or is too wide, says just that.
+/// `e`, an image's read or decode error, as "FILE: why" (the form
+/// `diff`'s failures have; a decoder's refusal reads "cannot decode: …").
 fn decode_error(e: crate::Error) -> String {
     match e {
-        crate::Error::Input { file, message, .. } => {
-            match message.strip_prefix("cannot read the image: ") {
-                Some(why) => format!("{}: cannot decode: {why}", file.display()),
-                None => format!("{}: {message}", file.display()),
-            }
-        }
+        crate::Error::Input { file, message, .. } => format!("{}: {message}", file.display()),
         other => other.to_string(),
     }
 }

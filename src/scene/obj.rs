@@ -271,8 +271,7 @@ fn bad_face_index(text: &str) -> Option<String> {
         ("vt", "texture coordinate"),
         ("vn", "normal"),
     ];
-    let first = |l: &str| l.split_whitespace().next().map(str::to_owned);
-    let has = KINDS.map(|(k, _)| text.lines().any(|l| first(l).as_deref() == Some(k)));
+    let has = KINDS.map(|(k, _)| text.lines().any(|l| l.split_whitespace().next() == Some(k)));
     let nothing = |line: usize, i: usize, index: i64, lines: i64, why: &str| {
         let (kind, name) = KINDS[i];
         format!(
@@ -291,47 +290,44 @@ fn bad_face_index(text: &str) -> Option<String> {
     };
     for (n, line) in text.lines().enumerate() {
         let mut words = line.split_whitespace();
-        match words.next() {
+        let corners = match words.next() {
+            Some("f") => words,
             Some("o" | "g" | "usemtl") => {
                 if let Some(m) = resolve(&mut pending, &so_far) {
                     return Some(m);
                 }
-            }
-            Some("f") => {
-                for corner in words {
-                    for (i, part) in corner.split('/').take(3).enumerate() {
-                        let Ok(index) = part.parse::<i64>() else {
-                            continue; // empty (`1//3`) or not a number: tobj's to judge
-                        };
-                        if i > 0 && !has[i] {
-                            continue;
-                        }
-                        let reaches_back = index < 0 && index.unsigned_abs() > so_far[i] as u64;
-                        if index == 0 || reaches_back {
-                            if i > 0 {
-                                continue;
-                            }
-                            if index == 0 {
-                                return Some(format!(
-                                    "line {}: face vertex index 0 refers to nothing (OBJ indices count from 1)",
-                                    n + 1
-                                ));
-                            }
-                            let why = "above it, where a negative index counts back";
-                            return Some(nothing(n + 1, i, index, so_far[i], why));
-                        }
-                        if index > 0 {
-                            pending.push((n + 1, i, index));
-                        }
-                    }
-                }
+                continue;
             }
             Some(k) => {
                 if let Some(i) = KINDS.iter().position(|(kind, _)| *kind == k) {
                     so_far[i] += 1;
                 }
+                continue;
             }
-            None => {}
+            None => continue,
+        };
+        let parts = corners.flat_map(|c| c.split('/').take(3).enumerate());
+        for (i, index) in parts.filter_map(|(i, p)| Some((i, p.parse::<i64>().ok()?))) {
+            // Empty parts (`1//3`) and words that are not numbers are tobj's
+            // to judge, as are its "missing" texture coordinates and normals.
+            let reaches_back = index < 0 && index.unsigned_abs() > so_far[i] as u64;
+            let missing = index == 0 || reaches_back;
+            if i > 0 && (!has[i] || missing) {
+                continue;
+            }
+            if index == 0 {
+                return Some(format!(
+                    "line {}: face vertex index 0 refers to nothing (OBJ indices count from 1)",
+                    n + 1
+                ));
+            }
+            if reaches_back {
+                let why = "above it, where a negative index counts back";
+                return Some(nothing(n + 1, i, index, so_far[i], why));
+            }
+            if index > 0 {
+                pending.push((n + 1, i, index));
+            }
         }
     }
     resolve(&mut pending, &so_far)

@@ -44,9 +44,9 @@ pub(super) fn decode(path: PathBuf, bytes: &[u8]) -> Result<Texture, String> {
             "it is {w}x{h}; a texture may be at most {MAX_TEXTURE_SIDE} texels a side"
         ));
     }
+    // The sides are checked above; what decoding may allocate is bounded
+    // here (16384² RGBA is 1 GiB).
     let mut limits = Limits::default();
-    limits.max_image_width = Some(MAX_TEXTURE_SIDE);
-    limits.max_image_height = Some(MAX_TEXTURE_SIDE);
     limits.max_alloc = Some(1 << 30);
     let mut reader = open()?;
     reader.limits(limits);
